@@ -1,7 +1,7 @@
 """The TVMS formulas evaluated "the usual way": scalar Python, scipy.integrate.quad per integral.
 
 An independent re-implementation (plain math, no JAX) of the same physics as
-`railgear_jax._tvms`: eqs. 26-29 in the paper's angle variable, the spall's section loss on
+`railgear_jax.gear._tvms`: eqs. 26-29 in the paper's angle variable, the spall's section loss on
 [t_lo, t_hi] (quad is told the breakpoints), Sainsot's foundation and the smooth Hertzian
 contact-length loss. Used by benchmarks/tvms.py as the speed baseline and as a check.
 """

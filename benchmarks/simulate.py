@@ -40,9 +40,9 @@ def main() -> None:
 
     jax.config.update("jax_enable_x64", True)
     from railgear_jax import ConstantSpeed, TractionRun, Vehicle
-    from railgear_jax._dynamics import vector_field
-    from railgear_jax._simulate import DEFAULT_STEP, prepare, run
-    from railgear_jax._spall import Spall
+    from railgear_jax.vehicle._dynamics import vector_field
+    from railgear_jax.simulation._simulate import DEFAULT_STEP, prepare, run
+    from railgear_jax.gear._spall import Spall
 
     veh = Vehicle()
     v = 60 / 3.6

@@ -74,7 +74,7 @@ def main() -> None:
     ap.add_argument("--json", type=pathlib.Path, default=None, help="also write the figures here")
     args = ap.parse_args()
 
-    from railgear_jax._sweep import STATUS_PENDING, SweepSpec, open_sweep, run_sweep
+    from railgear_jax.study.sweep._sweep import STATUS_PENDING, SweepSpec, open_sweep, run_sweep
 
     spec = SweepSpec.from_dict(
         {

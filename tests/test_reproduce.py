@@ -12,7 +12,7 @@ import scipy.signal
 import xarray as xr
 
 from railgear_jax import cli
-from railgear_jax._reproduce import FIGURES, QUICK, TVMS_FILES
+from railgear_jax.study.reproduce._reproduce import FIGURES, QUICK, TVMS_FILES
 
 PNG_MAGIC = b"\x89PNG\r\n\x1a\n"
 

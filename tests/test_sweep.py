@@ -24,8 +24,8 @@ import pytest
 import scipy.signal
 import scipy.stats
 
-from railgear_jax import _sweep as sw
-from railgear_jax._sweep import SweepSpec, SweepSpecError, SweepStoreError, load_sweep_spec, open_sweep, run_sweep
+import railgear_jax.study.sweep._sweep as sw
+from railgear_jax.study.sweep._sweep import SweepSpec, SweepSpecError, SweepStoreError, load_sweep_spec, open_sweep, run_sweep
 
 REPO = pathlib.Path(__file__).resolve().parents[1]
 
@@ -204,9 +204,9 @@ def test_grid_store_is_labelled_as_the_spec(reference, spec_file):
 def test_store_values_equal_a_direct_simulation(reference, spec_file):
     """Independent wiring check: one case simulated directly, indicators by numpy."""
     from railgear_jax import Spall
-    from railgear_jax._scenario import ConstantSpeed
-    from railgear_jax._simulate import simulate
-    from railgear_jax._vehicle import Vehicle
+    from railgear_jax.vehicle._scenario import ConstantSpeed
+    from railgear_jax.simulation._simulate import simulate
+    from railgear_jax.vehicle._vehicle import Vehicle
 
     two = lambda v: jnp.full(2, v)  # noqa: E731 - the sweep's chunk of 2 (same compiled program)
     veh = eqx.tree_at(lambda v: v.kb, Vehicle(), two(1e8))
@@ -262,9 +262,9 @@ def test_failed_case_is_recorded_and_spoils_nothing(tmp_path):
     a, b = open_sweep(tmp_path / "a"), open_sweep(tmp_path / "b")
     # the sweep records what the simulator itself reports for the blown-up case
     from railgear_jax import Spall
-    from railgear_jax._scenario import ConstantSpeed
-    from railgear_jax._simulate import simulate
-    from railgear_jax._vehicle import Vehicle
+    from railgear_jax.vehicle._scenario import ConstantSpeed
+    from railgear_jax.simulation._simulate import simulate
+    from railgear_jax.vehicle._vehicle import Vehicle
 
     two = lambda v: jnp.full(2, v)  # noqa: E731 - a chunk of 2, the sweep's compiled program
     direct = simulate(

@@ -10,7 +10,7 @@ import pytest
 from scipy import integrate
 
 import railgear_jax as rg
-from railgear_jax._tvms import mesh_state, tooth_compliance
+from railgear_jax.gear._tvms import mesh_state, tooth_compliance
 
 PAIR = rg.GearPair()
 Z1 = PAIR.pinion_teeth

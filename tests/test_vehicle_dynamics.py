@@ -9,12 +9,12 @@ import jax.numpy as jnp
 import numpy as np
 import pytest
 
-from railgear_jax._dynamics import frozen, mechanical_energy, signals, vector_field
-from railgear_jax._scenario import ConstantSpeed, TractionRun, running_resistance
-from railgear_jax._simulate import DEFAULT_STEP, _chunk_runner, max_speed_bound, prepare, run, simulate
-from railgear_jax._spall import Spall
-from railgear_jax._stiffness_table import MeshStiffnessTable
-from railgear_jax._vehicle import N_DOF, Vehicle
+from railgear_jax.vehicle._dynamics import frozen, mechanical_energy, signals, vector_field
+from railgear_jax.vehicle._scenario import ConstantSpeed, TractionRun, running_resistance
+from railgear_jax.simulation._simulate import DEFAULT_STEP, _chunk_runner, max_speed_bound, prepare, run, simulate
+from railgear_jax.gear._spall import Spall
+from railgear_jax.gear._table import MeshStiffnessTable
+from railgear_jax.vehicle._vehicle import N_DOF, Vehicle
 
 VEH = Vehicle()
 V40 = 40 / 3.6

@@ -7,13 +7,13 @@ import jax.numpy as jnp
 import numpy as np
 import pytest
 
-from railgear_jax._dynamics import N_STATE, generalised_forces, stiffness_matrix
-from railgear_jax._equilibrium import wheel_loads
-from railgear_jax._scenario import ConstantSpeed, TractionRun
-from railgear_jax._simulate import DEFAULT_STEP, natural_frequencies, prepare
-from railgear_jax._spall import Spall
-from railgear_jax._vehicle import GRAVITY, N_DOF, Vehicle
-from railgear_jax._wheel_rail import adhesion_coefficient, adhesion_peak, hertz_force
+from railgear_jax.vehicle._dynamics import N_STATE, generalised_forces, stiffness_matrix
+from railgear_jax.vehicle._equilibrium import wheel_loads
+from railgear_jax.vehicle._scenario import ConstantSpeed, TractionRun
+from railgear_jax.simulation._simulate import DEFAULT_STEP, natural_frequencies, prepare
+from railgear_jax.gear._spall import Spall
+from railgear_jax.vehicle._vehicle import GRAVITY, N_DOF, Vehicle
+from railgear_jax.vehicle._wheel_rail import adhesion_coefficient, adhesion_peak, hertz_force
 
 VEH = Vehicle()
 
@@ -46,7 +46,7 @@ def test_wheel_loads_sum_to_weight(scenario):
 def test_equilibrium_is_steady(loaded):
     """All accelerations vanish at the start (frozen mesh), the creep carries the traction."""
     p = loaded
-    from railgear_jax._dynamics import frozen, vector_field
+    from railgear_jax.vehicle._dynamics import frozen, vector_field
 
     dy = vector_field(0.0, p.y0, frozen(p.case))
     acc = np.asarray(dy[3 + N_DOF :])
@@ -132,7 +132,7 @@ def test_hertz_and_adhesion_laws():
 
 def test_mesh_direction_drives_forward(loaded):
     """The mesh force's moment on each wheelset is forwards (+F r_bg), the pinions react."""
-    from railgear_jax._dynamics import W_B, frozen
+    from railgear_jax.vehicle._dynamics import W_B, frozen
 
     q = loaded.y0[3 : 3 + N_DOF]
     Q = np.asarray(generalised_forces(q, loaded.y0[3 + N_DOF :], frozen(loaded.case)))
@@ -174,8 +174,8 @@ def test_bad_input_raises_early(make):
 def test_equilibrium_on_an_irregular_track():
     # The rail under the front and rear wheelsets differs by millimetres (long waves): the
     # steady state must still be found, every wheel loaded and every mesh closed.
-    from railgear_jax._dynamics import _evaluate
-    from railgear_jax._equilibrium import equilibrium
+    from railgear_jax.vehicle._dynamics import _evaluate
+    from railgear_jax.vehicle._equilibrium import equilibrium
 
     p = prepare(VEH, ConstantSpeed(speed=60 / 3.6, time=0.1), track="fra6", seed=1)
     z0 = np.asarray(p.case.track.elevation(VEH.wheelset_positions))

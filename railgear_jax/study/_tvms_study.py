@@ -20,9 +20,9 @@ import jax
 import jax.numpy as jnp
 import numpy as np
 
-from ._geometry import GearPair
-from ._spall import Spall, validate_spalls
-from ._tvms import PEMQuadrature, stiffness_table
+from ..gear._geometry import GearPair
+from ..gear._spall import Spall, validate_spalls
+from ..gear._tvms import PEMQuadrature, stiffness_table
 
 STUDIES: dict[str, dict] = {
     "fig4_length": dict(vary="length", values_mm=(4.0, 8.0, 12.0, 16.0, 20.0), fixed_mm=dict(width=4.0, depth=4.0)),

@@ -4,7 +4,7 @@ from __future__ import annotations
 
 import argparse
 
-from ._simulate import DEFAULT_STEP
+from ..simulation._simulate import DEFAULT_STEP
 
 
 def register(subparsers) -> None:
@@ -36,7 +36,7 @@ def register(subparsers) -> None:
 
 
 def _scenario(args):
-    from ._scenario import ConstantSpeed, TractionRun
+    from ..vehicle._scenario import ConstantSpeed, TractionRun
 
     if args.speed_kmh is not None:
         if not args.speed_kmh > 0:
@@ -51,9 +51,9 @@ def _scenario(args):
 
 
 def main(args: argparse.Namespace) -> int:
-    from ._simulate import simulate
-    from ._spall import Spall
-    from ._vehicle import Vehicle
+    from ..simulation._simulate import simulate
+    from ..gear._spall import Spall
+    from ..vehicle._vehicle import Vehicle
 
     if args.duration is not None and not args.duration > 0:
         raise SystemExit(f"--duration must be > 0 s, got {args.duration}")

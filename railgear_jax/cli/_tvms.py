@@ -30,8 +30,8 @@ def register(subparsers) -> None:
 
 
 def run(args) -> int:
-    from . import _tvms_study as study
-    from ._spall import Spall
+    from ..study import _tvms_study as study
+    from ..gear._spall import Spall
 
     if args.points_per_mesh < 4:
         raise SystemExit(f"--points-per-mesh must be >= 4, got {args.points_per_mesh}")

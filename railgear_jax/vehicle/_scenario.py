@@ -19,8 +19,8 @@ import jax
 import jax.numpy as jnp
 from jaxtyping import Array
 
-from ._assumptions import ASSUMPTIONS
-from ._geometry import _concrete
+from .._assumptions import ASSUMPTIONS
+from ..gear._geometry import _concrete
 from ._motor import motor_curve, pi_torque
 
 

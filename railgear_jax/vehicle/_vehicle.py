@@ -30,9 +30,9 @@ import jax.numpy as jnp
 import numpy as np
 from jaxtyping import Array, Float
 
-from ._assumptions import ASSUMPTIONS
+from .._assumptions import ASSUMPTIONS
 from ._elements import ElementSet, concatenate, group, torsion_row, translation_row
-from ._geometry import GearPair, _concrete
+from ..gear._geometry import GearPair, _concrete
 
 GRAVITY = 9.81
 N_WHEELSETS = 4

@@ -28,7 +28,7 @@ def register(subparsers) -> None:
 
 
 def main(args: argparse.Namespace) -> int:
-    from ._reproduce import FULL, QUICK, reproduce
+    from ..study.reproduce._reproduce import FULL, QUICK, reproduce
 
     config = QUICK if args.quick else FULL
     out = args.out or pathlib.Path("results/reproduce-quick" if args.quick else "results/reproduce")

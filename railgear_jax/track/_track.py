@@ -71,7 +71,7 @@ import jax.numpy as jnp
 import numpy as np
 from jaxtyping import Array, ArrayLike, Float
 
-from ._assumptions import ASSUMPTIONS
+from .._assumptions import ASSUMPTIONS
 
 __all__ = [
     "DEFAULT_TRACK",

@@ -32,7 +32,7 @@ import numpy as np
 import scipy.signal
 from jaxtyping import Array, ArrayLike, Float
 
-from ._assumptions import ASSUMPTIONS
+from .._assumptions import ASSUMPTIONS
 
 __all__ = ["ButterworthFilter", "sosfilt", "sosfiltfilt"]
 

@@ -36,7 +36,7 @@ def register(subparsers) -> None:
 
 
 def run(args) -> int:
-    from ._sweep import (
+    from ..study.sweep._sweep import (
         SweepInterrupted,
         SweepSpec,
         SweepSpecError,

@@ -42,12 +42,12 @@ import jax
 import jax.numpy as jnp
 import numpy as np
 
-from ._dynamics import N_STATE, Case, make_case, signals, vector_field
-from ._equilibrium import equilibrium
-from ._motor import motor_curve
-from ._scenario import ConstantSpeed, Scenario, TractionRun, running_resistance
-from ._stiffness_table import MeshStiffnessTable
-from ._vehicle import Vehicle
+from ..vehicle._dynamics import N_STATE, Case, make_case, signals, vector_field
+from ..vehicle._equilibrium import equilibrium
+from ..vehicle._motor import motor_curve
+from ..vehicle._scenario import ConstantSpeed, Scenario, TractionRun, running_resistance
+from ..gear._table import MeshStiffnessTable
+from ..vehicle._vehicle import Vehicle
 
 
 class RK4(diffrax.AbstractERK):
@@ -94,7 +94,7 @@ def case_tables(pair, spalls=None, spall_wheelset: int = 0, points_per_mesh: int
 
     The healthy table is mesh-periodic, so it is tiled onto the spalled table's period.
     """
-    from ._tvms import stiffness_table
+    from ..gear._tvms import stiffness_table
 
     healthy = stiffness_table(pair, None, points_per_mesh=points_per_mesh)
     if spalls is None:
@@ -214,8 +214,8 @@ def _validate(vehicle, scenario, spalls, sample_rate, dt, track_name):
                 f"curve ({avail:.1f} N m at {omega:.0f} rad/s)"
             )
     if spalls is not None:
-        from ._tvms import validate_spalls
-        from ._spall import as_spall_tuple
+        from ..gear._tvms import validate_spalls
+        from ..gear._spall import as_spall_tuple
 
         with jax.ensure_compile_time_eval():
             validate_spalls(vehicle.gear, as_spall_tuple(spalls))
@@ -224,7 +224,7 @@ def _validate(vehicle, scenario, spalls, sample_rate, dt, track_name):
 
 def make_track(track, seed: int, length: float, start: float):
     """A TrackProfile from a name in TRACK_SPECTRA ("none" or None: smooth), or a profile as is."""
-    from . import _track
+    from ..track import _track
 
     if track is None or (isinstance(track, str) and track.lower() in ("none", "smooth")):
         return None
@@ -556,7 +556,7 @@ def natural_frequencies(vehicle: Vehicle | None = None, scenario: Scenario | Non
     """
     import scipy.linalg
 
-    from ._dynamics import stiffness_matrix
+    from ..vehicle._dynamics import stiffness_matrix
 
     vehicle = Vehicle() if vehicle is None else vehicle
     scenario = ConstantSpeed(speed=40.0 / 3.6) if scenario is None else scenario

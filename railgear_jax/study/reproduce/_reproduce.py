@@ -63,11 +63,11 @@ import jax
 import jax.numpy as jnp
 import numpy as np
 
-from ._filters import ButterworthFilter
-from ._indicators import Windows, last_seconds, paper_indicators, relative_change
-from ._order_tracking import resample_to_angle, revolutions_available
-from ._spectra import MeshComponents, sideband_energy, spectrogram
-from ._track import DEFAULT_TRACK, TrackProfile, sample_track
+from ...signal._filters import ButterworthFilter
+from ...signal._indicators import Windows, last_seconds, paper_indicators, relative_change
+from ...signal._order_tracking import resample_to_angle, revolutions_available
+from ...signal._spectra import MeshComponents, sideband_energy, spectrogram
+from ...track._track import DEFAULT_TRACK, TrackProfile, sample_track
 
 INDICATORS = ("rms", "kurtosis", "crest_factor", "variance")
 INDICATOR_LABELS = {"rms": "RMS", "kurtosis": "kurtosis", "crest_factor": "crest factor", "variance": "variance"}
@@ -218,7 +218,7 @@ def study_tracks(vehicle, scenario, config: StudyConfig) -> TrackProfile:
     paper; faded in if `config.fade_in_m` > 0). The grid covers the run like `simulate`'s
     own track would.
     """
-    from ._simulate import max_speed_bound
+    from ...simulation._simulate import max_speed_bound
 
     reach = 8.0 + float(jnp.max(jnp.abs(vehicle.wheelset_positions)))
     length = max_speed_bound(vehicle, scenario) * scenario.duration + 2 * reach + 200.0
@@ -249,10 +249,10 @@ def run_simulations(config: StudyConfig, progress: bool = True):
     """
     import xarray as xr
 
-    from ._scenario import TractionRun
-    from ._simulate import simulate
-    from ._spall import Spall
-    from ._vehicle import Vehicle
+    from ...vehicle._scenario import TractionRun
+    from ...simulation._simulate import simulate
+    from ...gear._spall import Spall
+    from ...vehicle._vehicle import Vehicle
 
     vehicle = Vehicle()
     scenario = TractionRun(start_speed=config.start_speed_kmh / 3.6, stable_time=config.stable_time, traction_time=config.traction_time)
@@ -358,7 +358,7 @@ def pinion_angle(distance: np.ndarray, creep: np.ndarray, fs: float, vehicle=Non
     full traction it is about 0.4 % of the speed, which over 90 revolutions moves mesh
     order 22 by 8 bins of the order spectrum.
     """
-    from ._vehicle import Vehicle
+    from ...vehicle._vehicle import Vehicle
 
     vehicle = Vehicle() if vehicle is None else vehicle
     slip = np.concatenate([np.zeros(creep.shape[:-1] + (1,)), np.cumsum(0.5 * (creep[..., 1:] + creep[..., :-1]), axis=-1) / fs], axis=-1)
@@ -381,7 +381,7 @@ def sideband_summary(acc: np.ndarray, theta: np.ndarray, fs: float, seconds: flo
         mesh harmonics; sidebands summed over +-1..+-3), the ratio of their sums, and the
         revolutions used.
     """
-    from ._vehicle import Vehicle
+    from ...vehicle._vehicle import Vehicle
 
     vehicle = Vehicle() if vehicle is None else vehicle
     m = int(round(seconds * fs))
@@ -421,7 +421,7 @@ def off_mesh_energy(times, freqs, amp, speed, fs: float, config: StudyConfig, ve
         {"bands_hz", "stages_s", "energy": (cases, stages, bands) sums of amp^2 in
         (m/s^2)^2, "ratio_db": 10 log10 of each case's energy over the first case's}.
     """
-    from ._vehicle import Vehicle
+    from ...vehicle._vehicle import Vehicle
 
     vehicle = Vehicle() if vehicle is None else vehicle
     v = np.interp(times, np.arange(speed.size) / fs, speed)
@@ -507,7 +507,7 @@ def analyse(sig, config: StudyConfig) -> tuple[dict, dict]:
     # Windows whose mean mesh frequency lies well above the high-pass cut-off (1.25 x 350 Hz,
     # about 31 km/h): there the filter keeps the gear's own vibration and removes only what
     # lies below; below it, it removes the mesh fundamental itself.
-    from ._vehicle import Vehicle
+    from ...vehicle._vehicle import Vehicle
 
     veh = Vehicle()
     f_mesh = veh.gear.gear_teeth * wspeed / (2 * np.pi * float(veh.wheel_radius))  # (2, n, W), Hz
@@ -785,7 +785,7 @@ FIGURES = {
 
 def write_figures(arrays, sig, out: pathlib.Path, config: StudyConfig) -> dict:
     """Figs. 8-14 (PNG + data beside each) into `out`; returns {fig: file name}."""
-    from ._vehicle import Vehicle
+    from ...vehicle._vehicle import Vehicle
 
     veh = Vehicle()
     fig_indicators_vs_length(arrays, "vertical", out / FIGURES["fig8"], f"Fig. 8: vertical, first gearbox housing, last {config.last_s:g} s", config.dpi)
@@ -826,7 +826,7 @@ def reproduce(out, config: StudyConfig = FULL, *, force: bool = False, progress:
     """
     import xarray as xr
 
-    from . import _tvms_study
+    from .. import _tvms_study
 
     out = pathlib.Path(out)
     out.mkdir(parents=True, exist_ok=True)

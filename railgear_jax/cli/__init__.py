@@ -7,7 +7,7 @@ import sys
 
 
 # Each entry is a module with `register(subparsers)`: one sub-command per owning module.
-_COMMAND_MODULES: tuple[str, ...] = ("._cli_tvms", "._cli_simulate", "._cli_sweep", "._cli_reproduce")
+_COMMAND_MODULES: tuple[str, ...] = ("._tvms", "._simulate", "._sweep", "._reproduce")
 
 
 def build_parser() -> argparse.ArgumentParser:

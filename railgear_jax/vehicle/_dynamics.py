@@ -27,9 +27,9 @@ import jax.numpy as jnp
 import numpy as np
 from jaxtyping import Array, Float
 
-from ._gear_mesh import mesh_energy, mesh_force, transmission_error
+from ._mesh import mesh_energy, mesh_force, transmission_error
 from ._scenario import Scenario, running_resistance
-from ._stiffness_table import MeshStiffnessTable
+from ..gear._table import MeshStiffnessTable
 from ._vehicle import (
     GEARBOX,
     GRAVITY,

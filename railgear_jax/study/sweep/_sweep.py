@@ -111,8 +111,8 @@ import jax
 import jax.numpy as jnp
 import numpy as np
 
-from ._filters import ButterworthFilter
-from ._indicators import crest_factor, kurtosis, peak_to_peak, rms, skewness, variance
+from ...signal._filters import ButterworthFilter
+from ...signal._indicators import crest_factor, kurtosis, peak_to_peak, rms, skewness, variance
 
 __all__ = [
     "SweepSpec",
@@ -307,7 +307,7 @@ def _parse_key(key: str) -> tuple[str, float, str]:
 @functools.lru_cache(maxsize=None)
 def _vehicle_leaf(path: str, key: str) -> float:
     """Check that `path` names a float leaf of Vehicle(); return its default value."""
-    from ._vehicle import Vehicle
+    from ...vehicle._vehicle import Vehicle
 
     obj: Any = Vehicle()
     parts = path.split(".")
@@ -345,7 +345,7 @@ def _check_value(key: str, pname: str, v: Any, where: str) -> Any:
         if not isinstance(v, str):
             raise SweepSpecError(f"{where}: {key} must be a string, got {v!r}")
         if p.name == "track":
-            from ._track import TRACK_SPECTRA
+            from ...track._track import TRACK_SPECTRA
 
             names = ["none"] + sorted(TRACK_SPECTRA)
             if v.lower() not in names:
@@ -740,7 +740,7 @@ def _simulator_status_meanings() -> dict[int, str]:
     """The simulator's negative status codes -> meaning, read from its STATUS_MEANING text."""
     import re
 
-    from . import _simulate
+    from ...simulation import _simulate
 
     text = getattr(_simulate, "STATUS_MEANING", "")
     return {int(c): m.strip() for c, m in re.findall(r"(-\d+):\s*([^;]+)", text)}
@@ -751,7 +751,7 @@ def _simulator_defaults() -> dict[str, Any]:
     """The defaults of `simulate` for the settings that mirror its arguments."""
     import inspect
 
-    from ._simulate import simulate
+    from ...simulation._simulate import simulate
 
     par = inspect.signature(simulate).parameters
     return {
@@ -769,9 +769,9 @@ def _build_inputs(s: dict, cols: Mapping[str, np.ndarray], static: Mapping[str, 
     a vehicle leaf only when it is swept (in `swept`): a fixed one stays a scalar, shared
     by the batch, which keeps the vehicle's matrices one product for all cases.
     """
-    from ._scenario import ConstantSpeed, TractionRun
-    from ._spall import Spall
-    from ._vehicle import Vehicle
+    from ...vehicle._scenario import ConstantSpeed, TractionRun
+    from ...gear._spall import Spall
+    from ...vehicle._vehicle import Vehicle
 
     vehicle = Vehicle()
     vpaths = [k for k in cols if k.startswith(_VEHICLE_PREFIX)]
@@ -814,8 +814,8 @@ def _build_inputs(s: dict, cols: Mapping[str, np.ndarray], static: Mapping[str, 
 
 def _validate_batch(s: dict, cols, static, swept) -> None:
     """Run the simulator's own input checks on a batch of cases (raises ValueError)."""
-    from . import _simulate
-    from ._vehicle import check_vehicle
+    from ...simulation import _simulate
+    from ...vehicle._vehicle import check_vehicle
 
     vehicle, scenario, spalls, track = _build_inputs(s, cols, static, swept)
     check_vehicle(vehicle)
@@ -831,7 +831,7 @@ def _track_extent(s: dict, cols, static, swept) -> tuple[float, float]:
     seed gives the same profile in every chunk (and in a sweep that differs only in other
     cases with the same speeds and durations).
     """
-    from . import _simulate
+    from ...simulation import _simulate
 
     vehicle, scenario, _, _ = _build_inputs(s, cols, static, swept)
     v_max = float(_simulate.max_speed_bound(vehicle, scenario))
@@ -841,8 +841,8 @@ def _track_extent(s: dict, cols, static, swept) -> tuple[float, float]:
 
 def _simulate_batch(s: dict, cols, static, swept, extent) -> tuple[dict[str, np.ndarray], np.ndarray, float]:
     """Simulate a batch of B cases: ({signal: (B, time, 4)}, status (B,), output rate Hz)."""
-    from ._simulate import SIGNALS, simulate
-    from ._track import sample_track
+    from ...simulation._simulate import SIGNALS, simulate
+    from ...track._track import sample_track
 
     vehicle, scenario, spalls, track = _build_inputs(s, cols, static, swept)
     profile = None

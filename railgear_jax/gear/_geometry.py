@@ -27,7 +27,7 @@ import jax
 import jax.numpy as jnp
 from jaxtyping import Array, ArrayLike, Float
 
-from ._assumptions import ASSUMPTIONS
+from .._assumptions import ASSUMPTIONS
 
 
 def involute(angle: ArrayLike) -> Float[Array, "..."]:

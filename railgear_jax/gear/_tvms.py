@@ -44,10 +44,10 @@ import jax.numpy as jnp
 import numpy as np
 from jaxtyping import Array, ArrayLike, Float
 
-from ._assumptions import ASSUMPTIONS
+from .._assumptions import ASSUMPTIONS
 from ._geometry import GearPair, ToothGeometry
 from ._spall import Spall, as_spall_tuple, spall_position, validate_spalls
-from ._stiffness_table import MeshStiffnessTable
+from ._table import MeshStiffnessTable
 
 # Sainsot, Velex & Duverger (2004), J. Mech. Des. 126(4):748-752, Table 1: coefficients of
 # X*(h_f, theta_f) = A/theta_f^2 + B h_f^2 + C h_f/theta_f + D/theta_f + E h_f + F
