@@ -74,6 +74,9 @@ def main() -> None:
     ap.add_argument("--json", type=pathlib.Path, default=None, help="also write the figures here")
     args = ap.parse_args()
 
+    import jax
+
+    jax.config.update("jax_enable_x64", True)
     from railgear_jax.study.sweep._sweep import STATUS_PENDING, SweepSpec, open_sweep, run_sweep
 
     spec = SweepSpec.from_dict(

@@ -26,6 +26,7 @@ import numpy as np
 sys.path.insert(0, str(pathlib.Path(__file__).parent))
 import quad_reference  # noqa: E402
 
+jax.config.update("jax_enable_x64", True)
 import railgear_jax as rg  # noqa: E402
 
 

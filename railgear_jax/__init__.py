@@ -1,17 +1,19 @@
 """railgear_jax: a JAX-accelerated, differentiable simulator of a railway vehicle with
 its traction gear drive, for studying tooth spalling on the traction gear.
 
-float64 is switched on at import: mesh deflections are micrometres against stiffnesses of
-1e9 N/m, and float32 loses the spall's effect in round-off.
+Importing the package changes no global setting. The model computes in float64 (mesh
+deflections are micrometres against stiffnesses of 1e9 N/m): enable it once per process,
+``jax.config.update("jax_enable_x64", True)``; the entry points say so when it is off.
+The `railgear` command enables it itself.
 """
-
-import jax as _jax
-
-_jax.config.update("jax_enable_x64", True)
 
 from ._assumptions import ASSUMPTIONS as ASSUMPTIONS
 from ._assumptions import Assumption as Assumption
 from ._assumptions import assumptions_table as assumptions_table
+from ._precision import require_x64 as require_x64
+from ._status import Status as Status
+from ._status import STATUS_MEANING as STATUS_MEANING
+from ._status import status_message as status_message
 from .gear._table import MeshStiffnessTable as MeshStiffnessTable
 
 __version__ = "0.1.0"
@@ -75,8 +77,12 @@ from .signal._indicators import residual_signal as residual_signal
 from .signal._indicators import fm0 as fm0
 from .signal._indicators import fm4 as fm4
 from .signal._indicators import na4 as na4
+from .signal._registry import Indicator as Indicator
+from .signal._registry import INDICATORS as INDICATORS
+from .signal._registry import PAPER_INDICATORS as PAPER_INDICATORS
+from .signal._registry import register_indicator as register_indicator
 
-# ---- vehicle model and simulation (issue 3) ----
+# ---- vehicle model and simulation -------------------------------------------------------
 from .vehicle._vehicle import Vehicle as Vehicle
 from .vehicle._scenario import TractionRun as TractionRun
 from .vehicle._scenario import ConstantSpeed as ConstantSpeed

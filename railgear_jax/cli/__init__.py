@@ -23,6 +23,11 @@ def build_parser() -> argparse.ArgumentParser:
 def main(argv: list[str] | None = None) -> int:
     parser = build_parser()
     args = parser.parse_args(argv)
+    # The command owns its process: float64 for the model (the library itself never
+    # changes a global setting), enabled only once the arguments have parsed.
+    import jax
+
+    jax.config.update("jax_enable_x64", True)
     return int(args.func(args) or 0)
 
 
