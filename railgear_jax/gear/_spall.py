@@ -1,6 +1,6 @@
 """A tooth spall: a rectangular pit in the drive flank (paper Section 3, eq. 27).
 
-Geometry (metres), following DESIGN.md sec. 3:
+Geometry (metres), following docs/design.md sec. 5:
 
 * length a_s runs along the face width: it shortens the Hertzian contact line L by a_s
   while the contact point lies in the spall (eq. 27a);
@@ -26,6 +26,10 @@ from jaxtyping import Array, Float, Int
 from ._geometry import GearPair, _concrete
 
 _MEMBERS = ("pinion", "gear")
+
+DEFAULT_SPALL_SIZE = 4e-3
+"""m: the default spall length, width and depth (paper Sec. 4.1 holds width = depth = 4 mm
+and starts its length series at 4 mm)."""
 
 
 class Spall(eqx.Module):
@@ -54,12 +58,21 @@ class Spall(eqx.Module):
     def __init__(self, length, width, depth, position=None, tooth=0, on: str = "pinion"):
         # Every leaf gets the common batch shape, so that a batch of spalls vmaps with the
         # default in_axes=0 (a scalar tooth index or position is shared by the batch).
-        sizes = [jnp.asarray(v, dtype=float) for v in (length, width, depth)]
-        shape = jnp.broadcast_shapes(*(s.shape for s in sizes))
+        sizes = [_float_leaf(name, v) for name, v in (("length", length), ("width", width), ("depth", depth))]
+        try:
+            shape = jnp.broadcast_shapes(*(s.shape for s in sizes))
+        except ValueError:
+            raise ValueError(
+                "Spall.length, width and depth must be scalars or arrays of one batch shape, got shapes "
+                f"length {sizes[0].shape}, width {sizes[1].shape}, depth {sizes[2].shape}"
+            ) from None
         self.length, self.width, self.depth = (jnp.broadcast_to(s, shape) for s in sizes)
-        self.position = None if position is None else jnp.broadcast_to(jnp.asarray(position, dtype=float), shape)
-        tooth_arr = jnp.asarray(tooth)
-        self.tooth = jnp.broadcast_to(tooth_arr, shape) if jnp.issubdtype(tooth_arr.dtype, jnp.integer) else tooth_arr
+        self.position = None if position is None else _broadcast("position", _float_leaf("position", position), shape)
+        tooth_arr = _number_leaf("tooth", tooth)
+        integer = jnp.issubdtype(tooth_arr.dtype, jnp.integer)
+        self.tooth = _broadcast("tooth", tooth_arr, shape) if integer else tooth_arr
+        if not isinstance(on, str):
+            raise TypeError(f"Spall.on must be the string 'pinion' or 'gear', got {type(on).__name__} {on!r}")
         self.on = on
 
     def __check_init__(self):
@@ -82,12 +95,39 @@ class Spall(eqx.Module):
                         f"(sizes are in metres: 4 mm is 4e-3)"
                     )
         if self.position is not None and _concrete(self.position):
-            if bool(jnp.any(~(jnp.asarray(self.position) > 0))):
-                raise ValueError(f"Spall.position is a radius and must be > 0 m, got {_show(self.position)}")
+            p = jnp.asarray(self.position)
+            if bool(jnp.any(~(p > 0) | ~jnp.isfinite(p))):
+                raise ValueError(f"Spall.position is a radius and must be finite and > 0 m, got {_show(p)}")
         if _concrete(self.tooth):
             t = jnp.asarray(self.tooth)
             if not jnp.issubdtype(t.dtype, jnp.integer) or bool(jnp.any(t < 0)):
                 raise ValueError(f"Spall.tooth must be a non-negative integer, got {_show(t)}")
+
+
+def _number_leaf(name: str, value) -> Array:
+    """`value` as an array of real numbers, or a TypeError naming the field `Spall.<name>`."""
+    if isinstance(value, (str, bytes)):
+        raise TypeError(f"Spall.{name} must be a number or an array of numbers, got the string {value!r}")
+    try:
+        a = jnp.asarray(value)
+    except (TypeError, ValueError):
+        raise TypeError(f"Spall.{name} must be a number or an array of numbers, got {type(value).__name__} {value!r}") from None
+    if a.dtype == bool or not (jnp.issubdtype(a.dtype, jnp.integer) or jnp.issubdtype(a.dtype, jnp.floating)):
+        raise TypeError(f"Spall.{name} must be real numbers, got an array of dtype {a.dtype}")
+    return a
+
+
+def _float_leaf(name: str, value) -> Array:
+    return _number_leaf(name, value).astype(float)
+
+
+def _broadcast(name: str, a: Array, shape: tuple[int, ...]) -> Array:
+    try:
+        return jnp.broadcast_to(a, shape)
+    except ValueError:
+        raise ValueError(
+            f"Spall.{name} has shape {a.shape}, which does not broadcast to the sizes' batch shape {shape}"
+        ) from None
 
 
 def _show(a) -> str:
@@ -169,3 +209,86 @@ def _validate(pair: GearPair, spalls: tuple[Spall, ...]) -> None:
             overlap = jnp.abs(pa - pb) < 0.5 * (jnp.asarray(a.width) + jnp.asarray(b.width))
             if bool(jnp.any(same & overlap)):
                 raise ValueError(f"spalls {i} and {j} overlap on the same {a.on} tooth; merge them into one")
+
+
+def spall_bounds(pair: GearPair, spall: Spall) -> dict[str, tuple[Array, Array]]:
+    """The allowed range of each size of `spall` at its location: name -> (low, high), SI.
+
+    The ranges are the conditions `validate_spalls` checks (and, for traced values, the
+    run-time checks of `mesh_stiffness` and `stiffness_table`):
+
+    * "length" (m): [0, L) with L the face width; 0 is the healthy tooth.
+    * "width" (m): (0, 2 min(u - r_sap, r_tip - u)], u the spall's centre radius: the spall
+      must stay on the active flank, between the start of active profile r_sap and the tip.
+    * "depth" (m): (0, s(u + b/2)), s the circular tooth thickness at the spall's outer edge
+      (the tooth is thinnest there): material must remain under the spall.
+    * "position" (m, the centre radius u): [r_sap + b/2, r_tip - b/2].
+
+    Each range holds with the other sizes at the spall's own values (the depth's bound falls
+    as the spall widens or moves towards the tip). For an optimiser, a smooth bounded
+    reparametrisation such as x = low + (high - low) sigmoid(p) keeps every iterate valid;
+    the open ends (depth < s, length < L) need a margin, e.g. high (1 - 1e-6).
+
+    Args:
+        pair: the gear pair.
+        spall: one spall or a batch (leaves of shape (*batch)).
+    Returns:
+        dict with keys "length", "width", "depth", "position"; each value a pair of arrays of
+        the spall's batch shape, in metres. Pure JAX: traceable and differentiable.
+    """
+    g = getattr(pair, spall.on)
+    shape = jnp.shape(spall.length)
+    pos = spall_position(pair, spall)
+    half = 0.5 * jnp.asarray(spall.width)
+    sap = pair.start_of_active_profile(spall.on)
+    zero = jnp.zeros(shape)
+
+    def full(v):
+        return jnp.broadcast_to(jnp.asarray(v, dtype=float), shape)
+
+    return {
+        "length": (zero, full(pair.face_width)),
+        "width": (zero, full(2.0 * jnp.minimum(pos - sap, g.tip_radius - pos))),
+        "depth": (zero, full(g.thickness(pos + half))),
+        "position": (full(sap + half), full(g.tip_radius - half)),
+    }
+
+
+def checked_spalls(pair: GearPair, spalls: Sequence[Spall]) -> tuple[Spall, ...]:
+    """The spalls, their sizes guarded by run-time checks (`equinox.error_if`).
+
+    `validate_spalls` checks concrete values before anything is compiled; under `jit`,
+    `grad` or `vmap` the sizes are tracers and only these checks see them: a spall outside
+    `spall_bounds` (or with a NaN size, or on a tooth that does not exist) raises an
+    error when the compiled function runs. Under `vmap` the error is raised if any member
+    of the batch is invalid. The sizes pass through unchanged, so gradients are unaffected.
+    """
+    out = []
+    for i, sp in enumerate(spalls):
+        g = getattr(pair, sp.on)
+        b = spall_bounds(pair, sp)
+        length, width, depth = (jnp.asarray(v) for v in (sp.length, sp.width, sp.depth))
+        pos = spall_position(pair, sp)
+        tooth = jnp.asarray(sp.tooth)
+        # Written as "not inside" so that NaN is caught by every check.
+        bad = [
+            ~((length >= b["length"][0]) & (length < b["length"][1])),
+            ~((width > 0) & jnp.isfinite(width)),
+            ~((pos >= b["position"][0]) & (pos <= b["position"][1])),
+            ~((depth > 0) & (depth < b["depth"][1])),
+            ~((tooth >= 0) & (tooth < g.teeth)),
+        ]
+        tag = f"spall {i} (on the {sp.on}): "
+        msgs = [
+            tag + "length must be finite, >= 0 and smaller than the face width",
+            tag + "width must be finite and > 0",
+            tag + "it must lie on the active flank (position +- width/2 within the start of active profile and the tip)",
+            tag + "depth must be finite, > 0 and smaller than the tooth thickness at the spall's outer edge",
+            tag + f"tooth must be an index 0..{g.teeth - 1}",
+        ]
+        flags = jnp.stack([jnp.any(f) for f in bad])
+        checked = eqx.branched_error_if(
+            (length, width, depth), jnp.any(flags), jnp.argmax(flags), [m + " (see railgear_jax.gear.spall_bounds)" for m in msgs]
+        )
+        out.append(eqx.tree_at(lambda s: (s.length, s.width, s.depth), sp, checked))
+    return tuple(out)
