@@ -49,12 +49,33 @@ def test_one_case_json(tmp_path):
     assert len(res["pinion_angle"]) == 22 * 32
 
 
+@pytest.mark.parametrize("tooth", [0, 100])
+def test_one_case_json_for_a_gear_tooth(tmp_path, tooth):
+    # The gear spall repeats once per gear revolution (133 mesh periods); the spalled gear
+    # tooth meets the pinion at mesh cycles m with m mod 133 = tooth.
+    path = tmp_path / "gear.json"
+    assert main(["tvms", "--spall-length-mm", "20", "--on", "gear", "--tooth", str(tooth),
+                 "--json", str(path), "--points-per-mesh", "16"]) == 0
+    res = json.loads(path.read_text())
+    k, kh = np.array(res["stiffness"]), np.array(res["healthy_stiffness"])
+    assert k.size == kh.size == 133 * 16
+    healthy = np.asarray(rg.stiffness_table(rg.GearPair(), None, points_per_mesh=16).values[:16])
+    np.testing.assert_array_equal(kh, np.tile(healthy, 133))
+    lost = np.nonzero(kh - k > 1e-9 * kh.max())[0] // 16  # mesh cycles with a loss
+    assert lost.min() == tooth and lost.max() <= tooth + 1
+    assert res["max_loss"] > 0.01 * kh.max()
+    assert res["spall_mm"]["width"] == res["spall_mm"]["depth"] == rg.gear.DEFAULT_SPALL_SIZE * 1e3
+
+
 @pytest.mark.parametrize(
     "argv, match",
     [
         (["--spall-length-mm", "80"], "face width"),
         (["--spall-length-mm", "5", "--spall-depth-mm", "-1"], "depth"),
         (["--spall-length-mm", "5"], "--json"),
+        (["--spall-length-mm", "nan"], "length"),
+        (["--spall-length-mm", "5", "--points-per-mesh", "1"], "points-per-mesh"),
+        (["--spall-length-mm", "5", "--tooth", "133", "--on", "gear"], "does not exist"),
     ],
 )
 def test_bad_cli_input_is_a_clear_message(tmp_path, argv, match):

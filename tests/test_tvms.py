@@ -50,7 +50,7 @@ def test_root_circle_against_base_circle(z, below):
 
 
 def test_mean_stiffness_against_iso_6336():
-    # ISO 6336-1 method B, x = 0 (DESIGN.md sec. 6), computed here from the standard.
+    # ISO 6336-1 method B, x = 0 (docs/design.md sec. 7), computed here from the standard.
     q = 0.04723 + 0.15551 / 22 + 0.25791 / 133
     c_b = 1 + 0.5 * (1.2 - 1.25)
     c_prime = (1 / q) * 0.8 * 1.0 * c_b

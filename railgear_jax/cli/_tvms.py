@@ -9,6 +9,10 @@ import pathlib
 import sys
 import time
 
+from ..gear._constants import DEFAULT_SPALL_SIZE, MIN_POINTS_PER_MESH
+
+_DEFAULT_MM = DEFAULT_SPALL_SIZE * 1e3
+
 
 def register(subparsers) -> None:
     p = subparsers.add_parser(
@@ -19,8 +23,8 @@ def register(subparsers) -> None:
     )
     p.add_argument("--out", type=pathlib.Path, help="folder for the study's PNG, netCDF and CSV files")
     p.add_argument("--spall-length-mm", type=float, help="one case: spall length along the face width, mm")
-    p.add_argument("--spall-width-mm", type=float, default=4.0, help="one case: spall width along the profile, mm")
-    p.add_argument("--spall-depth-mm", type=float, default=4.0, help="one case: spall depth, mm")
+    p.add_argument("--spall-width-mm", type=float, default=_DEFAULT_MM, help="one case: spall width along the profile, mm")
+    p.add_argument("--spall-depth-mm", type=float, default=_DEFAULT_MM, help="one case: spall depth, mm")
     p.add_argument("--spall-position-mm", type=float, default=None, help="radius of the spall centre, mm (default: pitch circle)")
     p.add_argument("--tooth", type=int, default=0, help="index of the spalled tooth")
     p.add_argument("--on", choices=("pinion", "gear"), default="pinion", help="which gear carries the spall")
@@ -33,8 +37,11 @@ def run(args) -> int:
     from ..study import _tvms_study as study
     from ..gear._spall import Spall
 
-    if args.points_per_mesh < 4:
-        raise SystemExit(f"--points-per-mesh must be >= 4, got {args.points_per_mesh}")
+    if args.points_per_mesh < MIN_POINTS_PER_MESH:
+        raise SystemExit(
+            f"railgear tvms: --points-per-mesh must be >= {MIN_POINTS_PER_MESH}, got {args.points_per_mesh} "
+            "(the table must resolve the switches between double and single tooth contact)"
+        )
     if args.spall_length_mm is not None or args.json is not None:
         if args.spall_length_mm is None or args.json is None:
             raise SystemExit("one case needs both --spall-length-mm and --json FILE")
@@ -42,7 +49,7 @@ def run(args) -> int:
         try:
             spall = Spall(args.spall_length_mm * 1e-3, args.spall_width_mm * 1e-3, args.spall_depth_mm * 1e-3, pos, args.tooth, args.on)
             res = study.one_case(spall, points_per_mesh=args.points_per_mesh)
-        except ValueError as e:
+        except (ValueError, TypeError) as e:
             raise SystemExit(f"railgear tvms: {e}")
         res["spall_mm"] = dict(length=args.spall_length_mm, width=args.spall_width_mm, depth=args.spall_depth_mm, position=args.spall_position_mm, tooth=args.tooth, on=args.on)
         args.json.parent.mkdir(parents=True, exist_ok=True)

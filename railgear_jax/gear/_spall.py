@@ -23,13 +23,10 @@ import jax
 import jax.numpy as jnp
 from jaxtyping import Array, Float, Int
 
+from ._constants import DEFAULT_SPALL_SIZE as DEFAULT_SPALL_SIZE
 from ._geometry import GearPair, _concrete
 
 _MEMBERS = ("pinion", "gear")
-
-DEFAULT_SPALL_SIZE = 4e-3
-"""m: the default spall length, width and depth (paper Sec. 4.1 holds width = depth = 4 mm
-and starts its length series at 4 mm)."""
 
 
 class Spall(eqx.Module):

@@ -26,6 +26,7 @@ import numpy as np
 from jaxtyping import Array, ArrayLike, Float
 
 from .._precision import require_x64
+from ._constants import MIN_POINTS_PER_MESH as MIN_POINTS_PER_MESH
 from ._geometry import GearPair, _concrete
 from ._pem import (
     PEMQuadrature as PEMQuadrature,
@@ -39,13 +40,6 @@ from ._pem import (
 )
 from ._spall import Spall, as_spall_tuple, checked_spalls, validate_spalls as validate_spalls
 from ._table import MeshStiffnessTable
-
-MIN_POINTS_PER_MESH = 8
-"""The fewest table samples per mesh period: the linear interpolant must resolve the two
-switches between double and single contact in each period. With the paper's contact ratio
-1.73 single contact lasts 27 % of the period; 8 samples put at least two samples in each
-zone for any contact ratio between 1.25 and 1.75, fewer leave a zone with one or none (1
-sample gives a constant table, 0 none at all)."""
 
 # Window margin, in mesh cycles, around the spalled tooth's contact: far above the 1e-9
 # tolerance of `mesh_state` and the round-off of the phase, far below one sample spacing.
@@ -157,7 +151,8 @@ def _window_size(pair: GearPair, theta, spalls: tuple[Spall, ...], max_pairs: in
     if isinstance(theta, jax.core.Tracer):
         return n
     z = getattr(pair, spalls[0].on).teeth
-    key = np.mod(np.asarray(theta, dtype=np.float64).ravel() * (pair.pinion_teeth / (2.0 * np.pi)), z)
+    with np.errstate(invalid="ignore"):  # non-finite angles are counted apart
+        key = np.mod(np.asarray(theta, dtype=np.float64).ravel() * (pair.pinion_teeth / (2.0 * np.pi)), z)
     finite = np.isfinite(key)
     keys = np.sort(key[finite])
     keys = np.concatenate([keys, keys + z])

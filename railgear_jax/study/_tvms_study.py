@@ -20,14 +20,17 @@ import jax
 import jax.numpy as jnp
 import numpy as np
 
+from ..gear._constants import DEFAULT_SPALL_SIZE
 from ..gear._geometry import GearPair
 from ..gear._spall import Spall, validate_spalls
 from ..gear._tvms import PEMQuadrature, stiffness_table
 
+_DEFAULT_MM = DEFAULT_SPALL_SIZE * 1e3  # the paper's fixed width and depth, mm
+
 STUDIES: dict[str, dict] = {
-    "fig4_length": dict(vary="length", values_mm=(4.0, 8.0, 12.0, 16.0, 20.0), fixed_mm=dict(width=4.0, depth=4.0)),
-    "fig5_width": dict(vary="width", values_mm=(2.0, 3.0, 4.0, 5.0, 6.0), fixed_mm=dict(length=10.0, depth=4.0)),
-    "fig6_depth": dict(vary="depth", values_mm=(1.0, 2.0, 3.0, 4.0, 5.0), fixed_mm=dict(length=10.0, width=4.0)),
+    "fig4_length": dict(vary="length", values_mm=(4.0, 8.0, 12.0, 16.0, 20.0), fixed_mm=dict(width=_DEFAULT_MM, depth=_DEFAULT_MM)),
+    "fig5_width": dict(vary="width", values_mm=(2.0, 3.0, 4.0, 5.0, 6.0), fixed_mm=dict(length=10.0, depth=_DEFAULT_MM)),
+    "fig6_depth": dict(vary="depth", values_mm=(1.0, 2.0, 3.0, 4.0, 5.0), fixed_mm=dict(length=10.0, width=_DEFAULT_MM)),
 }
 
 
@@ -176,13 +179,18 @@ def run_study(out: pathlib.Path, pair: GearPair | None = None, points_per_mesh: 
 
 
 def one_case(spall: Spall, pair: GearPair | None = None, points_per_mesh: int = 64) -> dict:
-    """The summary (SpallEffect fields, SI) and the curve of one spall over a revolution."""
+    """The summary (SpallEffect fields, SI) and the curve of one spall over its period.
+
+    The period is the spalled member's revolution (a gear spall repeats once per gear
+    revolution, z_g mesh periods); the healthy curve is tiled onto it from one mesh period
+    (the healthy stiffness is mesh-periodic).
+    """
     pair = GearPair() if pair is None else pair
     healthy = stiffness_table(pair, None, points_per_mesh)
     table = stiffness_table(pair, spall, points_per_mesh)
     angles = np.asarray(table.angles)
     k = np.asarray(table.values)
-    k_h = np.tile(np.asarray(healthy.values), k.size // healthy.values.size)
+    k_h = np.tile(np.asarray(healthy.values)[:points_per_mesh], k.size // points_per_mesh)
     eff = _effect(angles, k_h, k)
     return {
         **dataclasses.asdict(eff),
