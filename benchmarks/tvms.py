@@ -1,12 +1,21 @@
-"""Benchmark: full-revolution TVMS tables for a batch of spall geometries, against scipy quad.
+"""Benchmark: full-revolution TVMS tables for a batch of spall geometries, against scipy quad,
+and `mesh_stiffness` at arbitrary angles against the table.
 
-    python benchmarks/tvms.py [--batch 1000] [--points-per-mesh 64] [--quad-points 8]
+    python benchmarks/tvms.py [--batch 1000] [--points-per-mesh 64] [--quad-points 8] [--repeats 7]
 
-Prints the machine, the compile time, the time for the whole batch (best of 3, after
-compilation), the time per stiffness point, and, measured in the same run, the time per
-point of the same formulas evaluated with scipy.integrate.quad (benchmarks/quad_reference.py),
-with their ratio and the largest relative difference between the two at the quad points.
-Targets (issue 2): the batch of 1,000 in under 5 s on the 2-core CPU; >= 10,000x per point.
+Prints the machine (CPU model), the compile time, the time for the whole batch (best of
+the repeats, after compilation), the time per stiffness point, and, measured in the same
+run, the time per point of the same formulas evaluated with scipy.integrate.quad
+(benchmarks/quad_reference.py), with their ratio and the largest relative difference
+between the two at the quad points. Targets: the batch of 1,000 tables in under 5 s on the
+2-core CPU; >= 10,000x per point.
+
+Then `mesh_stiffness` vmapped over the same spalls at as many arbitrary angles (random,
+unsorted, over one revolution) as a table has points, timed interleaved with the table
+(best of the repeats: the machine is shared), with their ratio, the time of the general
+path (every pair at every angle: the method before the one-spall window) and the largest
+relative difference between `mesh_stiffness` and the table at the table's points.
+Target: 1,000 spalls x 1,408 angles in <= 0.1 s.
 """
 
 from __future__ import annotations
@@ -35,9 +44,10 @@ def main() -> None:
     ap.add_argument("--batch", type=int, default=1000)
     ap.add_argument("--points-per-mesh", type=int, default=64)
     ap.add_argument("--quad-points", type=int, default=8)
+    ap.add_argument("--repeats", type=int, default=7)
     args = ap.parse_args()
 
-    print(f"machine: {platform.machine()} {platform.processor() or ''}, {os.cpu_count()} cores, "
+    print(f"machine: {_cpu_model()}, {platform.machine()}, {os.cpu_count()} cores, "
           f"python {platform.python_version()}, jax {jax.__version__}, devices {jax.devices()}")
     pair = rg.GearPair()
     rng = np.random.default_rng(1)
@@ -81,6 +91,59 @@ def main() -> None:
     print(f"scipy quad baseline: {t_quad * 1e3:.2f} ms per point ({len(angles)} points); "
           f"max relative difference to railgear_jax: {err:.2e}")
     print(f"speed-up per stiffness point: {t_quad / per_point:,.0f}x [target: >= 10,000x]")
+    _arbitrary_angles(pair, batch, tables, ppm, args.repeats)
+
+
+def _cpu_model() -> str:
+    try:
+        for line in pathlib.Path("/proc/cpuinfo").read_text().splitlines():
+            if line.startswith("model name"):
+                return line.split(":", 1)[1].strip()
+    except OSError:
+        pass
+    return platform.processor() or "unknown CPU"
+
+
+def _arbitrary_angles(pair, batch, tables, ppm, repeats) -> None:
+    from railgear_jax.gear import _tvms
+
+    n_angles = pair.pinion_teeth * ppm
+    angles = jnp.asarray(np.random.default_rng(2).uniform(0.0, 2 * np.pi, n_angles))
+    quad = rg.PEMQuadrature()
+
+    @jax.jit
+    def at_angles(b):
+        return jax.vmap(lambda s: rg.mesh_stiffness(pair, angles, s))(b)
+
+    @jax.jit
+    def general(b):  # every pair at every angle, no window
+        return jax.vmap(lambda s: _tvms._mesh_stiffness(pair, angles, (s,), quad, None))(b)
+
+    runs = {"table": tables, "mesh_stiffness": at_angles, "general path": general}
+    first = {}
+    for name, f in runs.items():
+        t0 = time.perf_counter()
+        jax.block_until_ready(f(batch))
+        first[name] = time.perf_counter() - t0
+    times = {name: [] for name in runs}
+    for _ in range(repeats):
+        for name, f in runs.items():
+            t0 = time.perf_counter()
+            jax.block_until_ready(f(batch))
+            times[name].append(time.perf_counter() - t0)
+    best = {name: min(v) for name, v in times.items()}
+    n = jnp.shape(batch.length)[0]
+    print(f"mesh_stiffness: {n} spalls x {n_angles} arbitrary angles (vmap over spalls), best of {repeats} "
+          f"interleaved runs after compilation:")
+    for name in runs:
+        print(f"  {name:<15} {best[name]:.4f} s (median {np.median(times[name]):.4f}; compile + first run {first[name]:.1f} s)")
+    print(f"  ratio mesh_stiffness / table: {best['mesh_stiffness'] / best['table']:.2f}; "
+          f"general path / mesh_stiffness: {best['general path'] / best['mesh_stiffness']:.1f}x "
+          f"[target: mesh_stiffness <= 0.1 s]")
+    table_angles = rg.stiffness_table(pair, None, ppm).angles
+    direct = jax.jit(lambda b: jax.vmap(lambda s: rg.mesh_stiffness(pair, table_angles, s))(b))(batch)
+    err = float(jnp.max(jnp.abs(direct / tables(batch) - 1)))
+    print(f"  max relative difference, mesh_stiffness vs the table at the table's points: {err:.1e}")
 
 
 if __name__ == "__main__":

@@ -72,8 +72,10 @@ def test_window_is_the_contact_only_and_traced_angles_give_the_same_numbers():
     sp = rg.Spall(*mm(12, 4, 4), tooth=5)
     angles = np.asarray(rg.stiffness_table(PAIR, None, 64).angles)
     w = _tvms._window_size(PAIR, angles, (sp,), 2)
-    # Two mesh periods of 64 samples (+ the quantum): not the 1,408 angles.
-    assert 2 * 64 <= w <= 2 * 64 + 16
+    # The tooth's contact, eps = 1.73 mesh periods of 64 samples (+ the quantum): not the
+    # 1,408 angles.
+    eps = float(PAIR.contact_ratio)
+    assert eps * 64 <= w <= eps * 64 + 17
     f = jax.jit(lambda th: rg.mesh_stiffness(PAIR, th, sp))  # traced angles: every angle a candidate
     np.testing.assert_allclose(np.asarray(f(angles)), np.asarray(rg.mesh_stiffness(PAIR, angles, sp)), rtol=1e-13)
 
@@ -90,6 +92,16 @@ def test_angles_all_inside_the_window_against_the_quadrature_reference():
     ref = np.array([quad_reference.mesh_stiffness_point(f * MESH, (16.0, 5.0, 4.5)) for f in frac])
     k = np.asarray(rg.mesh_stiffness(PAIR, angles, rg.Spall(*mm(16, 5, 4.5), tooth=tooth)))
     np.testing.assert_allclose(k, ref, rtol=1e-9)
+
+
+def test_traced_gear_pair_with_a_spall_equals_a_loop():
+    # Traced pair: the contact ratio is unknown before compiling, the window spans max_pairs.
+    sp = rg.Spall(*mm(12, 4, 4), tooth=2)
+    angles = np.linspace(0.0, 4 * MESH, 40)
+    widths = jnp.asarray([0.06, 0.08])
+    vm = jax.vmap(lambda w: rg.mesh_stiffness(rg.GearPair(face_width=w), angles, sp))(widths)
+    loop = [rg.mesh_stiffness(rg.GearPair(face_width=float(w)), angles, sp) for w in widths]
+    np.testing.assert_allclose(np.asarray(vm), np.stack([np.asarray(x) for x in loop]), rtol=1e-13)
 
 
 # ---- non-finite angles ------------------------------------------------------------------

@@ -139,8 +139,8 @@ def _window_size(pair: GearPair, theta, spalls: tuple[Spall, ...], max_pairs: in
     """The most angles of `theta` that one spall's contact window can hold (static), or None.
 
     The spall's tooth k on a member with z teeth is in contact for mesh-entry numbers
-    m = k (mod z) .. k + max_pairs - 1, i.e. at phases xi mod z in [k, k + max_pairs) with
-    xi = theta z_p / (2 pi). None selects the general path (several spalls, or a batch of
+    m = k (mod z) .. k + max_pairs - 1, at phases xi mod z in [k, k + eps] with
+    xi = theta z_p / (2 pi) and eps the contact ratio (max_pairs when the pair is traced). None selects the general path (several spalls, or a batch of
     spalls not split by vmap).
     """
     if len(spalls) != 1 or any(jnp.ndim(v) for v in jax.tree_util.tree_leaves(spalls[0])):
@@ -156,8 +156,11 @@ def _window_size(pair: GearPair, theta, spalls: tuple[Spall, ...], max_pairs: in
     finite = np.isfinite(key)
     keys = np.sort(key[finite])
     keys = np.concatenate([keys, keys + z])
+    # The tooth is in contact for eps (the contact ratio) of those max_pairs mesh cycles.
+    eps = pair.contact_ratio
+    span = float(min(float(jnp.max(eps)), max_pairs)) if _concrete(eps) else float(max_pairs)
     start = np.mod(np.arange(z) - 2 * _WINDOW_MARGIN, z)
-    count = np.searchsorted(keys, start + max_pairs + 4 * _WINDOW_MARGIN) - np.searchsorted(keys, start)
+    count = np.searchsorted(keys, start + span + 4 * _WINDOW_MARGIN) - np.searchsorted(keys, start)
     # Non-finite angles sort to the end and may fall inside any window.
     c = int(count.max()) + int(np.count_nonzero(~finite)) + 1
     return min(n, -(-c // _WINDOW_QUANTUM) * _WINDOW_QUANTUM)
