@@ -179,6 +179,9 @@ def test_gradient_through_the_checks_against_central_differences():
         fd = float(_table_mean(*xp) - _table_mean(*xm)) / (2 * h)
         assert float(g[i]) < 0  # every size softens the mesh
         assert float(g[i]) == pytest.approx(fd, rel=1e-4)
+    # Forward mode (what identification may use) through the checks: the same derivatives.
+    fwd = jax.jacfwd(lambda v: _table_mean(v[0], v[1], v[2]))(jnp.stack(x))
+    np.testing.assert_allclose(np.asarray(fwd), np.asarray(g), rtol=1e-10)
 
 
 # ---- spall_bounds -----------------------------------------------------------------------
@@ -243,7 +246,7 @@ def test_the_minimum_table_still_resolves_single_and_double_contact():
         (dict(length=np.full(3, 4e-3), width=4e-3, depth=4e-3, tooth=np.arange(2)), ValueError, "tooth"),
         (dict(length="4e-3", width=4e-3, depth=4e-3), TypeError, "length"),
         (dict(length=4e-3, width=4e-3, depth=b"x"), TypeError, "depth"),
-        (dict(length=4e-3, width=[4e-3, "a"], depth=4e-3), TypeError, "width"),
+        (dict(length=4e-3, width=[4e-3, None], depth=4e-3), TypeError, "width"),
         (dict(length=4e-3, width=4e-3, depth=4e-3, position="pitch"), TypeError, "position"),
         (dict(length=4e-3, width=4e-3, depth=4e-3, tooth="0"), TypeError, "tooth"),
         (dict(length=True, width=4e-3, depth=4e-3), TypeError, "length"),
