@@ -75,7 +75,7 @@ def test_window_is_the_contact_only_and_traced_angles_give_the_same_numbers():
     # The tooth's contact, eps = 1.73 mesh periods of 64 samples (+ the quantum): not the
     # 1,408 angles.
     eps = float(PAIR.contact_ratio)
-    assert eps * 64 <= w <= eps * 64 + 17
+    assert eps * 64 <= w <= eps * 64 + 9
     f = jax.jit(lambda th: rg.mesh_stiffness(PAIR, th, sp))  # traced angles: every angle a candidate
     np.testing.assert_allclose(np.asarray(f(angles)), np.asarray(rg.mesh_stiffness(PAIR, angles, sp)), rtol=1e-13)
 

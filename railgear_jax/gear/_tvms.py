@@ -46,7 +46,7 @@ from ._table import MeshStiffnessTable
 _WINDOW_MARGIN = 1e-6
 # The per-spall window is rounded up to a multiple of this, so that angle sets of one size
 # share their compiled function more often.
-_WINDOW_QUANTUM = 16
+_WINDOW_QUANTUM = 8
 
 
 class MeshState(eqx.Module):
@@ -162,7 +162,7 @@ def _window_size(pair: GearPair, theta, spalls: tuple[Spall, ...], max_pairs: in
     start = np.mod(np.arange(z) - 2 * _WINDOW_MARGIN, z)
     count = np.searchsorted(keys, start + span + 4 * _WINDOW_MARGIN) - np.searchsorted(keys, start)
     # Non-finite angles sort to the end and may fall inside any window.
-    c = int(count.max()) + int(np.count_nonzero(~finite)) + 1
+    c = int(count.max()) + int(np.count_nonzero(~finite))
     return min(n, -(-c // _WINDOW_QUANTUM) * _WINDOW_QUANTUM)
 
 
