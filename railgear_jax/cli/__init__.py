@@ -1,34 +1,54 @@
-"""The `railgear` command line: sub-commands are added by the modules that own them."""
+"""The `railgear` command line: sub-commands are added by the modules that own them.
+
+Exit status: 0 success, 2 a usage or input error (one line on stderr naming the
+parameter), 130 interrupted; `railgear sweep` documents its own further codes.
+"""
 
 from __future__ import annotations
 
-import argparse
 import sys
 
+from ._common import EXIT_USAGE, Parser, report, run_command
 
 # Each entry is a module with `register(subparsers)`: one sub-command per owning module.
+# These modules import only argparse and the standard library at module level, so that
+# `railgear --help` and argument errors cost no JAX import of their own.
 _COMMAND_MODULES: tuple[str, ...] = ("._tvms", "._simulate", "._sweep", "._reproduce")
 
 
-def build_parser() -> argparse.ArgumentParser:
+def build_parser() -> Parser:
     import importlib
 
-    parser = argparse.ArgumentParser(prog="railgear", description=__doc__)
-    subparsers = parser.add_subparsers(dest="command", required=True)
+    parser = Parser(prog="railgear", description=__doc__)
+    subparsers = parser.add_subparsers(dest="command", required=True, parser_class=Parser)
     for name in _COMMAND_MODULES:
         importlib.import_module(name, __package__).register(subparsers)
     return parser
 
 
 def main(argv: list[str] | None = None) -> int:
+    """Run `railgear` with `argv` (default sys.argv[1:]); returns the exit status."""
     parser = build_parser()
-    args = parser.parse_args(argv)
+    try:
+        args = parser.parse_args(argv)
+    except SystemExit as e:  # --help (0) or a usage error (2), already printed
+        return e.code if isinstance(e.code, int) else EXIT_USAGE
+    prog = f"railgear {args.command}"
     # The command owns its process: float64 for the model (the library itself never
     # changes a global setting), enabled only once the arguments have parsed.
     import jax
 
     jax.config.update("jax_enable_x64", True)
-    return int(args.func(args) or 0)
+    try:
+        return run_command(prog, args.func, args)
+    except SystemExit as e:
+        if isinstance(e.code, str):  # a command's own message
+            msg = e.code[len(prog) + 2 :] if e.code.startswith(prog + ": ") else e.code
+            return report(prog, msg)
+        return 0 if e.code is None else int(e.code)
+    except KeyboardInterrupt:
+        print(f"{prog}: interrupted", file=sys.stderr)
+        return 130
 
 
 if __name__ == "__main__":

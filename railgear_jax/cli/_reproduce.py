@@ -5,6 +5,8 @@ from __future__ import annotations
 import argparse
 import pathlib
 
+from ._common import CliError, check_input_file, check_output_dir
+
 
 def register(subparsers) -> None:
     p = subparsers.add_parser(
@@ -14,33 +16,44 @@ def register(subparsers) -> None:
         "(Figs. 8-14: indicators vs spall length, crest factor through the run with and without track "
         "irregularity, spectrograms, time histories, high-pass filtered indicators), each figure as PNG with "
         "its data beside it, and summary.json with every number behind them. Finished stages found in --out "
-        "(same configuration) are reused, so an interrupted run resumes. Progress goes to stderr.",
+        "(same configuration and vehicle) are reused, so an interrupted run resumes. Progress goes to stderr; "
+        "the last lines say whether the paper's headline finding (Fig. 8) holds.",
     )
     p.add_argument("--out", type=pathlib.Path, default=None, help="output folder (default: results/reproduce, or results/reproduce-quick with --quick)")
     p.add_argument(
         "--quick",
         action="store_true",
-        help="short form: spall lengths 0, 10, 20 mm, 1 s stable + 3 s traction (to ~20 km/h), 5 kHz output "
-        "(about a minute on a 2-core CPU; the full study takes 6-12 minutes there)",
+        help="short form: spall lengths 0, 10, 20 mm, 0.5 s stable at 60 km/h + 2.5 s traction, 10 kHz output "
+        "(1-1.5 minutes on a 2-core CPU; the full study, from 10 km/h, takes 6-12 minutes there)",
+    )
+    p.add_argument(
+        "--vehicle-spec",
+        type=pathlib.Path,
+        default=None,
+        metavar="FILE.toml",
+        help="study another vehicle: a TOML table of dotted Vehicle parameter paths -> values in SI "
+        "(e.g. kzp = 1.2e6, \"gear.face_width\" = 0.03), applied to Vehicle()",
     )
     p.add_argument("--force", action="store_true", help="recompute every stage even if its files are in --out")
     p.set_defaults(func=main)
 
 
 def main(args: argparse.Namespace) -> int:
-    from ..study.reproduce._reproduce import FULL, QUICK, reproduce
+    out = args.out if args.out is not None else pathlib.Path("results/reproduce-quick" if args.quick else "results/reproduce")
+    vehicle = None
+    if args.vehicle_spec is not None:
+        check_input_file(args.vehicle_spec, "--vehicle-spec")
+        from ..study.reproduce import vehicle_from_spec
 
-    config = QUICK if args.quick else FULL
-    out = args.out or pathlib.Path("results/reproduce-quick" if args.quick else "results/reproduce")
-    try:
-        summary = reproduce(out, config, force=args.force, progress=True)
-    except ValueError as err:
-        raise SystemExit(f"railgear reproduce: {err}") from None
-    v = summary["last_record"]["vertical"]["smooth"]["max_length_change_percent"]
-    L = summary["spall_length_mm"][-1]
-    print(
-        f"last {summary['last_record']['seconds']:g} s, smooth track, vertical, {L:g} mm vs healthy: "
-        + ", ".join(f"{k} {v[k]:+.3f} %" for k in ("rms", "kurtosis", "crest_factor", "variance"))
-    )
+        try:
+            vehicle = vehicle_from_spec(args.vehicle_spec)
+        except (ValueError, TypeError) as e:
+            raise CliError("--vehicle-spec", str(e)) from None
+    check_output_dir(out, "--out")
+    from ..study.reproduce import FULL, QUICK, reproduce
+
+    summary = reproduce(out, QUICK if args.quick else FULL, vehicle=vehicle, force=args.force, progress=True)
+    for line in summary["headline"]:
+        print(line)
     print(f"wrote {len(summary['figures'])} figures, their data and summary.json to {out}/ in {summary['timings_s']['total_s']:.0f} s")
     return 0

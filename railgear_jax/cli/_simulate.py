@@ -1,10 +1,30 @@
-"""`railgear simulate`: one run of the vehicle to a netCDF file (km/h and mm at this edge only)."""
+"""`railgear simulate`: one run of the vehicle to a netCDF file (km/h and mm at this edge only).
+
+Order of the checks: the arguments (type, finiteness, range: while parsing), their
+combinations, the output paths, then the library's own validation of the model inputs;
+only then the run. Any failure is one line on stderr and exit status 2.
+"""
 
 from __future__ import annotations
 
 import argparse
 
-from ..simulation._simulate import DEFAULT_STEP
+from ._common import (
+    PLOT_SUFFIXES,
+    CliError,
+    check_output_file,
+    finite_float,
+    int_in,
+    nonnegative_float,
+    positive_float,
+)
+
+KMH = 1 / 3.6  # m/s per km/h
+MM = 1e-3  # m per mm
+#: Stable period of a traction run given only --duration-s, s (the paper's 5 s, or the whole run if shorter).
+TRACTION_STABLE_S = 5.0
+#: A constant-speed run's duration when none is given, s.
+CONSTANT_SPEED_DURATION_S = 1.0
 
 
 def register(subparsers) -> None:
@@ -12,75 +32,144 @@ def register(subparsers) -> None:
         "simulate",
         help="simulate the vehicle and write the signals to a netCDF file",
         description="Simulate the railway vehicle with its traction gear drives (paper Section 2) and "
-        "write gearbox accelerations, wheel-rail and mesh forces, speed and torque to netCDF.",
+        "write gearbox accelerations, wheel-rail and mesh forces, speed and torque to netCDF. "
+        "Negative values may be written '--flag -1e-3' or '--flag=-1e-3'.",
     )
-    p.add_argument("--spall-length-mm", type=float, default=None, help="spall length along the face width, mm")
-    p.add_argument("--spall-width-mm", type=float, default=4.0, help="spall width along the profile, mm (default 4)")
-    p.add_argument("--spall-depth-mm", type=float, default=4.0, help="spall depth, mm (default 4)")
+    p.add_argument("--spall-length-mm", type=nonnegative_float, default=None, help="spall length along the face width, mm (0 or absent: healthy gear)")
+    p.add_argument("--spall-width-mm", type=positive_float, default=4.0, help="spall width along the profile, mm (default 4)")
+    p.add_argument("--spall-depth-mm", type=positive_float, default=4.0, help="spall depth, mm (default 4)")
     p.add_argument("--spall-on", choices=("pinion", "gear"), default="pinion")
-    p.add_argument("--spall-tooth", type=int, default=0)
+    p.add_argument("--spall-tooth", type=int_in(0), default=0, help="index of the spalled tooth (0-based, as `railgear tvms --tooth`)")
+    p.add_argument("--spall-wheelset", type=int_in(1, 4), default=1, help="gearbox carrying the spall, 1..4 (paper numbering; default 1)")
     mode = p.add_mutually_exclusive_group()
-    mode.add_argument("--speed-kmh", type=float, default=None, help="constant speed, km/h")
+    mode.add_argument("--speed-kmh", type=positive_float, default=None, help="constant speed, km/h")
     mode.add_argument("--traction", action="store_true", help="the paper's traction run (default)")
-    p.add_argument("--start-speed-kmh", type=float, default=10.0, help="traction run start speed, km/h")
-    p.add_argument("--motor-torque", type=float, default=None, help="constant-speed motor torque, N m (default: motor curve)")
-    p.add_argument("--duration", type=float, default=None, help="simulated time, s (traction: stable 5 s + rest)")
+    p.add_argument("--start-speed-kmh", type=positive_float, default=None, help="traction run start speed, km/h (default: TractionRun's)")
+    p.add_argument(
+        "--motor-torque-nm",
+        "--motor-torque",
+        dest="motor_torque_nm",
+        type=finite_float,
+        default=None,
+        help="constant-speed run only: torque per motor, N m (default: the motor curve at that speed)",
+    )
+    p.add_argument("--duration-s", "--duration", dest="duration_s", type=positive_float, default=None, help="simulated time, s (traction: stable 5 s + rest)")
     p.add_argument("--track", default="none", help="track spectrum name (see railgear_jax.TRACK_SPECTRA) or 'none'")
-    p.add_argument("--seed", type=int, default=0)
-    p.add_argument("--sample-rate", type=float, default=10_000.0, help="output rate, Hz")
-    p.add_argument("--dt", type=float, default=DEFAULT_STEP, help="integration step, s")
+    p.add_argument("--seed", type=int_in(0, 2**32 - 1), default=0, help="random seed of the track sample")
+    p.add_argument("--sample-rate-hz", "--sample-rate", dest="sample_rate_hz", type=positive_float, default=10_000.0, help="output rate, Hz")
+    p.add_argument("--dt-s", "--dt", dest="dt_s", type=positive_float, default=None, help="integration step, s (default: railgear_jax.simulation's DEFAULT_STEP)")
     p.add_argument("--solver", choices=("scan", "diffrax"), default="scan")
-    p.add_argument("--plot", default=None, metavar="PNG", help="also write a quick-look plot")
+    p.add_argument("--plot", default=None, metavar="IMAGE", help=f"also write a quick-look plot ({', '.join(PLOT_SUFFIXES)})")
     p.add_argument("--out", required=True, help="output netCDF file")
     p.set_defaults(func=main)
 
 
+def check_arguments(args: argparse.Namespace) -> None:
+    """Combinations the parser cannot see, and the output paths; no model is built."""
+    if args.speed_kmh is None:
+        if args.motor_torque_nm is not None:
+            raise CliError(
+                "--motor-torque-nm",
+                f"applies to a constant-speed run (--speed-kmh) only; a traction run drives the motors along "
+                f"their curve, so {args.motor_torque_nm:g} N m would be ignored",
+            )
+    elif args.start_speed_kmh is not None:
+        raise CliError("--start-speed-kmh", "applies to a traction run only; a constant-speed run holds --speed-kmh")
+    if args.spall_length_mm is None:
+        for flag, given in (("--spall-tooth", args.spall_tooth != 0), ("--spall-on", args.spall_on != "pinion")):
+            if given:
+                raise CliError(flag, "describes a spall: give --spall-length-mm too")
+    check_output_file(args.out, "--out")
+    if args.plot is not None:
+        check_output_file(args.plot, "--plot", PLOT_SUFFIXES)
+        if str(args.plot) == str(args.out):
+            raise CliError("--plot", "is the same file as --out")
+
+
 def _scenario(args):
-    from ..vehicle._scenario import ConstantSpeed, TractionRun
+    from ..study.reproduce._compat import constant_speed
+    from ..vehicle._scenario import TractionRun
 
     if args.speed_kmh is not None:
-        if not args.speed_kmh > 0:
-            raise SystemExit(f"--speed-kmh must be > 0, got {args.speed_kmh}")
-        return ConstantSpeed(
-            speed=args.speed_kmh / 3.6, time=1.0 if args.duration is None else args.duration, motor_torque_set=args.motor_torque
-        )
-    if args.duration is None:
-        return TractionRun(start_speed=args.start_speed_kmh / 3.6)
-    stable = min(5.0, args.duration)
-    return TractionRun(start_speed=args.start_speed_kmh / 3.6, stable_time=stable, traction_time=args.duration - stable)
+        duration = CONSTANT_SPEED_DURATION_S if args.duration_s is None else args.duration_s
+        return constant_speed(args.speed_kmh * KMH, duration, args.motor_torque_nm)
+    start = {} if args.start_speed_kmh is None else {"start_speed": args.start_speed_kmh * KMH}
+    if args.duration_s is None:
+        return TractionRun(**start)
+    stable = min(TRACTION_STABLE_S, args.duration_s)
+    return TractionRun(**start, stable_time=stable, traction_time=args.duration_s - stable)
+
+
+def _spall(args):
+    from ..gear._spall import Spall
+
+    if args.spall_length_mm is None or args.spall_length_mm == 0:
+        return None
+    return Spall(
+        length=args.spall_length_mm * MM,
+        width=args.spall_width_mm * MM,
+        depth=args.spall_depth_mm * MM,
+        tooth=args.spall_tooth,
+        on=args.spall_on,
+    )
+
+
+def _check_track(name: str) -> None:
+    from ..track._track import track_spectrum
+
+    if name.strip().lower() not in ("none", "smooth"):
+        try:
+            track_spectrum(name)  # raises ValueError listing the known names
+        except ValueError as e:
+            raise CliError("--track", str(e)) from None
+
+
+def _checked_spall(args):
+    """The Spall, its tooth checked against the gear's teeth; the library's size checks named by flag."""
+    from ..gear._geometry import GearPair
+
+    if args.spall_length_mm is None or args.spall_length_mm == 0:
+        return None
+    pair = GearPair()
+    teeth = pair.pinion_teeth if args.spall_on == "pinion" else pair.gear_teeth
+    if args.spall_tooth >= teeth:
+        raise CliError("--spall-tooth", f"the {args.spall_on} has teeth 0..{teeth - 1}, got {args.spall_tooth}")
+    try:
+        spall = _spall(args)
+        from ..gear._spall import as_spall_tuple
+        from ..gear._tvms import validate_spalls
+
+        validate_spalls(pair, as_spall_tuple(spall))
+    except ValueError as e:
+        raise CliError("--spall-length-mm/--spall-width-mm/--spall-depth-mm", str(e)) from None
+    return spall
 
 
 def main(args: argparse.Namespace) -> int:
-    from ..simulation._simulate import simulate
-    from ..gear._spall import Spall
+    check_arguments(args)
+    from ..simulation._simulate import DEFAULT_STEP, simulate
+    from ..study.reproduce._compat import validate_inputs
     from ..vehicle._vehicle import Vehicle
 
-    if args.duration is not None and not args.duration > 0:
-        raise SystemExit(f"--duration must be > 0 s, got {args.duration}")
-    try:
-        spall = None
-        if args.spall_length_mm is not None and args.spall_length_mm > 0:
-            spall = Spall(
-                length=args.spall_length_mm * 1e-3,
-                width=args.spall_width_mm * 1e-3,
-                depth=args.spall_depth_mm * 1e-3,
-                tooth=args.spall_tooth,
-                on=args.spall_on,
-            )
-        ds = simulate(
-            Vehicle(),
-            _scenario(args),
-            spall,
-            track=args.track,
-            seed=args.seed,
-            sample_rate=args.sample_rate,
-            dt=args.dt,
-            solver=args.solver,
-            progress=True,
-        )
-    except ValueError as err:
-        raise SystemExit(f"railgear simulate: {err}") from None
+    _check_track(args.track)
+    vehicle, scenario, spall = Vehicle(), _scenario(args), _checked_spall(args)
+    dt = DEFAULT_STEP if args.dt_s is None else args.dt_s
+    if validate_inputs is not None:
+        validate_inputs(vehicle, scenario, spall, sample_rate=args.sample_rate_hz, dt=dt, spall_wheelset=args.spall_wheelset)
+    ds = simulate(
+        vehicle,
+        scenario,
+        spall,
+        track=args.track,
+        seed=args.seed,
+        sample_rate=args.sample_rate_hz,
+        dt=dt,
+        spall_wheelset=args.spall_wheelset,
+        solver=args.solver,
+        progress=True,
+    )
     ds.attrs["spall_mm"] = "none" if spall is None else f"{args.spall_length_mm} x {args.spall_width_mm} x {args.spall_depth_mm}"
+    ds.attrs["spall_wheelset"] = args.spall_wheelset
     ds.to_netcdf(args.out, engine="h5netcdf")
     print(f"wrote {args.out}: {ds.sizes['time']} samples, status {int(ds.status.max())}")
     if args.plot:

@@ -1,0 +1,239 @@
+"""The whole study: `reproduce(out, config, vehicle=...)` runs the stages and writes summary.json.
+
+A finished stage is not redone: `stages.json` records each stage with a fingerprint of the
+inputs it ran with (the configuration and the vehicle), and a stage whose files are present
+with the same fingerprint is loaded instead of recomputed (`force=True` redoes everything).
+An interrupted run therefore resumes after the last finished stage.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import json
+import math
+import pathlib
+import sys
+import time
+
+import numpy as np
+
+from ...signal._registry import INDICATORS, PAPER_INDICATORS
+from ._config import (
+    FULL,
+    SIMULATION_FILES,
+    TVMS_FILES,
+    TVMS_POINTS_PER_MESH,
+    StudyConfig,
+    simulation_fingerprint,
+    tvms_fingerprint,
+)
+from ._analysis import CUTOFF_MARGIN
+from ._figures import TVMS_FIGURES
+
+#: The paper's Fig. 8 finding (last 2 s, smooth track, vertical, 20 mm vs healthy): the crest
+#: factor rises by several percent (about 8 %), RMS, kurtosis and variance by less than 1 %.
+HEADLINE_INDICATOR = "crest_factor"
+HEADLINE_MIN_CHANGE_PERCENT = 2.0
+HEADLINE_OTHERS_BELOW_PERCENT = 1.0
+
+
+def _log(msg: str, progress: bool) -> None:
+    if progress:
+        print(f"railgear reproduce: {msg}", file=sys.stderr, flush=True)
+
+
+def _read_stages(out: pathlib.Path) -> dict:
+    p = out / "stages.json"
+    try:
+        return json.loads(p.read_text()) if p.exists() else {}
+    except (OSError, json.JSONDecodeError):
+        return {}
+
+
+def _write_stages(out: pathlib.Path, stages: dict) -> None:
+    (out / "stages.json").write_text(json.dumps(stages, indent=1))
+
+
+def _stage_done(out: pathlib.Path, stages: dict, name: str, fingerprint: str, files) -> bool:
+    s = stages.get(name)
+    return bool(s) and s.get("fingerprint") == fingerprint and all((out / f).exists() for f in files)
+
+
+def _stage_tvms(out, stages, vehicle, progress) -> list:
+    """Stage 1: Figs. 4-6 of the vehicle's gear pair."""
+    from .. import _tvms_study
+
+    fp = tvms_fingerprint(vehicle)
+    if _stage_done(out, stages, "tvms", fp, TVMS_FILES):
+        _log("stage 1/3 tvms (Figs. 4-6): already done, loading", progress)
+        return json.loads((out / "tvms_loss_table.json").read_text())
+    _log("stage 1/3 tvms (Figs. 4-6) ...", progress)
+    t0 = time.perf_counter()
+    rows = _tvms_study.run_study(out, vehicle.gear, points_per_mesh=TVMS_POINTS_PER_MESH)
+    stages["tvms"] = {"fingerprint": fp, "wall_s": time.perf_counter() - t0}
+    _write_stages(out, stages)
+    return rows
+
+
+def _stage_simulation(out, stages, config, vehicle, progress):
+    """Stage 2: the batched traction runs, stored as signals.nc."""
+    import xarray as xr
+
+    from ._runs import run_simulations
+
+    fp = simulation_fingerprint(config, vehicle)
+    if _stage_done(out, stages, "simulation", fp, SIMULATION_FILES):
+        _log("stage 2/3 simulation: already done, loading signals.nc", progress)
+        return xr.load_dataset(out / "signals.nc", engine="h5netcdf")
+    n = len(config.lengths_mm)
+    _log(
+        f"stage 2/3 simulation: {2 * n} cases (spall lengths {', '.join(f'{x:g}' for x in config.lengths_mm)} mm x smooth/"
+        f"{config.track} track), {config.duration:g} s traction run from {config.start_speed_kmh:g} km/h each, one batched call ...",
+        progress,
+    )
+    t0 = time.perf_counter()
+    sig = run_simulations(config, vehicle, progress=progress)
+    sig.to_netcdf(out / "signals.nc", engine="h5netcdf")
+    stages["simulation"] = {"fingerprint": fp, "wall_s": time.perf_counter() - t0}
+    _write_stages(out, stages)
+    return sig
+
+
+def reproduce(out, config: StudyConfig = FULL, *, vehicle=None, force: bool = False, progress: bool = True) -> dict:
+    """Run the paper's Section 4 study into folder `out` (created); returns the summary dict.
+
+    Args:
+        out: output folder. config: what to simulate (`FULL`, `QUICK` or a `StudyConfig`).
+        vehicle: the `Vehicle` to study (default `Vehicle()`); the TVMS stage uses its gear.
+        force: recompute stages already finished in `out` with the same inputs.
+        progress: progress lines on stderr.
+
+    See the package docstring for the files.
+    """
+    import jax
+
+    from ..._precision import require_x64
+    from ...vehicle._vehicle import Vehicle
+    from ._analysis import analyse
+    from ._figures import write_figures
+
+    require_x64("reproduce")
+    vehicle = Vehicle() if vehicle is None else vehicle
+    if not isinstance(vehicle, Vehicle):
+        raise TypeError(f"vehicle must be a railgear_jax.Vehicle, got {type(vehicle).__name__}")
+    if not isinstance(config, StudyConfig):
+        raise TypeError(f"config must be a StudyConfig, got {type(config).__name__}")
+    out = pathlib.Path(out)
+    out.mkdir(parents=True, exist_ok=True)
+    t_start = time.perf_counter()
+    stages = {} if force else _read_stages(out)
+    timings = {}
+
+    t0 = time.perf_counter()
+    tvms_rows = _stage_tvms(out, stages, vehicle, progress)
+    timings["tvms_s"] = time.perf_counter() - t0
+
+    t0 = time.perf_counter()
+    sig = _stage_simulation(out, stages, config, vehicle, progress)
+    timings["simulation_s"] = time.perf_counter() - t0
+    status = np.asarray(sig.status.values)
+    if np.any(status != 0):
+        from ..._status import status_message
+
+        bad = sorted({int(s) for s in status.ravel() if s != 0})
+        _log(f"WARNING: failed cases, status {status.tolist()} ({'; '.join(f'{c}: {status_message(c)}' for c in bad)})", progress)
+
+    # stage 3: analysis and figures (cheap: always redone)
+    t0 = time.perf_counter()
+    _log("stage 3/3 analysis and figures (Figs. 8-14) ...", progress)
+    analysis = analyse(sig, config, vehicle)
+    files = write_figures(analysis, out, config, vehicle)
+    timings["analysis_s"] = time.perf_counter() - t0
+    timings["total_s"] = time.perf_counter() - t_start
+    summary = {
+        "description": "railgear reproduce: the paper's Section 4 study (Figs. 4-6, 8-14); SI units unless a key says _mm, _kmh, _percent or _db",
+        "config": dataclasses.asdict(config),
+        "vehicle_fingerprint": simulation_fingerprint(config, vehicle).rsplit("-", 1)[-1],
+        "solver": sig.attrs.get("solver"),
+        "dt_s": float(sig.attrs.get("dt_s", float("nan"))),
+        "simulation_wall_s": float(sig.attrs.get("simulation_wall_s", float("nan"))),
+        "track_irregular": sig.attrs.get("track_irregular"),
+        "tvms": tvms_rows,
+        **analysis.summary(),
+        "figures": {**TVMS_FIGURES, **files},
+        # this invocation (a resumed run loads its finished stages) ...
+        "timings_s": timings,
+        # ... and the wall time each stage took when it was computed
+        "stage_wall_s": {k: v.get("wall_s") for k, v in stages.items()},
+        "jax_version": jax.__version__,
+        "git": _git_revision(),
+    }
+    summary["headline"] = headline(summary)
+    (out / "summary.json").write_text(json.dumps(_finite(summary), indent=1))
+    _log(f"done in {timings['total_s']:.1f} s -> {out}/", progress)
+    return summary
+
+
+def headline(summary: dict) -> list[str]:
+    """The study's answer to the paper's Fig. 8 finding, as printable lines.
+
+    The first line gives eq. (30) of the largest spall for the four indicators (last record,
+    smooth track, vertical); the second says whether the paper's finding holds (the crest
+    factor up by at least HEADLINE_MIN_CHANGE_PERCENT, the others within
+    HEADLINE_OTHERS_BELOW_PERCENT) and, where not, why.
+    """
+    last = summary["last_record"]
+    ch = last["vertical"]["smooth"]["max_length_change_percent"]
+    L = summary["spall_length_mm"][-1]
+    v0, v1 = last["speed_kmh"]
+    lines = [
+        f"last {last['seconds']:g} s ({v0:.0f}-{v1:.0f} km/h), smooth track, vertical, {L:g} mm vs healthy: "
+        + ", ".join(f"{INDICATORS[k].label} {ch[k]:+.3f} %" for k in PAPER_INDICATORS)
+    ]
+    cf = ch[HEADLINE_INDICATOR]
+    others = {k: ch[k] for k in PAPER_INDICATORS if k != HEADLINE_INDICATOR}
+    big = [k for k, v in others.items() if not abs(v) < HEADLINE_OTHERS_BELOW_PERCENT]
+    paper = f"paper, Fig. 8: crest factor about +8 % at 20 mm, the others below {HEADLINE_OTHERS_BELOW_PERCENT:g} %"
+    reasons = []
+    if not cf >= HEADLINE_MIN_CHANGE_PERCENT:
+        reasons.append(f"the crest factor changes by {cf:+.2f} %, less than {HEADLINE_MIN_CHANGE_PERCENT:g} %")
+    if big:
+        reasons.append(", ".join(f"{INDICATORS[k].label} changes by {others[k]:+.2f} %" for k in big))
+    above = summary["windows"]["mesh_above_cutoff"]
+    if above and not above[-1]:
+        reasons.append(f"the mesh frequency of the last window is below {CUTOFF_MARGIN:g} x the high-pass cut-off (the run is too slow)")
+    if L < 20.0:
+        reasons.append(f"the largest spall is {L:g} mm, the paper's 20 mm")
+    if any(s != 0 for row in summary["status"] for s in row):
+        reasons.append("some cases failed (status in summary.json)")
+    if reasons:
+        lines.append(f"{paper}: NOT reproduced here: " + "; ".join(reasons))
+    else:
+        lines.append(f"{paper}: reproduced (crest factor {cf:+.2f} %, the others within {max(abs(v) for v in others.values()):.2f} %)")
+    return lines
+
+
+def _git_revision() -> str | None:
+    """The package's git commit (with "-dirty" for local changes), or None outside a checkout."""
+    import subprocess
+
+    root = pathlib.Path(__file__).resolve().parents[3]
+    try:
+        rev = subprocess.run(["git", "-C", str(root), "rev-parse", "HEAD"], capture_output=True, text=True, timeout=10)
+        if rev.returncode != 0:
+            return None
+        dirty = subprocess.run(["git", "-C", str(root), "status", "--porcelain", "--", "railgear_jax"], capture_output=True, text=True, timeout=10)
+        return rev.stdout.strip() + ("-dirty" if dirty.stdout.strip() else "")
+    except (OSError, subprocess.SubprocessError):
+        return None
+
+
+def _finite(obj):
+    """JSON-safe: nan/inf as None (strict JSON has no nan)."""
+    if isinstance(obj, float):
+        return obj if math.isfinite(obj) else None
+    if isinstance(obj, dict):
+        return {k: _finite(v) for k, v in obj.items()}
+    if isinstance(obj, (list, tuple)):
+        return [_finite(v) for v in obj]
+    return obj
