@@ -1,7 +1,7 @@
 """`railgear reproduce --quick` end to end: the files, and the numbers in summary.json and the
 figure data recomputed independently (numpy, scipy) from the stored signals.
 
-One quick run (about 1.5-3 minutes on a 2-core CPU) is shared by all tests of this module.
+One quick run (about 1-1.5 minutes on a 2-core CPU) is shared by all tests of this module.
 """
 
 import json
@@ -12,7 +12,7 @@ import scipy.signal
 import xarray as xr
 
 from railgear_jax import cli
-from railgear_jax.study.reproduce._reproduce import FIGURES, QUICK, TVMS_FILES
+from railgear_jax.study.reproduce import FIGURES, QUICK, TVMS_FILES
 
 PNG_MAGIC = b"\x89PNG\r\n\x1a\n"
 
@@ -73,10 +73,10 @@ def test_simulations_succeeded_and_cover_the_quick_run(summary, signals):
     fs = summary["sample_rate_hz"]
     assert signals.sizes["time"] == round(QUICK.duration * fs) + 1
     v = signals.speed.values * 3.6
-    # stable period at 10 km/h, then full traction accelerates the vehicle
+    # stable period at the start speed, then full traction accelerates the vehicle
     i_stable = int(0.9 * QUICK.stable_time * fs)
-    assert np.allclose(v[..., :i_stable], 10.0, atol=0.05)
-    assert np.all(v[..., -1] > 15.0)
+    assert np.allclose(v[..., :i_stable], QUICK.start_speed_kmh, atol=0.05)
+    assert np.all(v[..., -1] > QUICK.start_speed_kmh + 2.0)
     assert np.allclose(summary["final_speed_kmh"], v[..., -1])
     # the smooth-track cases really ran on a level rail and the irregular ones did not
     z_smooth, z_rough = signals.acc_z.values[0], signals.acc_z.values[1]
@@ -175,3 +175,29 @@ def test_second_run_reuses_the_finished_stages(study, capsys):
     assert "stage 2/3 simulation: already done" in err
     assert (study / "signals.nc").stat().st_mtime_ns == before
     assert json.loads((study / "summary.json").read_text())["timings_s"]["simulation_s"] < 30.0
+
+
+def test_quick_run_is_at_speeds_where_the_mesh_clears_the_highpass(summary, signals):
+    """f_m = z_g v / (2 pi r_w) (133 teeth, r_w = 0.42 m) above 1.25 x 350 Hz over the whole run."""
+    f_mesh = 133 * signals.speed.values / (2 * np.pi * 0.42)
+    assert f_mesh.min() > 1.25 * 350.0
+    assert all(summary["windows"]["mesh_above_cutoff"])
+
+
+def test_quick_run_states_the_papers_fig8_finding(summary, signals):
+    """Paper, Fig. 8: at 20 mm the crest factor rises by several % (about 8 %), RMS, kurtosis and
+    variance by less than 1 % (last record, smooth track, vertical), recomputed from the signal."""
+    fs = summary["sample_rate_hz"]
+    m = round(summary["last_record"]["seconds"] * fs)
+    x = signals.acc_z.values[0, :, -m:]  # smooth track: healthy, 10 mm, 20 mm
+    ref = _indicators(x)
+    change = {k: 100 * (v[-1] - v[0]) / v[0] for k, v in ref.items()}
+    assert change["crest_factor"] > 2.0, change
+    for k in ("rms", "kurtosis", "variance"):
+        assert abs(change[k]) < 1.0, (k, change)
+    # monotonic in spall length, as the paper finds for all four
+    assert np.all(np.diff(ref["crest_factor"]) > 0)
+    # and the printed lines say so, with these numbers
+    lines = summary["headline"]
+    assert "reproduced" in lines[-1] and "NOT" not in lines[-1]
+    assert f"crest factor {change['crest_factor']:+.3f} %" in lines[0]

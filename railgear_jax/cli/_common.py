@@ -42,6 +42,7 @@ class Parser(argparse.ArgumentParser):
     """argparse with one-line errors and negative numbers as values in every notation."""
 
     def __init__(self, *args, **kwargs):
+        kwargs.setdefault("allow_abbrev", False)  # "--speed" must not silently mean "--speed-kmh"
         super().__init__(*args, **kwargs)
         # argparse only takes "-5" and "-.5" as values, so "--dt -2e-5" would read as an option
         self._negative_number_matcher = _NEGATIVE_NUMBER

@@ -112,9 +112,18 @@ def replace_vehicle(vehicle, mapping: Mapping[str, Any]):
             return v
 
         vehicle = eqx.tree_at(get, vehicle, jnp.asarray(value, dtype=float))
-    if hasattr(vehicle, "__check_init__"):
-        vehicle.__check_init__()
+    _check_all(vehicle)
     return vehicle
+
+
+def _check_all(module) -> None:
+    """Run every (nested) module's __check_init__: tree_at does not construct anew."""
+    for f in dataclasses.fields(module):
+        v = getattr(module, f.name, None)
+        if _is_module(v):
+            _check_all(v)
+    if hasattr(module, "__check_init__"):
+        module.__check_init__()
 
 
 def constant_speed(speed: float, duration: float, motor_torque: float | None = None):

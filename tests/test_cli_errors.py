@@ -1,0 +1,181 @@
+"""Bad input on the command line: exit status 2, one line on stderr naming the parameter, no
+traceback, and nothing computed (each case answers within seconds, long before a run could
+finish; output paths are refused before any model is built).
+
+Most cases run in-process through `railgear_jax.cli.main` (fast); a few as a real process.
+"""
+
+import os
+import subprocess
+import sys
+import time
+
+import pytest
+
+from railgear_jax import cli
+
+FAST_S = 3.0  # an in-process refusal takes milliseconds; a simulation compiles for 10+ s
+
+
+def _sim(*extra, out="OUT/x.nc"):
+    args = ["simulate", "--speed-kmh", "60", "--duration", "0.05"]
+    return args + list(extra) + (["--out", out] if out is not None else [])
+
+
+SIMULATE_CASES = {
+    # silently wrong before: a negative or NaN spall ran a healthy gear
+    "spall-length-negative": (_sim("--spall-length-mm", "-5"), "--spall-length-mm"),
+    "spall-length-nan": (_sim("--spall-length-mm", "nan"), "--spall-length-mm"),
+    "spall-length-inf": (_sim("--spall-length-mm", "inf"), "--spall-length-mm"),
+    "spall-length-text": (_sim("--spall-length-mm", "four"), "--spall-length-mm"),
+    "spall-length-over-face-width": (_sim("--spall-length-mm", "400"), "--spall-length-mm"),
+    "spall-width-zero": (_sim("--spall-length-mm", "4", "--spall-width-mm", "0"), "--spall-width-mm"),
+    "spall-depth-negative": (_sim("--spall-length-mm", "4", "--spall-depth-mm", "-1"), "--spall-depth-mm"),
+    "spall-depth-too-deep": (_sim("--spall-length-mm", "4", "--spall-depth-mm", "40"), "--spall-depth-mm"),
+    "spall-tooth-negative": (_sim("--spall-length-mm", "4", "--spall-tooth", "-1"), "--spall-tooth"),
+    "spall-tooth-past-last": (_sim("--spall-length-mm", "4", "--spall-tooth", "22"), "--spall-tooth"),
+    "spall-tooth-without-spall": (_sim("--spall-tooth", "3"), "--spall-tooth"),
+    "spall-on-unknown": (_sim("--spall-length-mm", "4", "--spall-on", "wheel"), "--spall-on"),
+    "spall-wheelset-5": (_sim("--spall-length-mm", "4", "--spall-wheelset", "5"), "--spall-wheelset"),
+    "spall-wheelset-0": (_sim("--spall-length-mm", "4", "--spall-wheelset", "0"), "--spall-wheelset"),
+    "speed-zero": (["simulate", "--speed-kmh", "0", "--out", "OUT/x.nc"], "--speed-kmh"),
+    "speed-negative": (["simulate", "--speed-kmh", "-60", "--out", "OUT/x.nc"], "--speed-kmh"),
+    "speed-text": (["simulate", "--speed-kmh", "fast", "--out", "OUT/x.nc"], "--speed-kmh"),
+    "speed-and-traction": (_sim("--traction"), "--traction"),
+    "start-speed-nan": (["simulate", "--start-speed-kmh", "nan", "--out", "OUT/x.nc"], "--start-speed-kmh"),
+    "start-speed-with-constant-speed": (_sim("--start-speed-kmh", "20"), "--start-speed-kmh"),
+    "duration-zero": (_sim("--duration", "0"), "--duration"),
+    "duration-negative-exponent": (_sim("--duration", "-1e-1"), "--duration"),
+    # "--dt -2e-5" is read as a (negative) value, not as an unknown option
+    "dt-negative-exponent": (_sim("--dt", "-2e-5"), "--dt"),
+    "dt-nan": (_sim("--dt", "nan"), "--dt"),
+    "sample-rate-zero": (_sim("--sample-rate", "0"), "--sample-rate"),
+    "sample-rate-below-mesh": (_sim("--sample-rate", "100"), "sample_rate"),
+    "seed-negative": (_sim("--seed", "-1"), "--seed"),
+    "seed-text": (_sim("--seed", "abc"), "--seed"),
+    "seed-too-big": (_sim("--seed", str(2**70)), "--seed"),
+    # silently ignored before: a traction run follows the motor curve
+    "motor-torque-in-traction": (["simulate", "--motor-torque", "500", "--out", "OUT/x.nc"], "--motor-torque"),
+    "motor-torque-nm-in-traction": (["simulate", "--traction", "--motor-torque-nm", "500", "--out", "OUT/x.nc"], "--motor-torque-nm"),
+    "motor-torque-nan": (_sim("--motor-torque-nm", "nan"), "--motor-torque-nm"),
+    "track-unknown": (_sim("--track", "cobblestones"), "--track"),
+    "solver-unknown": (_sim("--solver", "euler"), "--solver"),
+    "out-missing": (_sim(out=None), "--out"),
+    "unknown-flag": (_sim("--speed", "60"), "--speed"),
+}
+
+OUTPUT_CASES = {
+    "out-in-missing-directory": (_sim(out="/nonexistent/dir/x.nc"), "--out"),
+    "out-is-a-directory": (_sim(out="OUT"), "--out"),
+    "out-in-proc": (_sim(out="/proc/x.nc"), "--out"),
+    "out-parent-is-a-file": (_sim(out="OUT/file.txt/x.nc"), "--out"),
+    "plot-in-missing-directory": (_sim("--plot", "/nonexistent/p.png"), "--plot"),
+    "plot-unknown-suffix": (_sim("--plot", "OUT/p.txt"), "--plot"),
+    "plot-is-out": (_sim("--plot", "OUT/x.nc"), "--plot"),
+    "reproduce-out-in-proc": (["reproduce", "--quick", "--out", "/proc/railgear"], "--out"),
+    "reproduce-out-is-a-file": (["reproduce", "--quick", "--out", "OUT/file.txt"], "--out"),
+    "reproduce-out-under-a-file": (["reproduce", "--quick", "--out", "OUT/file.txt/sub"], "--out"),
+}
+
+VEHICLE_SPECS = {
+    "spec-missing": (None, "--vehicle-spec"),
+    "spec-not-toml": ("kzp = = 3\n", "--vehicle-spec"),
+    "spec-empty": ("", "--vehicle-spec"),
+    "spec-unknown-parameter": ("kzpp = 1.2e6\n", "kzpp"),
+    "spec-unknown-nested-parameter": ('"gear.face_widthh" = 0.03\n', "gear.face_widthh"),
+    "spec-text-value": ('kzp = "stiff"\n', "kzp"),
+    "spec-negative-stiffness": ("kzp = -1.0\n", "kzp"),
+}
+
+
+def _fill(argv, tmp_path):
+    (tmp_path / "file.txt").write_text("not a directory")
+    return [a.replace("OUT", str(tmp_path)) for a in argv]
+
+
+def _assert_refused(capsys, argv, name, t0):
+    rc = cli.main(argv)
+    wall = time.perf_counter() - t0
+    out, err = capsys.readouterr()
+    lines = [ln for ln in err.splitlines() if ln.strip()]
+    assert rc == 2, (argv, rc, err)
+    assert len(lines) == 1, err
+    assert "Traceback" not in err and "Traceback" not in out
+    assert name in lines[0], lines[0]
+    assert lines[0].startswith("railgear"), lines[0]
+    assert wall < FAST_S, f"{wall:.1f} s: work was done before the refusal"
+    return lines[0]
+
+
+@pytest.mark.parametrize("argv,name", list(SIMULATE_CASES.values()), ids=list(SIMULATE_CASES))
+def test_simulate_refuses_bad_arguments(argv, name, tmp_path, capsys):
+    _assert_refused(capsys, _fill(argv, tmp_path), name, time.perf_counter())
+    assert not (tmp_path / "x.nc").exists()
+
+
+@pytest.mark.parametrize("argv,name", list(OUTPUT_CASES.values()), ids=list(OUTPUT_CASES))
+def test_output_paths_are_checked_before_any_work(argv, name, tmp_path, capsys):
+    before = sorted(p.name for p in tmp_path.iterdir()) + ["file.txt"]
+    _assert_refused(capsys, _fill(argv, tmp_path), name, time.perf_counter())
+    assert sorted(p.name for p in tmp_path.iterdir()) == sorted(set(before)), "a refused command left files"
+
+
+@pytest.mark.parametrize("text,name", list(VEHICLE_SPECS.values()), ids=list(VEHICLE_SPECS))
+def test_reproduce_refuses_a_bad_vehicle_spec_before_any_work(text, name, tmp_path, capsys):
+    spec = tmp_path / "vehicle.toml"
+    if text is not None:
+        spec.write_text(text)
+    out = tmp_path / "study"
+    line = _assert_refused(capsys, ["reproduce", "--quick", "--vehicle-spec", str(spec), "--out", str(out)], name, time.perf_counter())
+    assert "--vehicle-spec" in line
+    assert not out.exists(), "the output folder was made for a refused spec"
+
+
+def test_unknown_command_is_one_line(capsys):
+    assert cli.main(["simulat"]) == 2
+    err = capsys.readouterr().err
+    assert len(err.strip().splitlines()) == 1 and "simulat" in err
+
+
+def test_negative_values_parse_in_every_notation():
+    """`--flag -2e-5` reads as the value -2e-5 (argparse alone takes it for an option)."""
+    parser = cli.build_parser()
+    for text, value in (("-2e-5", -2e-5), ("-5", -5.0), ("-.5", -0.5), ("-1E+3", -1e3)):
+        args = parser.parse_args(["simulate", "--speed-kmh", "60", "--motor-torque", text, "--out", "x.nc"])
+        assert args.motor_torque_nm == value
+    # the contract's name and the old one are the same option
+    a = parser.parse_args(["simulate", "--motor-torque-nm", "-3", "--duration-s", "2", "--sample-rate-hz", "8000", "--dt-s", "1e-5", "--out", "x.nc"])
+    b = parser.parse_args(["simulate", "--motor-torque", "-3", "--duration", "2", "--sample-rate", "8000", "--dt", "1e-5", "--out", "x.nc"])
+    assert vars(a) == vars(b)
+
+
+def test_a_valid_vehicle_spec_changes_the_vehicle(tmp_path):
+    from railgear_jax import Vehicle
+    from railgear_jax.study.reproduce import vehicle_from_spec
+
+    spec = tmp_path / "v.toml"
+    spec.write_text('kzp = 1.5e6\n[gear]\nface_width = 0.05\n')
+    v = vehicle_from_spec(spec)
+    assert float(v.kzp) == 1.5e6 and float(v.gear.face_width) == 0.05
+    d = Vehicle()
+    assert float(v.kxp) == float(d.kxp) and float(d.kzp) != 1.5e6
+
+
+SUBPROCESS_CASES = {
+    "dt-negative-exponent": (["simulate", "--speed-kmh", "60", "--dt", "-2e-5", "--out", "x.nc"], "--dt"),
+    "out-in-missing-directory": (["simulate", "--speed-kmh", "60", "--duration", "0.05", "--out", "/nonexistent/dir/x.nc"], "--out"),
+    "motor-torque-in-traction": (["simulate", "--motor-torque", "500", "--out", "x.nc"], "--motor-torque"),
+}
+
+
+@pytest.mark.parametrize("argv,name", list(SUBPROCESS_CASES.values()), ids=list(SUBPROCESS_CASES))
+def test_refusals_as_a_real_process(argv, name, tmp_path):
+    env = {**os.environ, "PYTHONPATH": os.pathsep.join([os.getcwd(), os.environ.get("PYTHONPATH", "")])}
+    t0 = time.perf_counter()
+    p = subprocess.run([sys.executable, "-m", "railgear_jax.cli", *argv], capture_output=True, text=True, cwd=tmp_path, env=env, timeout=120)
+    wall = time.perf_counter() - t0
+    lines = [ln for ln in p.stderr.splitlines() if ln.strip()]
+    assert p.returncode == 2, p.stderr
+    assert len(lines) == 1 and name in lines[0] and "Traceback" not in p.stderr, p.stderr
+    assert not (tmp_path / "x.nc").exists()
+    assert wall < 30.0  # interpreter and package import only: no compilation
