@@ -34,6 +34,13 @@ def main(argv: list[str] | None = None) -> int:
     except SystemExit as e:  # --help (0) or a usage error (2), already printed
         return e.code if isinstance(e.code, int) else EXIT_USAGE
     prog = f"railgear {args.command}"
+    # A command's `check` (combinations of arguments, output paths) needs no JAX: a refused
+    # command answers without importing it.
+    check = getattr(args, "check", None)
+    if check is not None:
+        rc = run_command(prog, check, args)
+        if rc != 0:
+            return rc
     # The command owns its process: float64 for the model (the library itself never
     # changes a global setting), enabled only once the arguments have parsed.
     import jax

@@ -132,6 +132,18 @@ def _probe_write(directory: pathlib.Path, flag: str) -> None:
         raise CliError(flag, f"cannot write into directory {str(directory)!r} ({e.strerror or e})") from None
 
 
+def check_toml_file(path, flag: str) -> dict:
+    """An existing readable TOML file; returns its table."""
+    import tomllib
+
+    p = check_input_file(path, flag)
+    try:
+        with open(p, "rb") as f:
+            return tomllib.load(f)
+    except tomllib.TOMLDecodeError as e:
+        raise CliError(flag, f"{str(p)!r} is not valid TOML: {e}") from None
+
+
 def check_output_file(path, flag: str, suffixes: tuple[str, ...] | None = None) -> pathlib.Path:
     """A file path that can be written: not a directory, in an existing writable directory.
 
@@ -156,7 +168,11 @@ def check_output_file(path, flag: str, suffixes: tuple[str, ...] | None = None) 
 
 
 def check_output_dir(path, flag: str) -> pathlib.Path:
-    """A directory that exists or can be created, and can be written (it is created here)."""
+    """A directory that exists or can be created, and can be written; nothing is created here.
+
+    The nearest existing ancestor must be a writable directory (a probe file is made and
+    removed in it).
+    """
     p = pathlib.Path(path)
     if str(path) == "":
         raise CliError(flag, "expected a directory path, got ''")
@@ -166,12 +182,8 @@ def check_output_dir(path, flag: str) -> pathlib.Path:
     while not ancestor.exists():
         ancestor = ancestor.parent
     if not ancestor.is_dir():
-        raise CliError(flag, f"{str(ancestor)!r} is not a directory")
-    try:
-        p.mkdir(parents=True, exist_ok=True)
-    except OSError as e:
-        raise CliError(flag, f"cannot create directory {str(p)!r} ({e.strerror or e})") from None
-    _probe_write(p, flag)
+        raise CliError(flag, f"cannot create {str(p)!r}: {str(ancestor)!r} is not a directory")
+    _probe_write(ancestor, flag)
     return p
 
 

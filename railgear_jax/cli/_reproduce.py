@@ -5,7 +5,7 @@ from __future__ import annotations
 import argparse
 import pathlib
 
-from ._common import CliError, check_input_file, check_output_dir
+from ._common import CliError, check_output_dir, check_toml_file
 
 
 def register(subparsers) -> None:
@@ -23,8 +23,9 @@ def register(subparsers) -> None:
     p.add_argument(
         "--quick",
         action="store_true",
-        help="short form: spall lengths 0, 10, 20 mm, 0.5 s stable at 60 km/h + 2.5 s traction, 10 kHz output "
-        "(1-1.5 minutes on a 2-core CPU; the full study, from 10 km/h, takes 6-12 minutes there)",
+        help="short form: spall lengths 0, 10, 20 mm, 0.5 s stable at 68 km/h + 2.5 s traction (the end of the "
+        "paper's run), 10 kHz output (about 70 s of CPU on a 2-core machine; the full study, from 10 km/h, "
+        "takes 6-12 minutes there)",
     )
     p.add_argument(
         "--vehicle-spec",
@@ -35,23 +36,32 @@ def register(subparsers) -> None:
         "(e.g. kzp = 1.2e6, \"gear.face_width\" = 0.03), applied to Vehicle()",
     )
     p.add_argument("--force", action="store_true", help="recompute every stage even if its files are in --out")
-    p.set_defaults(func=main)
+    p.set_defaults(func=main, check=check_arguments)
+
+
+def _out(args) -> pathlib.Path:
+    return args.out if args.out is not None else pathlib.Path("results/reproduce-quick" if args.quick else "results/reproduce")
+
+
+def check_arguments(args: argparse.Namespace) -> None:
+    """The spec file (exists, is TOML) and the output folder (can be made and written); no JAX."""
+    if args.vehicle_spec is not None:
+        check_toml_file(args.vehicle_spec, "--vehicle-spec")
+    check_output_dir(_out(args), "--out")
 
 
 def main(args: argparse.Namespace) -> int:
-    out = args.out if args.out is not None else pathlib.Path("results/reproduce-quick" if args.quick else "results/reproduce")
     vehicle = None
     if args.vehicle_spec is not None:
-        check_input_file(args.vehicle_spec, "--vehicle-spec")
         from ..study.reproduce import vehicle_from_spec
 
         try:
             vehicle = vehicle_from_spec(args.vehicle_spec)
         except (ValueError, TypeError) as e:
             raise CliError("--vehicle-spec", str(e)) from None
-    check_output_dir(out, "--out")
     from ..study.reproduce import FULL, QUICK, reproduce
 
+    out = _out(args)
     summary = reproduce(out, QUICK if args.quick else FULL, vehicle=vehicle, force=args.force, progress=True)
     for line in summary["headline"]:
         print(line)

@@ -61,7 +61,7 @@ def register(subparsers) -> None:
     p.add_argument("--solver", choices=("scan", "diffrax"), default="scan")
     p.add_argument("--plot", default=None, metavar="IMAGE", help=f"also write a quick-look plot ({', '.join(PLOT_SUFFIXES)})")
     p.add_argument("--out", required=True, help="output netCDF file")
-    p.set_defaults(func=main)
+    p.set_defaults(func=main, check=check_arguments)
 
 
 def check_arguments(args: argparse.Namespace) -> None:
@@ -146,7 +146,6 @@ def _checked_spall(args):
 
 
 def main(args: argparse.Namespace) -> int:
-    check_arguments(args)
     from ..simulation._simulate import DEFAULT_STEP, simulate
     from ..study.reproduce._compat import validate_inputs
     from ..vehicle._vehicle import Vehicle

@@ -29,7 +29,6 @@ import equinox as eqx
 import jax
 import jax.numpy as jnp
 import numpy as np
-import scipy.signal
 from jaxtyping import Array, ArrayLike, Float
 
 from .._assumptions import ASSUMPTIONS
@@ -134,6 +133,8 @@ def sosfiltfilt(
     if zi is None or padlen is None:
         sos_np = np.asarray(sos, dtype=float)
         if zi is None:
+            import scipy.signal  # the filter design is numpy-side; imported when used
+
             zi = scipy.signal.sosfilt_zi(sos_np)
         if padlen is None:
             padlen = _default_padlen(sos_np)
@@ -214,6 +215,8 @@ class ButterworthFilter(eqx.Module):
         edges = np.atleast_1d(np.asarray(cutoff_hz, dtype=float))
         if np.any(edges <= 0) or np.any(edges >= nyquist):
             raise ValueError(f"cut-off {cutoff_hz} Hz must lie in (0, {nyquist}) Hz")
+        import scipy.signal  # the filter design is numpy-side; imported when used
+
         sos = scipy.signal.butter(order, cutoff_hz, btype=btype, fs=float(sample_rate_hz), output="sos")
         self.sos = jnp.asarray(sos)
         self.zi = jnp.asarray(scipy.signal.sosfilt_zi(sos))

@@ -110,20 +110,21 @@ FULL = StudyConfig()
 
 QUICK = StudyConfig(
     lengths_mm=(0.0, 10.0, 20.0),
-    start_speed_kmh=60.0,
+    start_speed_kmh=68.0,
     stable_time=0.5,
     traction_time=2.5,
     sample_rate=10_000.0,
-    last_s=1.0,
+    last_s=2.0,
     window_s=0.5,
     skip_s=0.5,
     fig13_length_mm=20.0,
 )
-"""The quick form (`--quick`): 3 lengths, 0.5 s stable at 60 km/h + 2.5 s traction, 10 kHz.
+"""The quick form (`--quick`): 3 lengths, 0.5 s stable at 68 km/h + 2.5 s traction, 10 kHz.
 
-It starts where the full run ends, so the mesh frequency (790-880 Hz) lies well above the
-350 Hz high-pass and the last 1 s record is taken at the paper's speeds; the low-speed part
-of Figs. 9, 11 and 14 (the full run's first 15 s) is not in it."""
+It runs only the end of the paper's run: the last 2 s record covers 69-74 km/h, the speeds of
+the full run's last record (68-73 km/h), where the mesh frequency (about 950-1030 Hz) lies well
+above the 350 Hz high-pass. The low-speed part of Figs. 9, 11 and 14 (the full run's first
+20 s) is not in it."""
 
 # Fields that change what is simulated (a change invalidates signals.nc); the others only
 # change how the signals are read and plotted.
