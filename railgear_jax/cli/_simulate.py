@@ -54,7 +54,7 @@ def register(subparsers) -> None:
         help="constant-speed run only: torque per motor, N m (default: the motor curve at that speed)",
     )
     p.add_argument("--duration-s", "--duration", dest="duration_s", type=positive_float, default=None, help="simulated time, s (traction: stable 5 s + rest)")
-    p.add_argument("--track", default="none", help="track spectrum name (see railgear_jax.TRACK_SPECTRA) or 'none'")
+    p.add_argument("--track", default="none", help="track spectrum name in railgear_jax.TRACK_SPECTRA ('none', the default: smooth track)")
     p.add_argument("--seed", type=int_in(0, 2**32 - 1), default=0, help="random seed of the track sample")
     p.add_argument("--sample-rate-hz", "--sample-rate", dest="sample_rate_hz", type=positive_float, default=10_000.0, help="output rate, Hz")
     p.add_argument("--dt-s", "--dt", dest="dt_s", type=positive_float, default=None, help="integration step, s (default: railgear_jax.simulation's DEFAULT_STEP)")
