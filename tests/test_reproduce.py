@@ -4,6 +4,7 @@ figure data recomputed independently (numpy, scipy) from the stored signals.
 One quick run (about 1-1.5 minutes on a 2-core CPU) is shared by all tests of this module.
 """
 
+import dataclasses
 import json
 
 import numpy as np
@@ -201,3 +202,28 @@ def test_quick_run_states_the_papers_fig8_finding(summary, signals):
     lines = summary["headline"]
     assert "reproduced" in lines[-1] and "NOT" not in lines[-1]
     assert f"crest factor {change['crest_factor']:+.3f} %" in lines[0]
+
+
+TINY = dataclasses.replace(
+    QUICK, lengths_mm=(0.0, 20.0), stable_time=0.1, traction_time=0.1, last_s=0.1, window_s=0.05, skip_s=0.05,
+    stft_window_s=0.02, stft_hop_s=0.01,
+)
+
+
+@pytest.mark.slow
+def test_reproduce_studies_the_vehicle_it_is_given(tmp_path, summary):
+    """A wider face (0.07 -> 0.10 m, by a vehicle spec): the same 4-20 mm spalls remove a smaller
+    fraction of the contact line, so the TVMS stage's relative losses fall; the simulation is
+    redone for the new vehicle (its fingerprint differs)."""
+    from railgear_jax.study.reproduce import reproduce, vehicle_from_spec
+
+    spec = tmp_path / "wide.toml"
+    spec.write_text("[gear]\nface_width = 0.10\n")
+    vehicle = vehicle_from_spec(spec)
+    s = reproduce(tmp_path / "wide", TINY, vehicle=vehicle, progress=False)
+    wide = {(r["study"], r["length_mm"]): r["max_loss_percent"] for r in s["tvms"] if r["study"] == "fig4_length"}
+    default = {(r["study"], r["length_mm"]): r["max_loss_percent"] for r in summary["tvms"] if r["study"] == "fig4_length"}
+    assert wide.keys() == default.keys()
+    assert all(wide[k] < default[k] for k in wide), (wide, default)
+    assert s["vehicle_fingerprint"] != summary["vehicle_fingerprint"]
+    assert all(st == 0 for row in s["status"] for st in row)
