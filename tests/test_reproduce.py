@@ -1,9 +1,10 @@
 """`railgear reproduce --quick` end to end: the files, and the numbers in summary.json and the
 figure data recomputed independently (numpy, scipy) from the stored signals.
 
-One quick run (about 1.5-3 minutes on a 2-core CPU) is shared by all tests of this module.
+One quick run (about 1-1.5 minutes on a 2-core CPU) is shared by all tests of this module.
 """
 
+import dataclasses
 import json
 
 import numpy as np
@@ -12,7 +13,7 @@ import scipy.signal
 import xarray as xr
 
 from railgear_jax import cli
-from railgear_jax.study.reproduce._reproduce import FIGURES, QUICK, TVMS_FILES
+from railgear_jax.study.reproduce import FIGURES, QUICK, TVMS_FILES
 
 PNG_MAGIC = b"\x89PNG\r\n\x1a\n"
 
@@ -73,10 +74,10 @@ def test_simulations_succeeded_and_cover_the_quick_run(summary, signals):
     fs = summary["sample_rate_hz"]
     assert signals.sizes["time"] == round(QUICK.duration * fs) + 1
     v = signals.speed.values * 3.6
-    # stable period at 10 km/h, then full traction accelerates the vehicle
+    # stable period at the start speed, then full traction accelerates the vehicle
     i_stable = int(0.9 * QUICK.stable_time * fs)
-    assert np.allclose(v[..., :i_stable], 10.0, atol=0.05)
-    assert np.all(v[..., -1] > 15.0)
+    assert np.allclose(v[..., :i_stable], QUICK.start_speed_kmh, atol=0.05)
+    assert np.all(v[..., -1] > QUICK.start_speed_kmh + 2.0)
     assert np.allclose(summary["final_speed_kmh"], v[..., -1])
     # the smooth-track cases really ran on a level rail and the irregular ones did not
     z_smooth, z_rough = signals.acc_z.values[0], signals.acc_z.values[1]
@@ -175,3 +176,54 @@ def test_second_run_reuses_the_finished_stages(study, capsys):
     assert "stage 2/3 simulation: already done" in err
     assert (study / "signals.nc").stat().st_mtime_ns == before
     assert json.loads((study / "summary.json").read_text())["timings_s"]["simulation_s"] < 30.0
+
+
+def test_quick_run_is_at_speeds_where_the_mesh_clears_the_highpass(summary, signals):
+    """f_m = z_g v / (2 pi r_w) (133 teeth, r_w = 0.42 m) above 1.25 x 350 Hz over the whole run."""
+    f_mesh = 133 * signals.speed.values / (2 * np.pi * 0.42)
+    assert f_mesh.min() > 1.25 * 350.0
+    assert all(summary["windows"]["mesh_above_cutoff"])
+
+
+def test_quick_run_states_the_papers_fig8_finding(summary, signals):
+    """Paper, Fig. 8: at 20 mm the crest factor rises by several % (about 8 %), RMS, kurtosis and
+    variance by less than 1 % (last record, smooth track, vertical), recomputed from the signal."""
+    fs = summary["sample_rate_hz"]
+    m = round(summary["last_record"]["seconds"] * fs)
+    x = signals.acc_z.values[0, :, -m:]  # smooth track: healthy, 10 mm, 20 mm
+    ref = _indicators(x)
+    change = {k: 100 * (v[-1] - v[0]) / v[0] for k, v in ref.items()}
+    assert change["crest_factor"] > 2.0, change
+    for k in ("rms", "kurtosis", "variance"):
+        assert abs(change[k]) < 1.0, (k, change)
+    # monotonic in spall length, as the paper finds for all four
+    assert np.all(np.diff(ref["crest_factor"]) > 0)
+    # and the printed lines say so, with these numbers
+    lines = summary["headline"]
+    assert "reproduced" in lines[-1] and "NOT" not in lines[-1]
+    assert f"crest factor {change['crest_factor']:+.3f} %" in lines[0]
+
+
+TINY = dataclasses.replace(
+    QUICK, lengths_mm=(0.0, 20.0), stable_time=0.1, traction_time=0.1, last_s=0.1, window_s=0.05, skip_s=0.05,
+    stft_window_s=0.02, stft_hop_s=0.01,
+)
+
+
+@pytest.mark.slow
+def test_reproduce_studies_the_vehicle_it_is_given(tmp_path, summary):
+    """A wider face (0.07 -> 0.10 m, by a vehicle spec): the same 4-20 mm spalls remove a smaller
+    fraction of the contact line, so the TVMS stage's relative losses fall; the simulation is
+    redone for the new vehicle (its fingerprint differs)."""
+    from railgear_jax.study.reproduce import reproduce, vehicle_from_spec
+
+    spec = tmp_path / "wide.toml"
+    spec.write_text("[gear]\nface_width = 0.10\n")
+    vehicle = vehicle_from_spec(spec)
+    s = reproduce(tmp_path / "wide", TINY, vehicle=vehicle, progress=False)
+    wide = {(r["study"], r["length_mm"]): r["max_loss_percent"] for r in s["tvms"] if r["study"] == "fig4_length"}
+    default = {(r["study"], r["length_mm"]): r["max_loss_percent"] for r in summary["tvms"] if r["study"] == "fig4_length"}
+    assert wide.keys() == default.keys()
+    assert all(wide[k] < default[k] for k in wide), (wide, default)
+    assert s["vehicle_fingerprint"] != summary["vehicle_fingerprint"]
+    assert all(st == 0 for row in s["status"] for st in row)
