@@ -24,8 +24,12 @@ import pytest
 import scipy.signal
 import scipy.stats
 
-import railgear_jax.study.sweep._sweep as sw
-from railgear_jax.study.sweep._sweep import SweepSpec, SweepSpecError, SweepStoreError, load_sweep_spec, open_sweep, run_sweep
+import railgear_jax as rg
+from railgear_jax import SweepSpec, SweepSpecError, SweepStoreError, load_sweep_spec, open_sweep, run_sweep, spec_from_flags
+from railgear_jax.study.sweep import _compute
+
+# The scenario registry of the simulation layer (railgear_jax.vehicle.SCENARIOS by contract).
+from railgear_jax.study.sweep._compat import SCENARIOS
 
 REPO = pathlib.Path(__file__).resolve().parents[1]
 
@@ -146,7 +150,7 @@ def test_static_parameters_never_share_a_chunk():
 
 
 def test_cli_flags_make_a_spec():
-    d = sw.spec_from_flags(grid=["spall_length_mm=0,4,8", "track=none,fra6"], fixed=["spall_width_mm=3.5", "speed_kmh=50"], settings=["duration_s=0.1", "signals=[\"dte\"]"])
+    d = spec_from_flags(grid=["spall_length_mm=0,4,8", "track=none,fra6"], fixed=["spall_width_mm=3.5", "speed_kmh=50"], settings=["duration_s=0.1", "signals=[\"dte\"]"])
     spec = SweepSpec.from_dict(d)
     assert dict(spec.axes) == {"spall_length_mm": (0.0, 4.0, 8.0), "track": ("none", "fra6")}
     assert spec.s["signals"] == ("dte",) and spec.s["duration_s"] == 0.1
@@ -159,8 +163,8 @@ def test_window_indicators_match_numpy_and_scipy():
     fs, n, window = 10_000.0, 1001, 400
     x = rng.standard_normal((3, 2, 1, n)) + np.sin(2 * np.pi * 900 * np.arange(n) / fs)
     x[2, 1, 0, 17] = np.nan  # one blown-up case
-    prog = sw._analysis_program(("rms", "kurtosis", "crest_factor", "variance"), window)
-    filt = sw.ButterworthFilter(4, 350.0, fs, btype="highpass")
+    prog = _compute.analysis_program(("rms", "kurtosis", "crest_factor", "variance"), window)
+    filt = rg.ButterworthFilter(4, 350.0, fs, btype="highpass")
     for f in (None, filt):
         ind, finite = prog(jnp.asarray(x), f)
         assert list(np.asarray(finite)) == [True, True, False]
@@ -171,7 +175,7 @@ def test_window_indicators_match_numpy_and_scipy():
             axis=1,
         )
         np.testing.assert_allclose(np.asarray(ind)[:2], want, rtol=1e-9)
-    taken, fin = sw._window_program(window, 2)(jnp.asarray(x[:2]))
+    taken, fin = _compute.window_program(window, 2)(jnp.asarray(x[:2]))
     np.testing.assert_array_equal(np.asarray(taken), x[:2, ..., -window:][..., 1::2])
     assert bool(np.all(np.asarray(fin)))
 
@@ -203,17 +207,14 @@ def test_grid_store_is_labelled_as_the_spec(reference, spec_file):
 
 def test_store_values_equal_a_direct_simulation(reference, spec_file):
     """Independent wiring check: one case simulated directly, indicators by numpy."""
-    from railgear_jax import Spall
-    from railgear_jax.vehicle._scenario import ConstantSpeed
-    from railgear_jax.simulation._simulate import simulate
-    from railgear_jax.vehicle._vehicle import Vehicle
+    from railgear_jax import Spall, Vehicle, simulate
 
     two = lambda v: jnp.full(2, v)  # noqa: E731 - the sweep's chunk of 2 (same compiled program)
     veh = eqx.tree_at(lambda v: v.kb, Vehicle(), two(1e8))
     spall = Spall(two(16e-3), two(4e-3), two(4e-3), None, jnp.zeros(2, dtype=int))
     solver = load_sweep_spec(spec_file).s["solver"]
     assert solver == "scan"  # the sweep's default, the simulator's fast path
-    sim = simulate(veh, ConstantSpeed(speed=two(60 / 3.6), time=0.05), spall, track=None, solver=solver, progress=False)
+    sim = simulate(veh, SCENARIOS["constant"].from_settings(two(60 / 3.6), {"duration": 0.05}), spall, track=None, solver=solver, progress=False)
     ds = open_sweep(reference).sel(spall_length_mm=16, speed_kmh=60).isel({"vehicle.kb": 0})
     for ch in ("gearbox_acc_z", "gearbox_acc_x"):
         w = sim[ch].isel(case=0).sel(wheelset=1).values[-500:]
@@ -261,23 +262,20 @@ def test_failed_case_is_recorded_and_spoils_nothing(tmp_path):
     run_sweep({**_base(), "case": [as_case(r) for r in ok]}, tmp_path / "b", progress=False)
     a, b = open_sweep(tmp_path / "a"), open_sweep(tmp_path / "b")
     # the sweep records what the simulator itself reports for the blown-up case
-    from railgear_jax import Spall
-    from railgear_jax.vehicle._scenario import ConstantSpeed
-    from railgear_jax.simulation._simulate import simulate
-    from railgear_jax.vehicle._vehicle import Vehicle
+    from railgear_jax import Spall, Vehicle, simulate
 
     two = lambda v: jnp.full(2, v)  # noqa: E731 - a chunk of 2, the sweep's compiled program
     direct = simulate(
         eqx.tree_at(lambda v: v.kb, Vehicle(), two(1e14)),
-        ConstantSpeed(speed=two(60 / 3.6), time=0.05),
+        SCENARIOS["constant"].from_settings(two(60 / 3.6), {"duration": 0.05}),
         Spall(two(8e-3), two(4e-3), two(4e-3), None, jnp.zeros(2, dtype=int)),
         progress=False,
     )
     code = int(direct["status"].values[0])
-    assert code != 0 and code not in (sw.STATUS_INVALID, sw.STATUS_PENDING)
+    assert code != 0 and code not in (rg.Status.INVALID_INPUT, rg.Status.NOT_COMPUTED)
     assert a["status"].values.tolist()[:4] == [0, 0, code, 0]
     assert a["message"].values[2].startswith(f"status {code}:")
-    assert a["status"].values[4] == sw.STATUS_INVALID and "face width" in a["message"].values[4]
+    assert a["status"].values[4] == rg.Status.INVALID_INPUT and "face width" in a["message"].values[4]
     for name in ("rms", "kurtosis", "crest_factor", "variance"):
         assert np.all(np.isnan(a[name].values[[2, 4]]))
         np.testing.assert_array_equal(a[name].values[[0, 1, 3]], b[name].values)

@@ -1,6 +1,6 @@
 """`railgear sweep SPEC --out STORE`: run or resume a sweep of cases into a store.
 
-The spec is a TOML file (see `railgear_jax._sweep` and examples/sweep_small.toml); flags
+The spec is a TOML file (see `railgear_jax.study.sweep` and examples/sweep_small.toml); flags
 add to it or replace its entries, or make a whole spec without a file:
 
     railgear sweep examples/sweep_small.toml --out results/small
@@ -8,7 +8,9 @@ add to it or replace its entries, or make a whole spec without a file:
 
 Started again with the same spec and --out, a killed sweep resumes where it stopped.
 Exit status: 0 done (failed cases are recorded in the store, and counted on stderr),
-2 spec or store error, 128 + signal when interrupted.
+1 every case of the sweep was refused as invalid (the store holds no result), 2 spec or
+store error (an --out that is a file or not writable is refused before any work; a full
+disk stops the run with the completed chunks kept), 128 + signal when interrupted.
 """
 
 from __future__ import annotations
@@ -36,7 +38,7 @@ def register(subparsers) -> None:
 
 
 def run(args) -> int:
-    from ..study.sweep._sweep import (
+    from ..study.sweep import (
         SweepInterrupted,
         SweepSpec,
         SweepSpecError,
@@ -58,8 +60,7 @@ def run(args) -> int:
         print(f"railgear sweep: spec error: {e}", file=sys.stderr)
         return 2
     if not args.quiet:
-        n_chunks = len(spec.chunks())
-        print(f"railgear sweep: {spec.n_cases} cases in {n_chunks} chunks of {spec.s['chunk_size']} -> {args.out}", file=sys.stderr)
+        print(f"railgear sweep: {spec.n_cases} cases in {spec.n_chunks} chunks of up to {spec.lanes} -> {args.out}", file=sys.stderr)
     try:
         rep = run_sweep(spec, args.out, progress=not args.quiet, max_chunks=args.max_chunks)
     except SweepStoreError as e:
@@ -75,4 +76,10 @@ def run(args) -> int:
             f"{rep.wall_s:.1f} s -> {rep.store}",
             file=sys.stderr,
         )
+    if rep.all_invalid:
+        print(
+            f"railgear sweep: every case ({rep.n_cases}) is invalid (status -10), nothing was simulated; first: {rep.first_invalid}",
+            file=sys.stderr,
+        )
+        return 1
     return 0

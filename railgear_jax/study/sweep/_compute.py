@@ -1,0 +1,327 @@
+"""One chunk of a sweep: build the batched inputs, check them, simulate, reduce to indicators.
+
+`compute_chunk(spec, chunk_id)` is a pure function of the spec and the chunk index (it
+writes nothing), so any scheduler can run chunks as independent tasks; `ChunkContext`
+only caches what chunks of one sweep share (the track extent of each group).
+"""
+
+from __future__ import annotations
+
+import functools
+import json
+import math
+from collections.abc import Mapping
+
+import equinox as eqx
+import jax
+import jax.numpy as jnp
+import numpy as np
+
+from ..._status import Status, status_message
+from ._spec import _PARAMS, _VEHICLE_PREFIX, SweepSpec, _build_scenario, channel_units
+
+__all__ = ["ChunkContext", "compute_chunk", "case_message", "STATUS_DOC"]
+
+#: Cases per block when the track extent of a group is found (bounds the memory of that pass).
+_EXTENT_BLOCK = 4096
+
+STATUS_DOC = "; ".join(f"{int(c)}: {status_message(c)}" for c in Status)
+
+
+def case_message(code: int) -> str:
+    """The stored message of a status code ("" for success)."""
+    return "" if code == Status.OK else f"status {int(code)}: {status_message(code)}"
+
+
+# ---- inputs -------------------------------------------------------------------------------------
+def build_inputs(s: Mapping, cols: Mapping[str, np.ndarray], static: Mapping[str, str], swept: frozenset = frozenset()):
+    """(vehicle, scenario, spalls, track name) for a batch of cases given as SI columns (B,).
+
+    Speed and the spall sizes always carry the batch axis (so every sweep is a batch); a
+    vehicle leaf only when it is swept (in `swept`): a fixed one stays a scalar, shared by
+    the batch, which keeps the vehicle's matrices one product for all cases.
+    """
+    from . import _compat
+    from ...gear._spall import Spall
+    from ...vehicle._vehicle import Vehicle
+
+    vehicle = Vehicle()
+    vpaths = [k for k in cols if k.startswith(_VEHICLE_PREFIX)]
+    if vpaths:
+        # a swept leaf has the batch axis in every chunk (even one whose values happen to be
+        # equal), so one compiled program serves the sweep
+        vals = {k[len(_VEHICLE_PREFIX) :]: jnp.asarray(cols[k], dtype=float) if k in swept else jnp.asarray(float(cols[k][0])) for k in vpaths}
+        vehicle = _compat.vehicle_replace(vehicle, vals)
+    speed = jnp.asarray(cols["speed"], dtype=float)
+    torque = jnp.asarray(cols["motor_torque"], dtype=float) if "motor_torque" in cols else None
+    scenario = _build_scenario(s, static.get("scenario", "constant"), speed, torque)
+    spalls = None
+    if "spall_length" in cols:
+        spalls = Spall(
+            jnp.asarray(cols["spall_length"], dtype=float),
+            jnp.asarray(cols["spall_width"], dtype=float),
+            jnp.asarray(cols["spall_depth"], dtype=float),
+            None if "spall_position" not in cols else jnp.asarray(cols["spall_position"], dtype=float),
+            jnp.asarray(cols["spall_tooth"]),
+            static.get("spall_on", "pinion"),
+        )
+    return vehicle, scenario, spalls, static.get("track", "none")
+
+
+def validate_batch(s: Mapping, cols, static, swept) -> None:
+    """The simulation layer's own input checks on a batch of cases (raises ValueError/TypeError)."""
+    from . import _compat
+
+    vehicle, scenario, spalls, _ = build_inputs(s, cols, static, swept)
+    _compat.validate_inputs(
+        vehicle,
+        scenario,
+        spalls,
+        sample_rate=s["sample_rate_hz"],
+        dt=s["dt_s"],
+        spall_wheelset=s["spall_wheelset"],
+        points_per_mesh=s["points_per_mesh"],
+    )
+
+
+def find_invalid(s, cols_of, members: list[int], static, swept, out: dict[int, str]) -> None:
+    """Record in `out` why each invalid case of `members` is refused.
+
+    One vectorised check of the batch; bisect only where it fails, so the few invalid
+    combinations are named (and skipped) at O(k log n) checks.
+    """
+    try:
+        validate_batch(s, cols_of(members), static, swept)
+    except (ValueError, TypeError) as e:
+        if len(members) == 1:
+            out[members[0]] = f"invalid input: {e}"
+            return
+        half = len(members) // 2
+        find_invalid(s, cols_of, members[:half], static, swept, out)
+        find_invalid(s, cols_of, members[half:], static, swept, out)
+
+
+# ---- the context shared by the chunks of one sweep ---------------------------------------------
+class ChunkContext:
+    """What the chunks of one sweep share: settings, swept vehicle leaves, track extents."""
+
+    def __init__(self, spec: SweepSpec):
+        self.spec = spec
+        self.s = spec.s
+        self.swept = frozenset(k for k in spec.swept_keys if k.startswith(_VEHICLE_PREFIX))
+        self.static_names = [p.name for p in _PARAMS.values() if p.static]
+        self._extent: dict[tuple, tuple[float, float]] = {}
+
+    def take(self, idx) -> dict[str, np.ndarray]:
+        return self.spec.cases(np.asarray(idx, dtype=np.int64))
+
+    def static_of(self, cols: Mapping[str, np.ndarray], j: int = 0) -> dict[str, str]:
+        return {name: str(cols[name][j]) for name in self.static_names if name in cols}
+
+    def extent(self, static: Mapping[str, str]) -> tuple[float, float]:
+        """(length, start) of the track profiles of one group: one extent for all its cases.
+
+        The cover of `track_extent` over every case of the group (blocks of _EXTENT_BLOCK),
+        so a seed gives the same profile in every chunk, whichever chunk asks first.
+        """
+        key = tuple(sorted(static.items()))
+        if key not in self._extent:
+            from . import _compat
+
+            members = [i for k in range(self.spec.n_chunks) for i in self.spec.chunk(k) if self._group_matches(k, static)]
+            start, end = math.inf, -math.inf
+            for b in range(0, len(members), _EXTENT_BLOCK):
+                vehicle, scenario, _, _ = build_inputs(self.s, self.take(members[b : b + _EXTENT_BLOCK]), static, self.swept)
+                length, x0 = _compat.track_extent(vehicle, scenario)
+                start, end = min(start, x0), max(end, x0 + length)
+            self._extent[key] = (end - start, start)
+        return self._extent[key]
+
+    @functools.lru_cache(maxsize=None)  # noqa: B019 - one context per sweep run
+    def _chunk_static(self, k: int) -> tuple:
+        first = self.spec.chunk(k)[0]
+        return tuple(sorted(self.static_of(self.take([first])).items()))
+
+    def _group_matches(self, k: int, static: Mapping[str, str]) -> bool:
+        return self._chunk_static(k) == tuple(sorted(static.items()))
+
+    def record_s(self, static: Mapping[str, str]) -> float:
+        return self.spec.record_s(static.get("scenario", "constant"))
+
+
+# ---- the simulator and the analysis programs ---------------------------------------------------
+def simulate_batch(s: Mapping, cols, static, swept, extent) -> tuple[dict[str, np.ndarray], np.ndarray, float]:
+    """Simulate a batch of B cases: ({signal: (B, time, 4)}, status (B,), output rate Hz)."""
+    from . import _compat
+    from ...track._track import sample_track
+
+    vehicle, scenario, spalls, track = build_inputs(s, cols, static, swept)
+    profile = None
+    if track != "none":
+        length, start = extent
+        keys = jax.vmap(jax.random.PRNGKey)(jnp.asarray(cols["seed"]))
+        profile = jax.vmap(lambda k: sample_track(track, k, length, start=start))(keys)
+    ds = _compat.simulate(
+        vehicle,
+        scenario,
+        spalls,
+        track=profile,
+        sample_rate=s["sample_rate_hz"],
+        dt=s["dt_s"],
+        spall_wheelset=s["spall_wheelset"],
+        points_per_mesh=s["points_per_mesh"],
+        solver=s["solver"],
+        progress=False,
+    )
+    names = set(s["channels"]) | set(s["signals"])
+    sig = {n: ds[n].transpose("case", "time", "wheelset").values for n in names}
+    return sig, ds["status"].values.astype(np.int64), float(ds.attrs["sample_rate_hz"])
+
+
+@functools.lru_cache(maxsize=None)
+def analysis_program(indicators: tuple[str, ...], window: int):
+    """A jitted (x (B, C, W, T), filter | None) -> (indicators (B, I, C, W), finite (B,)).
+
+    The filter runs over the whole record (its end transients stay outside the window),
+    then the indicators of `railgear_jax.signal` INDICATORS reduce over the last `window`
+    samples. `finite` is False for a case with any non-finite sample of any channel.
+    """
+    from ...signal._registry import INDICATORS
+
+    fns = tuple(INDICATORS[name].fn for name in indicators)
+
+    def analyse(x, filt):
+        finite = jnp.all(jnp.isfinite(x), axis=(1, 2, 3))
+        y = x if filt is None else filt(x)
+        w = y[..., y.shape[-1] - window :]
+        return jnp.stack([fn(w) for fn in fns], axis=1), finite
+
+    return eqx.filter_jit(analyse)
+
+
+@functools.lru_cache(maxsize=None)
+def window_program(window: int, stride: int):
+    """A jitted x (..., T) -> (the last `window` samples every `stride`-th, ending on the last; finite (B,))."""
+
+    def take(x):
+        w = x[..., x.shape[-1] - window :]
+        w = jnp.flip(jnp.flip(w, axis=-1)[..., ::stride], axis=-1)
+        return w, jnp.all(jnp.isfinite(x), axis=tuple(range(1, x.ndim)))
+
+    return jax.jit(take)
+
+
+# ---- one chunk ----------------------------------------------------------------------------------
+class _ChunkResult:
+    """The per-case arrays of one chunk, filled by the steps of `compute_chunk`."""
+
+    def __init__(self, s, cases, window, n_sig, invalid):
+        n, i_, c_, w_ = len(cases), len(s["indicators"]), len(s["channels"]), len(s["wheelsets"])
+        self.ind = np.full((n, i_, c_, w_), np.nan)
+        self.sigs = {name: np.full((n, n_sig, w_), np.nan) for name in s["signals"]}
+        self.status = np.full(n, int(Status.INVALID_INPUT), dtype=np.int64)
+        self.message = np.array([invalid.get(i, "") for i in cases], dtype=object)
+
+
+def _analyse(s, out, window, stride, fs_out):
+    """(indicators (B, I, C, W), stored signals {name: (B, n_sig, W)}, finite (B,)) of a batch."""
+    from ...signal._filters import ButterworthFilter
+
+    wi = np.asarray(s["wheelsets"]) - 1
+    x = np.moveaxis(np.stack([out[c][:, :, wi] for c in s["channels"]], axis=1), 2, -1)  # (B, C, W, T)
+    filt = None
+    if s["highpass_hz"] is not None:
+        filt = ButterworthFilter(s["highpass_order"], s["highpass_hz"], fs_out, btype="highpass")
+    ind, finite = analysis_program(tuple(s["indicators"]), window)(jnp.asarray(x), filt)
+    stored = {}
+    if s["signals"]:
+        y = np.moveaxis(np.stack([out[c][:, :, wi] for c in s["signals"]], axis=1), 2, -1)  # (B, S, W, T)
+        raw, fin2 = window_program(window, stride)(jnp.asarray(y))
+        finite = jnp.logical_and(finite, fin2)
+        stored = {c: np.moveaxis(np.asarray(raw[:, k]), -1, 1) for k, c in enumerate(s["signals"])}
+    return np.asarray(ind), stored, np.asarray(finite)
+
+
+def _case_status(s, sim_code: int, finite: bool, ind: np.ndarray, stored: Mapping[str, np.ndarray]) -> tuple[int, str]:
+    """A case's status and message: the simulator's, or NONFINITE where a number is not finite.
+
+    No non-finite number enters a store under status 0: a non-finite signal, indicator or
+    stored window (e.g. the kurtosis 0/0 of a constant signal) makes the case NONFINITE.
+    """
+    if sim_code != Status.OK:
+        return sim_code, case_message(sim_code)
+    if not finite:
+        return int(Status.NONFINITE), case_message(Status.NONFINITE) + " (non-finite signal samples)"
+    bad = [name for k, name in enumerate(s["indicators"]) if not np.all(np.isfinite(ind[k]))]
+    bad += [name for name, v in stored.items() if not np.all(np.isfinite(v))]
+    if bad:
+        return int(Status.NONFINITE), case_message(Status.NONFINITE) + f" (non-finite {', '.join(bad)} of finite signals)"
+    return int(Status.OK), ""
+
+
+def compute_chunk(ctx: ChunkContext, chunk_id: int):
+    """Check, simulate and analyse chunk `chunk_id`: an xarray.Dataset over its cases (dim "case").
+
+    The batch has `spec.lanes` lanes: a chunk with fewer cases (or invalid ones) fills them
+    with copies of its last valid case, so every chunk runs the same compiled program; the
+    copies are dropped.
+    """
+    s = ctx.s
+    cases = ctx.spec.chunk(chunk_id)
+    cols = ctx.take(cases)
+    static = ctx.static_of(cols)
+    invalid: dict[int, str] = {}
+    find_invalid(s, lambda m: ctx.take(m), list(cases), static, ctx.swept, invalid)
+    valid = [i for i in cases if i not in invalid]
+    fs = s["sample_rate_hz"]
+    window = int(round((s["window_s"] if s["window_s"] is not None else ctx.record_s(static)) * fs))
+    stride = int(round(fs / (s["signal_rate_hz"] or fs)))
+    n_sig = len(range(0, window, stride))
+    res = _ChunkResult(s, cases, window, n_sig, invalid)
+    if valid:
+        lanes = [i if i in valid else valid[-1] for i in cases] + [valid[-1]] * (ctx.spec.lanes - len(cases))
+        extent = ctx.extent(static) if static.get("track", "none") != "none" else None
+        out, sim_status, fs_out = simulate_batch(s, ctx.take(lanes), static, ctx.swept, extent)
+        ind, stored, finite = _analyse(s, out, window, stride, fs_out)
+        for j, i in enumerate(cases):
+            if i in invalid:
+                continue
+            code, msg = _case_status(s, int(sim_status[j]), bool(finite[j]), ind[j], {c: v[j] for c, v in stored.items()})
+            res.status[j], res.message[j] = code, msg
+            if code == Status.OK:
+                res.ind[j] = ind[j]
+                for c in s["signals"]:
+                    res.sigs[c][j] = stored[c][j]
+    return _chunk_dataset(s, chunk_id, cases, res, window, stride, n_sig)
+
+
+def _chunk_dataset(s, chunk_id, cases, res: _ChunkResult, window, stride, n_sig):
+    import xarray as xr
+
+    from ...signal._registry import indicator_unit
+
+    fs = s["sample_rate_hz"]
+    units = channel_units()
+    data = {}
+    after = f" after a {s['highpass_hz']:g} Hz high-pass" if s["highpass_hz"] else ""
+    for k, name in enumerate(s["indicators"]):
+        unit = {c: indicator_unit(name, units[c]) for c in s["channels"]}
+        data[name] = xr.Variable(
+            ("case", "channel", "wheelset"),
+            res.ind[:, k],
+            attrs={"long_name": f"{name} over the last {window / fs:g} s{after}", "units_by_channel": json.dumps(unit)},
+        )
+    for c in s["signals"]:
+        data[c] = xr.Variable(("case", "signal_time", "wheelset"), res.sigs[c], attrs={"units": units[c]})
+    data["status"] = xr.Variable(("case",), res.status, attrs={"meaning": STATUS_DOC})
+    data["message"] = xr.Variable(("case",), res.message.astype(str))
+    data["chunk"] = xr.Variable(("case",), np.full(len(cases), chunk_id, dtype=np.int64))
+    coords = {
+        "case": ("case", np.asarray(cases, dtype=np.int64)),
+        "channel": ("channel", np.asarray(s["channels"], dtype=str)),
+        "wheelset": ("wheelset", np.asarray(s["wheelsets"], dtype=np.int64)),
+    }
+    if s["signals"]:
+        t = (np.arange(n_sig) * stride - (n_sig - 1) * stride) / fs
+        coords["signal_time"] = ("signal_time", t, {"units": "s", "long_name": "time from the end of the record"})
+    return xr.Dataset(data, coords=coords)
