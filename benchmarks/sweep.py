@@ -77,7 +77,8 @@ def main() -> None:
     import jax
 
     jax.config.update("jax_enable_x64", True)
-    from railgear_jax.study.sweep._sweep import STATUS_PENDING, SweepSpec, open_sweep, run_sweep
+    from railgear_jax import SweepSpec, open_sweep, run_sweep
+    from railgear_jax import Status
 
     spec = SweepSpec.from_dict(
         {
@@ -104,7 +105,7 @@ def main() -> None:
     if store is None:
         tmp = tempfile.mkdtemp(prefix="railgear-sweep-bench-")
         store = pathlib.Path(tmp) / "store"
-    n_chunks = len(spec.chunks())
+    n_chunks = spec.n_chunks
     info = machine()
     print(f"sweep benchmark: {spec.n_cases} cases, {n_chunks} chunks of {args.chunk_size}, {args.duration:g} s each -> {store}", file=sys.stderr)
     print(json.dumps(info), file=sys.stderr)
@@ -116,7 +117,7 @@ def main() -> None:
     cpu = (ru1.ru_utime - ru0.ru_utime) + (ru1.ru_stime - ru0.ru_stime)
     m = json.loads((store / "manifest.json").read_text())
     walls = [m["chunks"][str(c)]["wall_s"] for c in rep.computed]
-    cases = [len(spec.chunks()[c]) for c in rep.computed]
+    cases = [m["chunks"][str(c)]["n"] for c in rep.computed]
     steady = (sum(cases[1:]) / sum(walls[1:]) * 3600.0) if len(walls) > 1 else float("nan")
     ds = open_sweep(store)
     peak_kb = resource.getrusage(resource.RUSAGE_SELF).ru_maxrss  # KiB on Linux
@@ -142,7 +143,7 @@ def main() -> None:
         "cpu_s": cpu,
         "cases_per_cpu_hour (incl. compile)": rep.cases_computed / cpu * 3600.0 if rep.cases_computed else None,
         "peak_rss_MiB": peak_kb / 1024.0,
-        "failed_cases": int(((ds["status"].values != 0) & (ds["status"].values != STATUS_PENDING)).sum()),
+        "failed_cases": int(((ds["status"].values != 0) & (ds["status"].values != Status.NOT_COMPUTED)).sum()),
         "store_size_MiB": sum(p.stat().st_size for p in pathlib.Path(store).rglob("*") if p.is_file()) / 2**20,
         "extrapolated": rep.cases_computed < spec.n_cases,
         "load_average_end": os.getloadavg(),

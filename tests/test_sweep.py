@@ -25,7 +25,15 @@ import scipy.signal
 import scipy.stats
 
 import railgear_jax as rg
-from railgear_jax import SweepSpec, SweepSpecError, SweepStoreError, load_sweep_spec, open_sweep, run_sweep, spec_from_flags
+from railgear_jax import (
+    SweepSpec,
+    SweepSpecError,
+    SweepStoreError,
+    load_sweep_spec,
+    open_sweep,
+    run_sweep,
+    spec_from_flags,
+)
 from railgear_jax.study.sweep import _compute
 
 # The scenario registry of the simulation layer (railgear_jax.vehicle.SCENARIOS by contract).
@@ -209,7 +217,7 @@ def test_store_values_equal_a_direct_simulation(reference, spec_file):
     """Independent wiring check: one case simulated directly, indicators by numpy."""
     from railgear_jax import Spall, Vehicle, simulate
 
-    two = lambda v: jnp.full(2, v)  # noqa: E731 - the sweep's chunk of 2 (same compiled program)
+    two = lambda v: jnp.full(2, v)
     veh = eqx.tree_at(lambda v: v.kb, Vehicle(), two(1e8))
     spall = Spall(two(16e-3), two(4e-3), two(4e-3), None, jnp.zeros(2, dtype=int))
     solver = load_sweep_spec(spec_file).s["solver"]
@@ -256,7 +264,7 @@ def test_failed_case_is_recorded_and_spoils_nothing(tmp_path):
     ok = [(0, 40.0, 1e8), (8, 40.0, 1e8), (16, 60.0, 1e8)]
     blowup, invalid = (8, 60.0, 1e14), (80, 40.0, 1e8)
     rows = [ok[0], ok[1], blowup, ok[2], invalid]
-    as_case = lambda r: {"spall_length_mm": r[0], "speed_kmh": r[1], "vehicle.kb": r[2]}  # noqa: E731
+    as_case = lambda r: {"spall_length_mm": r[0], "speed_kmh": r[1], "vehicle.kb": r[2]}
     rep = run_sweep({**_base(), "case": [as_case(r) for r in rows]}, tmp_path / "a", progress=False)
     assert rep.complete and rep.n_failed == 2
     run_sweep({**_base(), "case": [as_case(r) for r in ok]}, tmp_path / "b", progress=False)
@@ -264,7 +272,7 @@ def test_failed_case_is_recorded_and_spoils_nothing(tmp_path):
     # the sweep records what the simulator itself reports for the blown-up case
     from railgear_jax import Spall, Vehicle, simulate
 
-    two = lambda v: jnp.full(2, v)  # noqa: E731 - a chunk of 2, the sweep's compiled program
+    two = lambda v: jnp.full(2, v)
     direct = simulate(
         eqx.tree_at(lambda v: v.kb, Vehicle(), two(1e14)),
         SCENARIOS["constant"].from_settings(two(60 / 3.6), {"duration": 0.05}),

@@ -100,24 +100,24 @@ from ._runner import run_sweep as run_sweep
 from ._spec import DEFAULT_MAX_CASES as DEFAULT_MAX_CASES
 from ._spec import SweepSpec as SweepSpec
 from ._spec import SweepSpecError as SweepSpecError
-from ._spec import load_sweep_spec as load_sweep_spec
-from ._spec import merge_spec as merge_spec
-from ._spec import spec_from_flags as spec_from_flags
+from ._specfile import load_sweep_spec as load_sweep_spec
+from ._specfile import merge_spec as merge_spec
+from ._specfile import spec_from_flags as spec_from_flags
 from ._store import SweepStoreError as SweepStoreError
 
 __all__ = [
+    "DEFAULT_MAX_CASES",
+    "ChunkContext",
+    "SweepInterrupted",
+    "SweepReport",
     "SweepSpec",
     "SweepSpecError",
     "SweepStoreError",
     "SweepStoreWarning",
-    "SweepReport",
-    "SweepInterrupted",
+    "compute_chunk",
     "load_sweep_spec",
     "merge_spec",
-    "spec_from_flags",
-    "run_sweep",
     "open_sweep",
-    "compute_chunk",
-    "ChunkContext",
-    "DEFAULT_MAX_CASES",
+    "run_sweep",
+    "spec_from_flags",
 ]

@@ -15,25 +15,30 @@ from collections.abc import Mapping
 from typing import Any
 
 __all__ = [
-    "DEFAULT_STEP",
-    "DEFAULT_SAMPLE_RATE",
     "DEFAULT_POINTS_PER_MESH",
+    "DEFAULT_SAMPLE_RATE",
     "DEFAULT_SOLVER",
     "DEFAULT_START_SPEED",
-    "SIGNALS",
+    "DEFAULT_STEP",
     "SCENARIOS",
+    "SIGNALS",
     "simulate",
-    "validate_inputs",
     "track_extent",
-    "vehicle_replace",
+    "validate_inputs",
     "vehicle_leaf_paths",
+    "vehicle_replace",
 ]
 
 from ...simulation import _simulate as _sim
 
 # ---- simulation constants and signal table ---------------------------------------------------
 try:
-    from ...simulation import DEFAULT_POINTS_PER_MESH, DEFAULT_SAMPLE_RATE, DEFAULT_STEP, SIGNALS
+    from ...simulation import (
+        DEFAULT_POINTS_PER_MESH,
+        DEFAULT_SAMPLE_RATE,
+        DEFAULT_STEP,
+        SIGNALS,
+    )
 except ImportError:  # fallback until the simulation package exports them
     DEFAULT_STEP = _sim.DEFAULT_STEP
     DEFAULT_SAMPLE_RATE = 10_000.0
@@ -54,7 +59,6 @@ except ImportError:  # fallback: TractionRun's start speed, 10 km/h
 try:
     from ...simulation import simulate, validate_inputs
 except ImportError:  # fallback: today's simulate numbers the spalled wheelset from 0
-    import jax as _jax
 
     def simulate(vehicle, scenario, spalls=None, *, spall_wheelset: int = 1, **kw):
         return _sim.simulate(vehicle, scenario, spalls, spall_wheelset=spall_wheelset - 1, **kw)
@@ -67,7 +71,6 @@ except ImportError:  # fallback: today's simulate numbers the spalled wheelset f
             raise ValueError(f"spall_wheelset must be 1..4, got {spall_wheelset!r}")
         return _sim._validate(vehicle, scenario, spalls, sample_rate, dt, None)
 
-    del _jax
 
 try:
     from ...simulation import track_extent

@@ -20,7 +20,7 @@ import numpy as np
 from ..._status import Status, status_message
 from ._spec import _PARAMS, _VEHICLE_PREFIX, SweepSpec, _build_scenario, channel_units
 
-__all__ = ["ChunkContext", "compute_chunk", "case_message", "STATUS_DOC"]
+__all__ = ["STATUS_DOC", "ChunkContext", "case_message", "compute_chunk"]
 
 #: Cases per block when the track extent of a group is found (bounds the memory of that pass).
 _EXTENT_BLOCK = 4096
@@ -41,9 +41,9 @@ def build_inputs(s: Mapping, cols: Mapping[str, np.ndarray], static: Mapping[str
     vehicle leaf only when it is swept (in `swept`): a fixed one stays a scalar, shared by
     the batch, which keeps the vehicle's matrices one product for all cases.
     """
-    from . import _compat
     from ...gear._spall import Spall
     from ...vehicle._vehicle import Vehicle
+    from . import _compat
 
     vehicle = Vehicle()
     vpaths = [k for k in cols if k.startswith(_VEHICLE_PREFIX)]
@@ -137,7 +137,7 @@ class ChunkContext:
             self._extent[key] = (end - start, start)
         return self._extent[key]
 
-    @functools.lru_cache(maxsize=None)  # noqa: B019 - one context per sweep run
+    @functools.cache  # noqa: B019 - one context per sweep run
     def _chunk_static(self, k: int) -> tuple:
         first = self.spec.chunk(k)[0]
         return tuple(sorted(self.static_of(self.take([first])).items()))
@@ -152,8 +152,8 @@ class ChunkContext:
 # ---- the simulator and the analysis programs ---------------------------------------------------
 def simulate_batch(s: Mapping, cols, static, swept, extent) -> tuple[dict[str, np.ndarray], np.ndarray, float]:
     """Simulate a batch of B cases: ({signal: (B, time, 4)}, status (B,), output rate Hz)."""
-    from . import _compat
     from ...track._track import sample_track
+    from . import _compat
 
     vehicle, scenario, spalls, track = build_inputs(s, cols, static, swept)
     profile = None
@@ -178,7 +178,7 @@ def simulate_batch(s: Mapping, cols, static, swept, extent) -> tuple[dict[str, n
     return sig, ds["status"].values.astype(np.int64), float(ds.attrs["sample_rate_hz"])
 
 
-@functools.lru_cache(maxsize=None)
+@functools.cache
 def analysis_program(indicators: tuple[str, ...], window: int):
     """A jitted (x (B, C, W, T), filter | None) -> (indicators (B, I, C, W), finite (B,)).
 
@@ -199,7 +199,7 @@ def analysis_program(indicators: tuple[str, ...], window: int):
     return eqx.filter_jit(analyse)
 
 
-@functools.lru_cache(maxsize=None)
+@functools.cache
 def window_program(window: int, stride: int):
     """A jitted x (..., T) -> (the last `window` samples every `stride`-th, ending on the last; finite (B,))."""
 

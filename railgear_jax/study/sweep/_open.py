@@ -10,10 +10,11 @@ import numpy as np
 
 from ..._status import Status
 from ._compute import STATUS_DOC, case_message
-from ._spec import FORMAT, SweepSpec, param_unit, parse_key, spec_dict_from_canonical
+from ._spec import FORMAT, SweepSpec, param_unit, parse_key
+from ._specfile import spec_dict_from_canonical
 from ._store import Store, SweepStoreError
 
-__all__ = ["open_sweep", "SweepStoreWarning"]
+__all__ = ["SweepStoreWarning", "open_sweep"]
 
 
 class SweepStoreWarning(UserWarning):

@@ -21,10 +21,11 @@ import numpy as np
 
 from ..._status import Status
 from ._compute import ChunkContext, compute_chunk
-from ._spec import FORMAT, SweepSpec, load_sweep_spec
+from ._spec import FORMAT, SweepSpec
+from ._specfile import load_sweep_spec
 from ._store import Store, SweepStoreError, file_digest, is_disk_full, now, write_netcdf
 
-__all__ = ["run_sweep", "SweepReport", "SweepInterrupted"]
+__all__ = ["SweepInterrupted", "SweepReport", "run_sweep"]
 
 
 class SweepInterrupted(KeyboardInterrupt):
@@ -433,7 +434,7 @@ def run_sweep(
     try:
         for what in removed:
             st.log("stale_lock_removed", what=what)
-            print(f"railgear sweep: removed a {what} from {st.lock_path}", file=sys.stderr, flush=True)
+            print(f"railgear sweep: removed {what} from {st.lock_path}", file=sys.stderr, flush=True)
         with _Interrupts() as intr:
             run = _Run(spec, st, intr, progress)
             run.open_manifest()

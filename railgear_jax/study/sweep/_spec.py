@@ -13,15 +13,12 @@ import functools
 import hashlib
 import json
 import math
-import os
-import pathlib
-import tomllib
-from collections.abc import Mapping, Sequence
+from collections.abc import Mapping
 from typing import Any
 
 import numpy as np
 
-__all__ = ["SweepSpec", "SweepSpecError", "load_sweep_spec", "merge_spec", "spec_from_flags", "FORMAT", "DEFAULT_MAX_CASES"]
+__all__ = ["DEFAULT_MAX_CASES", "FORMAT", "MIN_WINDOW_SAMPLES", "SweepSpec", "SweepSpecError"]
 
 #: Store and spec format; part of the spec hash, so a store of another format is refused.
 FORMAT = "railgear-sweep/2"
@@ -208,11 +205,11 @@ def param_unit(pname: str) -> str:
     return "SI" if pname.startswith(_VEHICLE_PREFIX) else _PARAMS[pname].unit
 
 
-@functools.lru_cache(maxsize=None)
+@functools.cache
 def _vehicle_leaf(path: str, key: str) -> float:
     """Check that `path` is a scalar float leaf of Vehicle(); return its default value."""
-    from . import _compat
     from ...vehicle._vehicle import Vehicle
+    from . import _compat
 
     paths = _compat.vehicle_leaf_paths()
     if path not in paths:
@@ -480,7 +477,7 @@ class SweepSpec:
     source: str | None = dataclasses.field(default=None, compare=False)
 
     @classmethod
-    def from_dict(cls, d: Mapping, source: str | None = None) -> "SweepSpec":
+    def from_dict(cls, d: Mapping, source: str | None = None) -> SweepSpec:
         """Validate a parsed spec (tables sweep, fixed, grid xor case). Raises SweepSpecError."""
         if not isinstance(d, Mapping):
             raise SweepSpecError(f"a spec is a table, got {type(d).__name__}")
@@ -653,7 +650,7 @@ class SweepSpec:
 
     # -- chunks: cases that share the compiled program --------------------------------------------
     @functools.cached_property
-    def _plan(self) -> "_ChunkPlan":
+    def _plan(self) -> _ChunkPlan:
         return _ChunkPlan(self)
 
     @property
@@ -733,81 +730,3 @@ class _ChunkPlan:
         for a, v in zip(self.other_axes, other_idx):
             full[a] = np.asarray(v, dtype=np.int64)
         return tuple(int(i) for i in np.ravel_multi_index(full, self.shape))
-
-
-# ---- reading a spec -----------------------------------------------------------------------------
-def load_sweep_spec(path: str | os.PathLike, overrides: Mapping | None = None) -> SweepSpec:
-    """Read and validate a TOML sweep spec; `overrides` (same layout) replace or add entries."""
-    path = pathlib.Path(path)
-    if path.suffix.lower() in (".yaml", ".yml"):
-        raise SweepSpecError(f"{path}: YAML specs are not supported (no YAML parser installed); write the spec in TOML")
-    try:
-        text = path.read_text()
-    except OSError as e:
-        raise SweepSpecError(f"cannot read the spec {path}: {e.strerror}") from None
-    try:
-        d = tomllib.loads(text)
-    except tomllib.TOMLDecodeError as e:
-        raise SweepSpecError(f"{path}: not valid TOML: {e}") from None
-    if overrides:
-        d = merge_spec(d, overrides)
-    return SweepSpec.from_dict(d, source=text)
-
-
-def merge_spec(d: Mapping, overrides: Mapping) -> dict:
-    """d with the tables of `overrides` merged in (entries replace; a [grid] replaces [[case]])."""
-    out = {k: (dict(v) if isinstance(v, Mapping) else v) for k, v in d.items()}
-    for section, table in overrides.items():
-        if section == "grid":
-            out.pop("case", None)
-        if isinstance(table, Mapping):
-            out.setdefault(section, {})
-            out[section].update(table)
-        else:
-            out[section] = table
-    return out
-
-
-def spec_dict_from_canonical(c: dict, max_cases: int | None = None) -> dict:
-    """The spec dict that `SweepSpec.canonical()` describes (for reading a store)."""
-    d = {"sweep": {k: v for k, v in c["settings"].items() if v is not None}}
-    if max_cases is not None:
-        d["sweep"]["max_cases"] = max_cases
-    if c["fixed"]:
-        d["fixed"] = dict(c["fixed"])
-    if c["mode"] == "grid":
-        d["grid"] = {k: v for k, v in c["grid"]}
-    else:
-        d["case"] = c["cases"]
-    return d
-
-
-def _toml_value(text: str):
-    """A CLI value in TOML syntax (4, 4.5, "fra6", [1, 2]); a bare word is a string."""
-    try:
-        return tomllib.loads(f"x = {text}")["x"]
-    except tomllib.TOMLDecodeError:
-        return text.strip()
-
-
-def spec_from_flags(grid: Sequence[str] = (), fixed: Sequence[str] = (), settings: Sequence[str] = ()) -> dict:
-    """A spec dict from CLI "KEY=VALUE" strings: --set (settings), --fixed, --grid KEY=V1,V2,..."""
-
-    def split(item: str, what: str):
-        if "=" not in item:
-            raise SweepSpecError(f"{what} {item!r}: expected KEY=VALUE")
-        k, v = item.split("=", 1)
-        return k.strip(), v.strip()
-
-    out: dict[str, dict] = {}
-    for item in settings:
-        k, v = split(item, "--set")
-        out.setdefault("sweep", {})[k] = _toml_value(v)
-    for item in fixed:
-        k, v = split(item, "--fixed")
-        out.setdefault("fixed", {})[k] = _toml_value(v)
-    for item in grid:
-        k, v = split(item, "--grid")
-        vals = _toml_value(v) if v.startswith("[") else [_toml_value(p) for p in v.split(",") if p.strip()]
-        out.setdefault("grid", {})[k] = vals if isinstance(vals, list) else [vals]
-    return out

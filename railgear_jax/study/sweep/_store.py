@@ -36,7 +36,7 @@ class SweepStoreError(RuntimeError):
 
 
 def now() -> str:
-    return _dt.datetime.now(_dt.timezone.utc).isoformat(timespec="milliseconds")
+    return _dt.datetime.now(_dt.UTC).isoformat(timespec="milliseconds")
 
 
 def _tmp_name(path: pathlib.Path) -> pathlib.Path:
@@ -256,7 +256,7 @@ class Store:
             aside.unlink(missing_ok=True)
             raise SweepStoreError(f"{self.root} was locked by another process meanwhile (lock {self.lock_path})")
         aside.unlink()
-        what = f"stale lock of process {pid} (gone)" if pid is not None else f"unreadable lock {content!r} ({age:.0f} s old)"
+        what = f"a stale lock of process {pid} (gone)" if pid is not None else f"an unreadable lock {content!r} ({age:.0f} s old)"
         return what
 
     def release(self) -> None:
