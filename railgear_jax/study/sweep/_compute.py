@@ -118,17 +118,17 @@ class ChunkContext:
     def static_of(self, cols: Mapping[str, np.ndarray], j: int = 0) -> dict[str, str]:
         return {name: str(cols[name][j]) for name in self.static_names if name in cols}
 
-    def extent(self, static: Mapping[str, str]) -> tuple[float, float]:
-        """(length, start) of the track profiles of one group: one extent for all its cases.
+    def extent(self, chunk_id: int, static: Mapping[str, str]) -> tuple[float, float]:
+        """(length, start) of the track profiles of chunk `chunk_id`'s group: one for all its cases.
 
-        The cover of `track_extent` over every case of the group (blocks of _EXTENT_BLOCK),
-        so a seed gives the same profile in every chunk, whichever chunk asks first.
+        The cover of `track_extent` over every case of the group (blocks of _EXTENT_BLOCK
+        cases), so a seed gives the same profile in every chunk, whichever chunk asks first.
         """
         key = tuple(sorted(static.items()))
         if key not in self._extent:
             from . import _compat
 
-            members = [i for k in range(self.spec.n_chunks) for i in self.spec.chunk(k) if self._group_matches(k, static)]
+            members = [i for k in self.spec.group_chunks(chunk_id) for i in self.spec.chunk(k)]
             start, end = math.inf, -math.inf
             for b in range(0, len(members), _EXTENT_BLOCK):
                 vehicle, scenario, _, _ = build_inputs(self.s, self.take(members[b : b + _EXTENT_BLOCK]), static, self.swept)
@@ -136,14 +136,6 @@ class ChunkContext:
                 start, end = min(start, x0), max(end, x0 + length)
             self._extent[key] = (end - start, start)
         return self._extent[key]
-
-    @functools.cache  # noqa: B019 - one context per sweep run
-    def _chunk_static(self, k: int) -> tuple:
-        first = self.spec.chunk(k)[0]
-        return tuple(sorted(self.static_of(self.take([first])).items()))
-
-    def _group_matches(self, k: int, static: Mapping[str, str]) -> bool:
-        return self._chunk_static(k) == tuple(sorted(static.items()))
 
     def record_s(self, static: Mapping[str, str]) -> float:
         return self.spec.record_s(static.get("scenario", "constant"))
@@ -280,7 +272,7 @@ def compute_chunk(ctx: ChunkContext, chunk_id: int):
     res = _ChunkResult(s, cases, window, n_sig, invalid)
     if valid:
         lanes = [i if i in valid else valid[-1] for i in cases] + [valid[-1]] * (ctx.spec.lanes - len(cases))
-        extent = ctx.extent(static) if static.get("track", "none") != "none" else None
+        extent = ctx.extent(chunk_id, static) if static.get("track", "none") != "none" else None
         out, sim_status, fs_out = simulate_batch(s, ctx.take(lanes), static, ctx.swept, extent)
         ind, stored, finite = _analyse(s, out, window, stride, fs_out)
         for j, i in enumerate(cases):

@@ -13,7 +13,7 @@ import functools
 import hashlib
 import json
 import math
-from collections.abc import Mapping
+from collections.abc import Mapping, Sequence
 from typing import Any
 
 import numpy as np
@@ -32,6 +32,8 @@ MIN_WINDOW_SAMPLES = 8
 
 #: Relative slack of floating-point comparisons of times and rates given in the spec.
 _TIME_RTOL = 1e-12
+#: Tolerance of a decimation factor (sample rate / stored signal rate) being a whole number.
+_RATIO_TOL = 1e-9
 
 _VEHICLE_PREFIX = "vehicle."
 
@@ -368,7 +370,7 @@ def _check_settings(s: dict) -> None:
         raise SweepSpecError(f"[sweep] highpass_order must be >= 1, got {s['highpass_order']}")
     if s["signal_rate_hz"] is not None:
         ratio = fs / s["signal_rate_hz"]
-        if ratio < 1 - 1e-9 or abs(ratio - round(ratio)) > 1e-9:
+        if ratio < 1 - _RATIO_TOL or abs(ratio - round(ratio)) > _RATIO_TOL:
             raise SweepSpecError(
                 f"[sweep] signal_rate_hz = {s['signal_rate_hz']:g} must divide sample_rate_hz = {fs:g} (a whole decimation factor)"
             )
@@ -666,6 +668,10 @@ class SweepSpec:
         """The case indices of chunk `k` (in case order)."""
         return self._plan.chunk(k)
 
+    def group_chunks(self, k: int) -> Sequence[int]:
+        """The chunks whose cases share chunk `k`'s compiled program (its group), `k` included."""
+        return self._plan.group_chunks(k)
+
     def chunks(self) -> list[tuple[int, ...]]:
         """Every chunk (enumerates the whole sweep: for small sweeps and tests).
 
@@ -711,9 +717,19 @@ class _ChunkPlan:
             for i, c in enumerate(spec.case_list):
                 d = dict(c)
                 groups.setdefault(tuple(d[k] for k in static), []).append(i)
-            self.lists = [tuple(m[j : j + self.size]) for m in groups.values() for j in range(0, len(m), self.size)]
+            self.lists, self.group_of = [], []
+            for g, m in enumerate(groups.values()):
+                for j in range(0, len(m), self.size):
+                    self.lists.append(tuple(m[j : j + self.size]))
+                    self.group_of.append(g)
             self.n_chunks = len(self.lists)
             self.lanes = max(len(c) for c in self.lists)
+
+    def group_chunks(self, k: int) -> Sequence[int]:
+        if self.lists is not None:
+            return [c for c, g in enumerate(self.group_of) if g == self.group_of[k]]
+        g = k // self.per_chunk_group
+        return range(g * self.per_chunk_group, (g + 1) * self.per_chunk_group)
 
     def chunk(self, k: int) -> tuple[int, ...]:
         if not 0 <= k < self.n_chunks:
