@@ -273,7 +273,15 @@ def compute_chunk(ctx: ChunkContext, chunk_id: int):
     if valid:
         lanes = [i if i in valid else valid[-1] for i in cases] + [valid[-1]] * (ctx.spec.lanes - len(cases))
         extent = ctx.extent(chunk_id, static) if static.get("track", "none") != "none" else None
-        out, sim_status, fs_out = simulate_batch(s, ctx.take(lanes), static, ctx.swept, extent)
+        try:
+            out, sim_status, fs_out = simulate_batch(s, ctx.take(lanes), static, ctx.swept, extent)
+        except (ValueError, TypeError) as e:
+            # validate_inputs runs the simulator's own checks, so this is not expected; the
+            # chunk is recorded as refused rather than losing the sweep
+            for j, i in enumerate(cases):
+                if i not in invalid:
+                    res.message[j] = f"invalid input (chunk {chunk_id} refused by the simulator): {e}"
+            return _chunk_dataset(s, chunk_id, cases, res, window, stride, n_sig)
         ind, stored, finite = _analyse(s, out, window, stride, fs_out)
         for j, i in enumerate(cases):
             if i in invalid:

@@ -243,8 +243,9 @@ class _Run:
     # -- computing ------------------------------------------------------------------------------
     def compute_pending(self, max_chunks: int | None) -> None:
         spec, m = self.spec, self.m
-        pending = [c for c in range(spec.n_chunks) if str(c) not in m["chunks"]]
-        self.st.log("run_start", n_chunks=spec.n_chunks, n_done=spec.n_chunks - len(pending), n_pending=len(pending), spec_hash=spec.hash)
+        pending = (c for c in range(spec.n_chunks) if str(c) not in m["chunks"])  # lazily: chunks may be many
+        n_done = len(m["chunks"])
+        self.st.log("run_start", n_chunks=spec.n_chunks, n_done=n_done, n_pending=spec.n_chunks - n_done, spec_hash=spec.hash)
         ctx = ChunkContext(spec)
         cases_done = sum(e["n"] for e in m["chunks"].values())
         t_loop = time.perf_counter()

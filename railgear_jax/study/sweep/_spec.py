@@ -740,9 +740,9 @@ class _ChunkPlan:
         members = np.arange(j * self.size, min((j + 1) * self.size, self.per_group), dtype=np.int64)
         full = [None] * len(self.shape)
         static_idx = np.unravel_index(g, tuple(self.shape[i] for i in self.static_axes)) if self.static_axes else ()
-        for a, v in zip(self.static_axes, static_idx):
+        for a, v in zip(self.static_axes, static_idx, strict=True):
             full[a] = np.full(len(members), v, dtype=np.int64)
         other_idx = np.unravel_index(members, tuple(self.shape[i] for i in self.other_axes)) if self.other_axes else ()
-        for a, v in zip(self.other_axes, other_idx):
+        for a, v in zip(self.other_axes, other_idx, strict=True):
             full[a] = np.asarray(v, dtype=np.int64)
         return tuple(int(i) for i in np.ravel_multi_index(full, self.shape))
