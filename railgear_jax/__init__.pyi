@@ -18,7 +18,10 @@ from .gear._geometry import GearPair as GearPair
 from .gear._geometry import ToothGeometry as ToothGeometry
 from .gear._geometry import contact_ratio as contact_ratio
 from .gear._spall import Spall as Spall
-from .gear._tvms import PEMQuadrature as PEMQuadrature
+from .gear._spall import spall_bounds as spall_bounds
+from .gear._constants import DEFAULT_SPALL_SIZE as DEFAULT_SPALL_SIZE
+from .gear._constants import MIN_POINTS_PER_MESH as MIN_POINTS_PER_MESH
+from .gear._pem import PEMQuadrature as PEMQuadrature
 from .gear._tvms import mesh_stiffness as mesh_stiffness
 from .gear._tvms import stiffness_table as stiffness_table
 
@@ -92,11 +95,13 @@ from .vehicle._dynamics import signals as signals
 from .vehicle._equilibrium import equilibrium as equilibrium
 
 # ---- sweeps ----------------------------------------------------------------------------
-from .study.sweep._sweep import SweepSpec as SweepSpec
-from .study.sweep._sweep import load_sweep_spec as load_sweep_spec
-from .study.sweep._sweep import spec_from_flags as spec_from_flags
-from .study.sweep._sweep import run_sweep as run_sweep
-from .study.sweep._sweep import open_sweep as open_sweep
-from .study.sweep._sweep import SweepSpecError as SweepSpecError
-from .study.sweep._sweep import SweepStoreError as SweepStoreError
-from .study.sweep._sweep import SweepInterrupted as SweepInterrupted
+from .study.sweep import SweepSpec as SweepSpec
+from .study.sweep import load_sweep_spec as load_sweep_spec
+from .study.sweep import spec_from_flags as spec_from_flags
+from .study.sweep import run_sweep as run_sweep
+from .study.sweep import open_sweep as open_sweep
+from .study.sweep import SweepSpecError as SweepSpecError
+from .study.sweep import SweepStoreError as SweepStoreError
+from .study.sweep import SweepInterrupted as SweepInterrupted
+from .study.sweep import SweepReport as SweepReport
+from .study.sweep import SweepStoreWarning as SweepStoreWarning
