@@ -1,0 +1,19 @@
+"""Vertical track irregularity: spectra, profiles, sampling."""
+
+from ._profile import TrackProfile as TrackProfile
+from ._profile import wheelset_offsets as wheelset_offsets
+from ._sampling import sample_track as sample_track
+from ._spectra import DEFAULT_TRACK as DEFAULT_TRACK
+from ._spectra import TRACK_SPECTRA as TRACK_SPECTRA
+from ._spectra import BandJoinedSpectrum as BandJoinedSpectrum
+from ._spectra import CallableSpectrum as CallableSpectrum
+from ._spectra import FRASpectrum as FRASpectrum
+from ._spectra import FrequencyPowerLawSpectrum as FrequencyPowerLawSpectrum
+from ._spectra import GermanSpectrum as GermanSpectrum
+from ._spectra import NoIrregularity as NoIrregularity
+from ._spectra import RationalFitSpectrum as RationalFitSpectrum
+from ._spectra import TabulatedSpectrum as TabulatedSpectrum
+from ._spectra import TrackSpectrum as TrackSpectrum
+from ._spectra import as_spectrum as as_spectrum
+from ._spectra import band_variance as band_variance
+from ._spectra import track_spectrum as track_spectrum

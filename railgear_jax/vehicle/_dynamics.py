@@ -15,7 +15,8 @@ are exact and stay small (internal deformations, slip angles).
 
 Linear elements enter through assembled matrices (K, C from `ElementSet.assemble`, mass
 inverse folded in); the nonlinear ones (gear mesh, Hertz contact, adhesion, motor torque,
-resistance) through one (17, 81) scatter matrix. One evaluation is two small mat-vecs plus
+resistance) through one scatter matrix built from the table
+`railgear_jax.vehicle._forces.NONLINEAR_FORCES`. One evaluation is two small mat-vecs plus
 a few dozen element-wise operations on arrays of 4.
 """
 
@@ -24,39 +25,19 @@ from __future__ import annotations
 import equinox as eqx
 import jax
 import jax.numpy as jnp
-import numpy as np
 from jaxtyping import Array, Float
 
-from ._mesh import mesh_energy, mesh_force, transmission_error
-from ._scenario import Scenario, running_resistance
+from ._forces import GB_X, GB_Z, W_Z, Kinematics, evaluate_forces, force_rows, mesh_rows
+from ._forces import M_B as M_B, P_B as P_B, R_B as R_B, W_B as W_B, W_X as W_X
+from ._mesh import mesh_energy
+from ._scenario import Scenario
 from ..gear._table import MeshStiffnessTable
-from ._vehicle import (
-    GEARBOX,
-    GRAVITY,
-    MOTOR,
-    N_BODIES,
-    N_DOF,
-    PINION,
-    ROTOR,
-    WHEELSET,
-    Vehicle,
-)
-from ._wheel_rail import adhesion_coefficient, hertz_energy, hertz_force
+from ._vehicle import GRAVITY, N_BODIES, N_DOF, Vehicle
+from ._wheel_rail import hertz_energy
 
 N_STATE = 3 + 2 * N_DOF
 IQ = slice(3, 3 + N_DOF)
 IQD = slice(3 + N_DOF, N_STATE)
-
-
-def _idx(bodies, dof):
-    return np.asarray(bodies) * 3 + dof
-
-
-W_X, W_Z, W_B = _idx(WHEELSET, 0), _idx(WHEELSET, 1), _idx(WHEELSET, 2)
-P_B = _idx(PINION, 2)
-R_B = _idx(ROTOR, 2)
-M_B = _idx(MOTOR, 2)
-GB_X, GB_Z = _idx(GEARBOX, 0), _idx(GEARBOX, 1)
 
 
 class Structure(eqx.Module):
@@ -65,9 +46,9 @@ class Structure(eqx.Module):
     Attributes:
         A: (81, 162) M^-1 [K C] of the linear elements.
         gravity: (81,) M^-1 (gravity loads), m/s^2.
-        scatter: (17, 81) M^-1 times the generalised-force rows of the nonlinear forces
-            (4 mesh forces, 4 wheel normal forces, 4 adhesion forces, 4 motor torques, the
-            car body's resistance).
+        scatter: (F, 81) M^-1 times the generalised-force rows of the nonlinear forces
+            (`railgear_jax.vehicle._forces.NONLINEAR_FORCES`, in table order).
+        longitudinal: (F,) net longitudinal force per unit force value (drives s'').
         reference: (81,) chi: 1 on x coordinates, rho on rolling angles (q'' -= chi s'').
         mesh_rows: (4, 81) d(delta)/dq of the four meshes.
         K, C, mass: (81, 81), (81, 81), (81,) for energy and linear analysis.
@@ -76,7 +57,8 @@ class Structure(eqx.Module):
 
     A: Float[Array, "81 162"]
     gravity: Float[Array, " 81"]
-    scatter: Float[Array, "17 81"]
+    scatter: Float[Array, "F 81"]
+    longitudinal: Float[Array, " F"]
     reference: Float[Array, " 81"]
     mesh_rows: Float[Array, "4 81"]
     K: Float[Array, "81 81"]
@@ -99,28 +81,17 @@ def build_structure(vehicle: Vehicle) -> Structure:
         jnp.arange(N_DOF) % 3 == 1, 1.0, 0.0
     )
     # gravity acceleration g on every z coordinate: (m g) / m
-    pair = vehicle.gear
-    rbp, rbg = pair.pinion.base_radius, pair.gear.base_radius
-    n = vehicle.mesh_normals  # (4, 2) force on the gear
-    rows = jnp.zeros((4, N_DOF))
-    i4 = np.arange(4)
-    rows = rows.at[i4, _idx(PINION, 0)].set(n[:, 0]).at[i4, _idx(PINION, 1)].set(n[:, 1])
-    rows = rows.at[i4, _idx(WHEELSET, 0)].set(-n[:, 0]).at[i4, _idx(WHEELSET, 1)].set(-n[:, 1])
-    rows = rows.at[i4, P_B].set(-rbp).at[i4, W_B].set(-rbg)
-    S = jnp.zeros((17, N_DOF))
-    S = S.at[0:4].set(-rows)  # Q = -F_m d(delta)/dq
-    S = S.at[4 + i4, W_Z].set(-2.0)  # two wheels push the wheelset up
-    S = S.at[8 + i4, W_X].set(2.0).at[8 + i4, W_B].set(-2.0 * vehicle.wheel_radius)
-    S = S.at[12 + i4, R_B].set(-1.0).at[12 + i4, M_B].set(1.0)  # rotor driven negative, stator reacts
-    S = S.at[16, 0].set(-1.0)
-    S = S * minv[None, :]
+    rows = force_rows(vehicle)
+    x_mask = jnp.where(jnp.arange(N_DOF) % 3 == 0, 1.0, 0.0)
+    S = rows * minv[None, :]
     ref = jnp.where(jnp.arange(N_DOF) % 3 == 0, 1.0, 0.0) + vehicle.rolling_rates
     return Structure(
         A=A,
         gravity=grav,
         scatter=S,
+        longitudinal=rows @ x_mask,
         reference=ref,
-        mesh_rows=rows,
+        mesh_rows=mesh_rows(vehicle),
         K=K,
         C=C,
         mass=m,
@@ -169,52 +140,19 @@ def make_case(vehicle: Vehicle, tables: MeshStiffnessTable, scenario: Scenario, 
 
 
 def _evaluate(t, y, case: Case):
-    """(dy/dt, named forces) at time t, state y (165,)."""
-    veh, st = case.vehicle, case.structure
+    """(dy/dt, named signals) at time t, state y (165,)."""
+    st = case.structure
     s, v, xi = y[0], y[1], y[2]
     q, qd = y[IQ], y[IQD]
-    ratio_r = veh.ratio / veh.wheel_radius
-    # gear mesh (eqs. 23-25); theta_p in the pinion's driving sense (the table's angle)
-    theta = s * ratio_r - q[P_B]
-    theta_dot = v * ratio_r - qd[P_B]
-    k_m = case.tables(theta)
-    e, e_dot = transmission_error(
-        theta,
-        theta_dot,
-        veh.gear.pinion_teeth,
-        veh.eccentricity_error,
-        veh.manufacturing_error,
-        veh.eccentricity_phase,
-        veh.manufacturing_phase,
-    )
-    delta = st.mesh_rows @ q - e
-    delta_dot = st.mesh_rows @ qd - e_dot
-    f_mesh = mesh_force(delta, delta_dot, k_m, case.mesh_damping)
-    # wheel-rail contact (eqs. 19-22), rail rigid, irregularity under each wheelset
-    positions = s + veh.wheelset_positions + q[W_X]
-    z0 = jnp.zeros(4) if case.track is None else case.track.elevation(positions)
-    normal = hertz_force(q[W_Z] - z0, veh.hertz_constant)
-    v_slip = veh.wheel_radius * qd[W_B] - qd[W_X]
-    mu = adhesion_coefficient(v_slip, veh.adhesion_a, veh.adhesion_b, veh.adhesion_c, veh.adhesion_d)
-    f_adh = mu * normal
-    # traction (rotor speed magnitude: the rotor turns negative when driving forwards)
-    omega = jnp.abs(qd[R_B] - v * ratio_r)
-    torque = case.scenario.motor_torque(t, v, xi, omega, veh)
-    resistance = running_resistance(veh, v) + case.load
-    s_dd = (2.0 * jnp.sum(f_adh) - resistance) / jnp.sum(st.mass.reshape(N_BODIES, 3)[:, 0])
-    f_nl = jnp.concatenate([f_mesh, normal, f_adh, torque, resistance[None]])
+    f_nl, sig = evaluate_forces(Kinematics(t, s, v, xi, q, qd, case))
+    # the reference motion follows the centre of mass: net external longitudinal force / M
+    s_dd = (f_nl @ st.longitudinal) / jnp.sum(st.mass.reshape(N_BODIES, 3)[:, 0])
     acc = st.gravity - st.A @ y[3:] + f_nl @ st.scatter - st.reference * s_dd
     dy = jnp.concatenate([jnp.stack([v, s_dd, case.scenario.target_speed(t) - v]), qd, acc])
     aux = dict(
         gearbox_acc_x=acc[GB_X] + s_dd,
         gearbox_acc_z=acc[GB_Z],
-        wheel_rail_normal_force=normal,
-        adhesion_force=f_adh,
-        creep_velocity=v_slip,
-        mesh_force=f_mesh,
-        dte=delta,
-        mesh_stiffness=k_m,
-        motor_torque=torque,
+        **sig,
         speed=v,
         acceleration=s_dd,
         distance=s,

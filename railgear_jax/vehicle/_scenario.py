@@ -3,25 +3,39 @@
 * `TractionRun`: the paper's run (Section 4.2): start at `initial_speed` (10 km/h), hold it
   for `stable_time` (5 s) with the speed controller, then full traction along the motor
   curve (Fig. 7) for `traction_time` (20 s), reached by a linear ramp of `ramp_time`.
-* `ConstantSpeed`: hold `speed` with the motors delivering `motor_torque` each (default:
+* `ConstantSpeed`: hold `speed` for `duration` with the motors delivering `motor_torque` each (default:
   the curve's torque at that speed, the gear load of the paper's traction phase). The load
   that balances it (a coupler force, as in a train or a roller rig) acts on the car body,
   and a PI speed controller trims the motor torque around its feed-forward value.
 
 Scenario objects are equinox Modules: speeds and gains are array leaves (vmap over them);
-durations are static (they fix the number of steps).
+durations are static (they fix the number of steps). A new scenario (braking, coasting, a
+measured speed profile) is one subclass of `AbstractScenario`: it registers itself in
+`SCENARIOS` under its `name`, and simulate, sweeps and validation use only its methods.
 """
 
 from __future__ import annotations
 
+import abc
+import math
+from collections.abc import Mapping
+from typing import Any, ClassVar
+
 import equinox as eqx
 import jax
 import jax.numpy as jnp
+import numpy as np
 from jaxtyping import Array
 
 from .._assumptions import ASSUMPTIONS
 from ..gear._geometry import _concrete
 from ._motor import motor_curve, pi_torque
+
+DEFAULT_START_SPEED = 10.0 / 3.6
+"""The paper's start speed of the traction run, m/s (10 km/h, Section 4.2)."""
+
+#: name -> scenario class, filled by `AbstractScenario.__init_subclass__`.
+SCENARIOS: dict[str, type] = {}
 
 
 def running_resistance(vehicle, v):
@@ -31,6 +45,8 @@ def running_resistance(vehicle, v):
 
 def _positive(name, v, allow_zero=False):
     with jax.ensure_compile_time_eval():
+        if isinstance(v, (str, bytes)) or (isinstance(v, np.ndarray) and v.dtype.kind not in "biuf"):
+            raise TypeError(f"{name} must be a number (float or array of floats), got {v!r}")
         if _concrete(v):
             a = jnp.asarray(v)
             ok = (a >= 0) if allow_zero else (a > 0)
@@ -39,42 +55,118 @@ def _positive(name, v, allow_zero=False):
                 raise ValueError(f"{name} must be finite and {rel}, got {v!r}")
 
 
-class Scenario(eqx.Module):
-    """Base class: `duration` (s), `initial_speed` (m/s) and the torque law."""
+def _static_time(name, v, allow_zero=True):
+    """A static duration: a finite Python/numpy real number (it fixes the number of steps)."""
+    if isinstance(v, bool) or not isinstance(v, (int, float, np.integer, np.floating)):
+        raise TypeError(f"{name} must be a number of seconds (float), got {v!r} ({type(v).__name__})")
+    rel = ">= 0" if allow_zero else "> 0"
+    if not math.isfinite(v) or v < 0 or (v == 0 and not allow_zero):
+        raise ValueError(f"{name} must be finite and {rel} s, got {v!r}")
+
+
+class AbstractScenario(eqx.Module):
+    """A driving scenario: how long, from which speed, which speed is held, and the torque law.
+
+    Subclasses set `name` (the key in `SCENARIOS`, used by sweeps and the CLI) and
+    `settings_defaults` (the keys `from_settings` accepts, SI units, no suffix) and implement
+    the abstract methods. Durations are static; speeds, torques and gains are array leaves.
+    """
+
+    name: ClassVar[str]
+    settings_defaults: ClassVar[dict[str, Any]]
+
+    def __init_subclass__(cls, **kwargs):
+        super().__init_subclass__(**kwargs)
+        name = cls.__dict__.get("name")
+        if isinstance(name, str):
+            SCENARIOS[name] = cls
 
     @property
+    @abc.abstractmethod
     def duration(self) -> float:
-        raise NotImplementedError
+        """Simulated time, s."""
 
     @property
-    def initial_speed(self):
-        raise NotImplementedError
+    @abc.abstractmethod
+    def initial_speed(self) -> float | Array:
+        """Speed at t = 0, m/s."""
 
-    def target_speed(self, t):
-        raise NotImplementedError
+    @abc.abstractmethod
+    def target_speed(self, t) -> Array:
+        """The speed the controller holds at time t, m/s."""
 
+    @abc.abstractmethod
     def feedforward_torque(self, vehicle) -> Array:
-        raise NotImplementedError
+        """Motor torque per motor at t = 0, N m (the steady state's load)."""
 
+    @abc.abstractmethod
     def load_force(self, vehicle) -> Array:
         """Extra longitudinal force opposing the motion on the car body, N."""
-        raise NotImplementedError
 
-    def motor_torque(self, t, v, integral, omega, vehicle) -> Array:
+    @abc.abstractmethod
+    def drive_torque(self, t, v, integral, omega, vehicle) -> Array:
         """Torque per motor (N m, driving sense), shape of omega (rotor speeds, rad/s)."""
-        raise NotImplementedError
+
+    @abc.abstractmethod
+    def max_speed_bound(self, vehicle) -> float:
+        """An upper bound of the speed reached during the run, m/s (Python float, eager)."""
+
+    @classmethod
+    @abc.abstractmethod
+    def from_settings(cls, speed: float, settings: Mapping[str, Any]) -> "AbstractScenario":
+        """The scenario at `speed` (m/s) with `settings` (keys of `settings_defaults`, SI)."""
+
+    def validate(self, vehicle) -> None:
+        """Scenario-specific checks against the vehicle, eager (raise ValueError naming the field)."""
+
+    @classmethod
+    def _settings(cls, settings: Mapping[str, Any]) -> dict[str, Any]:
+        unknown = sorted(set(settings) - set(cls.settings_defaults))
+        if unknown:
+            raise ValueError(
+                f"{cls.__name__} settings: unknown key(s) {unknown}; allowed: {sorted(cls.settings_defaults)}"
+            )
+        return {**cls.settings_defaults, **settings}
 
 
-class TractionRun(Scenario):
+#: The base class under its earlier name (isinstance checks, annotations).
+Scenario = AbstractScenario
+
+
+def traction_speed_bound(vehicle, v0: float, duration: float) -> float:
+    """Upper bound of the speed after `duration` s of full traction from v0, m/s.
+
+    Integrates v' = 4 T(omega(v)) (z_g/z_p) / (r_w (M + M_rot)) (no losses, no resistance)
+    with explicit Euler steps of 10 ms; T(omega) is concave-decreasing, so Euler overestimates.
+    """
+    ratio_r = vehicle.ratio / float(jnp.min(jnp.asarray(vehicle.wheel_radius)))
+    m_eq = float(jnp.min(vehicle.total_mass + vehicle.rotating_equivalent_mass))
+    t_max = float(jnp.max(jnp.asarray(vehicle.motor_max_torque)))
+    p_max = float(jnp.max(jnp.asarray(vehicle.motor_max_power)))
+    v, dt = float(v0), 1e-2
+    for _ in range(int(math.ceil(duration / dt))):
+        torque = min(t_max, p_max / max(v * ratio_r, 1e-9))
+        v += dt * 4 * torque * ratio_r / m_eq
+    return v
+
+
+class TractionRun(AbstractScenario):
     """The paper's traction run: stable period at constant speed, then full traction.
 
     Attributes:
-        start_speed: m/s (default 10 km/h).
+        start_speed: m/s (default `DEFAULT_START_SPEED`, 10 km/h).
         stable_time, traction_time, ramp_time: s (static).
         kp, ki: speed-controller gains during the stable period, N m per m/s, N m per m.
     """
 
-    start_speed: float | Array = 10.0 / 3.6
+    name: ClassVar[str] = "traction"
+    settings_defaults: ClassVar[dict[str, Any]] = {
+        "stable_time": 5.0,
+        "traction_time": 20.0,
+        "ramp_time": ASSUMPTIONS["torque_ramp_time"].value,
+    }
+
+    start_speed: float | Array = DEFAULT_START_SPEED
     stable_time: float = eqx.field(static=True, default=5.0)
     traction_time: float = eqx.field(static=True, default=20.0)
     ramp_time: float = eqx.field(static=True, default=ASSUMPTIONS["torque_ramp_time"].value)
@@ -84,11 +176,16 @@ class TractionRun(Scenario):
     def __check_init__(self):
         _positive("TractionRun.start_speed", self.start_speed)
         for name in ("stable_time", "traction_time", "ramp_time"):
-            _positive(f"TractionRun.{name}", getattr(self, name), allow_zero=True)
+            _static_time(f"TractionRun.{name}", getattr(self, name))
         if self.stable_time + self.traction_time <= 0:
             raise ValueError("TractionRun duration (stable_time + traction_time) must be > 0 s")
         if self.stable_time == 0 and self.ramp_time == 0:
             raise ValueError("TractionRun needs stable_time > 0 or ramp_time > 0 to start from equilibrium")
+
+    @classmethod
+    def from_settings(cls, speed, settings):
+        s = cls._settings(settings)
+        return cls(start_speed=speed, stable_time=s["stable_time"], traction_time=s["traction_time"], ramp_time=s["ramp_time"])
 
     @property
     def duration(self) -> float:
@@ -113,38 +210,46 @@ class TractionRun(Scenario):
             return jnp.clip((t - self.stable_time) / self.ramp_time, 0.0, 1.0)
         return jnp.where(t >= self.stable_time, 1.0, 0.0)
 
-    def motor_torque(self, t, v, integral, omega, vehicle):
+    def drive_torque(self, t, v, integral, omega, vehicle):
         limit = motor_curve(omega, vehicle.motor_max_torque, vehicle.motor_max_power)
         held = pi_torque(self.feedforward_torque(vehicle), self.start_speed - v, integral, self.kp, self.ki, limit)
         f = self.traction_fraction(t)
         return (1.0 - f) * held + f * limit
 
+    def max_speed_bound(self, vehicle) -> float:
+        v0 = float(jnp.max(jnp.asarray(self.start_speed)))
+        return traction_speed_bound(vehicle, v0, self.traction_time)
 
-class ConstantSpeed(Scenario):
+
+class ConstantSpeed(AbstractScenario):
     """Constant speed under a held motor torque.
 
     Attributes:
         speed: m/s.
-        time: duration, s (static).
-        motor_torque_set: torque per motor, N m; None = the motor curve at `speed`.
+        duration: simulated time, s (static).
+        motor_torque: torque per motor, N m; None = the motor curve at `speed`.
         kp, ki: speed-controller gains, N m per m/s, N m per m.
     """
 
+    name: ClassVar[str] = "constant"
+    settings_defaults: ClassVar[dict[str, Any]] = {"duration": 1.0, "motor_torque": None}
+
     speed: float | Array
-    time: float = eqx.field(static=True, default=1.0)
-    motor_torque_set: float | Array | None = None
+    duration: float = eqx.field(static=True, default=1.0)
+    motor_torque: float | Array | None = None
     kp: float | Array = ASSUMPTIONS["speed_controller_kp"].value
     ki: float | Array = ASSUMPTIONS["speed_controller_ki"].value
 
     def __check_init__(self):
         _positive("ConstantSpeed.speed", self.speed)
-        _positive("ConstantSpeed.time (duration)", self.time)
-        if self.motor_torque_set is not None:
-            _positive("ConstantSpeed.motor_torque_set", self.motor_torque_set, allow_zero=True)
+        _static_time("ConstantSpeed.duration", self.duration, allow_zero=False)
+        if self.motor_torque is not None:
+            _positive("ConstantSpeed.motor_torque", self.motor_torque, allow_zero=True)
 
-    @property
-    def duration(self) -> float:
-        return float(self.time)
+    @classmethod
+    def from_settings(cls, speed, settings):
+        s = cls._settings(settings)
+        return cls(speed=speed, duration=s["duration"], motor_torque=s["motor_torque"])
 
     @property
     def initial_speed(self):
@@ -154,16 +259,35 @@ class ConstantSpeed(Scenario):
         return self.speed
 
     def feedforward_torque(self, vehicle):
-        if self.motor_torque_set is None:
+        if self.motor_torque is None:
             omega = self.speed * vehicle.ratio / vehicle.wheel_radius
             return motor_curve(omega, vehicle.motor_max_torque, vehicle.motor_max_power)
-        return jnp.asarray(self.motor_torque_set, dtype=float)
+        return jnp.asarray(self.motor_torque, dtype=float)
 
     def load_force(self, vehicle):
         traction = 4.0 * self.feedforward_torque(vehicle) * vehicle.ratio / vehicle.wheel_radius
         return traction - running_resistance(vehicle, self.speed)
 
-    def motor_torque(self, t, v, integral, omega, vehicle):
+    def drive_torque(self, t, v, integral, omega, vehicle):
         limit = motor_curve(omega, vehicle.motor_max_torque, vehicle.motor_max_power)
         limit = jnp.maximum(limit, self.feedforward_torque(vehicle))
         return pi_torque(self.feedforward_torque(vehicle), self.speed - v, integral, self.kp, self.ki, limit)
+
+    def max_speed_bound(self, vehicle) -> float:
+        return float(jnp.max(jnp.asarray(self.speed)))
+
+    def validate(self, vehicle) -> None:
+        """The held torque must be available from the motor curve at the held speed."""
+        if self.motor_torque is None:
+            return
+        omega = float(jnp.max(jnp.asarray(self.speed))) * vehicle.ratio / float(jnp.min(jnp.asarray(vehicle.wheel_radius)))
+        avail = float(jnp.min(motor_curve(omega, vehicle.motor_max_torque, vehicle.motor_max_power)))
+        torque = float(jnp.max(jnp.asarray(self.motor_torque)))
+        if torque > avail * (1 + 1e-9):
+            raise ValueError(
+                f"ConstantSpeed.motor_torque {torque:.1f} N m exceeds the motor curve "
+                f"({avail:.1f} N m at {omega:.0f} rad/s); allowed: 0 .. {avail:.1f} N m"
+            )
+
+
+__all__ = ["AbstractScenario", "Scenario", "SCENARIOS", "TractionRun", "ConstantSpeed", "DEFAULT_START_SPEED", "running_resistance"]

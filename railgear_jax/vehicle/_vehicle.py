@@ -1,6 +1,7 @@
 """The railway vehicle of paper Section 2.1: 27 rigid bodies, 81 degrees of freedom.
 
-Bodies (index ranges of the (27, 3) coordinate array; each body has x, z, beta):
+Bodies (index ranges of the (27, 3) coordinate array, from the table `BODY_GROUPS`; each
+body has x, z, beta):
 
     0       car body
     1-2     bogie frames (front, rear)
@@ -15,14 +16,19 @@ Wheelset i (0..3) sits on bogie i // 2, in front of the bogie centre when i is e
 gearbox has its pinion and motor towards the bogie centre, so neighbouring drives are
 mirrored (the paper's (-1)^i factors in eqs. 1, 5, 6, 9, 10, 14c-16c).
 
-All forces of eqs. (1)-(10) are built from `ElementSet` (railgear_jax._elements), with lever
+All forces of eqs. (1)-(10) are built from `ElementSet` (railgear_jax.vehicle._elements), one
+entry of `LINEAR_ELEMENTS` per element type, with lever
 arms from the nominal geometry (heights above rail, Table 1's longitudinal distances), so
 that action equals reaction and moments come from geometry (DESIGN.md sec. 5).
 """
 
 from __future__ import annotations
 
+import dataclasses
+import difflib
 import math
+from collections.abc import Callable, Mapping
+from typing import Any, NamedTuple
 
 import equinox as eqx
 import jax
@@ -36,21 +42,54 @@ from ..gear._geometry import GearPair, _concrete
 
 GRAVITY = 9.81
 N_WHEELSETS = 4
-N_BODIES = 27
-N_DOF = 3 * N_BODIES
 
-CAR = 0
-BOGIE = np.array([1, 2])
-AXLEBOX = np.arange(3, 7)
-WHEELSET = np.arange(7, 11)
-PINION = np.arange(11, 15)
-GEARBOX = np.arange(15, 19)
-ROTOR = np.arange(19, 23)
-MOTOR = np.arange(23, 27)
-BODY_NAMES = (
-    ["car_body", "bogie_1", "bogie_2"]
-    + [f"{kind}_{i + 1}" for kind in ("axlebox", "wheelset", "pinion", "gearbox", "rotor", "motor") for i in range(4)]
+
+class BodyGroup(NamedTuple):
+    """A group of identical bodies: name, how many, the Vehicle fields of their mass (kg)
+    and pitch inertia (kg m^2), and the physical bodies each stands for (2: left and right)."""
+
+    name: str
+    count: int
+    mass: str
+    inertia: str
+    multiplicity: float = 1.0
+
+
+#: The bodies, in the order of the (N_BODIES, 3) coordinate array. Adding a body is one
+#: entry here (its elements go in `LINEAR_ELEMENTS`, its forces in `NONLINEAR_FORCES`).
+BODY_GROUPS: tuple[BodyGroup, ...] = (
+    BodyGroup("car_body", 1, "car_mass", "car_inertia"),
+    BodyGroup("bogie", 2, "bogie_mass", "bogie_inertia"),
+    BodyGroup("axlebox", N_WHEELSETS, "axlebox_mass", "axlebox_inertia", 2.0),
+    BodyGroup("wheelset", N_WHEELSETS, "wheelset_mass", "wheelset_inertia"),
+    BodyGroup("pinion", N_WHEELSETS, "pinion_mass", "pinion_inertia"),
+    BodyGroup("gearbox", N_WHEELSETS, "gearbox_mass", "gearbox_inertia"),
+    BodyGroup("rotor", N_WHEELSETS, "rotor_mass", "rotor_inertia"),
+    BodyGroup("motor", N_WHEELSETS, "motor_mass", "motor_inertia"),
 )
+
+
+def body_index(name: str) -> np.ndarray:
+    """Indices of the bodies of group `name` in the coordinate array."""
+    start = 0
+    for g in BODY_GROUPS:
+        if g.name == name:
+            return np.arange(start, start + g.count)
+        start += g.count
+    raise ValueError(f"unknown body group {name!r}; known: {[g.name for g in BODY_GROUPS]}")
+
+
+N_BODIES = sum(g.count for g in BODY_GROUPS)
+N_DOF = 3 * N_BODIES
+CAR = int(body_index("car_body")[0])
+BOGIE = body_index("bogie")
+AXLEBOX = body_index("axlebox")
+WHEELSET = body_index("wheelset")
+PINION = body_index("pinion")
+GEARBOX = body_index("gearbox")
+ROTOR = body_index("rotor")
+MOTOR = body_index("motor")
+BODY_NAMES = [g.name if g.count == 1 else f"{g.name}_{i + 1}" for g in BODY_GROUPS for i in range(g.count)]
 
 # Wheelset -> its bogie, and its side of the bogie (+1 front, -1 rear).
 WHEELSET_BOGIE = np.array([0, 0, 1, 1])
@@ -188,7 +227,12 @@ class Vehicle(eqx.Module):
     davis_c: float | Array = _a("davis_c")
 
     def __check_init__(self):
+        if not isinstance(self.gear, GearPair):
+            raise TypeError(f"Vehicle.gear must be a railgear_jax.GearPair, got {type(self.gear).__name__}")
         with jax.ensure_compile_time_eval():
+            for f in dataclasses.fields(self):
+                if f.name != "gear":
+                    _check_real(f"Vehicle.{f.name}", getattr(self, f.name))
             for name in _POSITIVE:
                 v = getattr(self, name)
                 if _concrete(v) and not bool(jnp.all(jnp.asarray(v) > 0)):
@@ -197,10 +241,6 @@ class Vehicle(eqx.Module):
                 v = getattr(self, name)
                 if _concrete(v) and not bool(jnp.all(jnp.asarray(v) >= 0)):
                     raise ValueError(f"Vehicle.{name} must be >= 0, got {v!r}")
-            for name in _POSITIVE + _NON_NEGATIVE:
-                v = getattr(self, name)
-                if _concrete(v) and not bool(jnp.all(jnp.isfinite(jnp.asarray(v)))):
-                    raise ValueError(f"Vehicle.{name} must be finite, got {v!r}")
             if _concrete(self.l_pbgh, self.l_gbgh) and float(self.l_pbgh + self.l_gbgh) >= float(
                 self.gear.centre_distance
             ):
@@ -243,25 +283,16 @@ class Vehicle(eqx.Module):
     @property
     def multiplicity(self) -> Float[Array, " 27"]:
         """Physical bodies per modelled body (2 for the axleboxes, left and right)."""
-        m = np.ones(N_BODIES)
-        m[AXLEBOX] = 2.0
-        return jnp.asarray(m)
+        return jnp.asarray(np.concatenate([np.full(g.count, g.multiplicity) for g in BODY_GROUPS]))
 
     @property
     def mass_vector(self) -> Float[Array, " 81"]:
         """Diagonal of the mass matrix (body-major: m, m, I per body; axleboxes counted twice)."""
-        per = lambda m, i: jnp.stack([m, m, i]).astype(float)  # noqa: E731
-        blocks = [per(jnp.asarray(self.car_mass), jnp.asarray(self.car_inertia))[None]]
-        blocks.append(jnp.broadcast_to(per(jnp.asarray(self.bogie_mass), jnp.asarray(self.bogie_inertia)), (2, 3)))
-        for m, i, mult in (
-            (self.axlebox_mass, self.axlebox_inertia, 2.0),
-            (self.wheelset_mass, self.wheelset_inertia, 1.0),
-            (self.pinion_mass, self.pinion_inertia, 1.0),
-            (self.gearbox_mass, self.gearbox_inertia, 1.0),
-            (self.rotor_mass, self.rotor_inertia, 1.0),
-            (self.motor_mass, self.motor_inertia, 1.0),
-        ):
-            blocks.append(jnp.broadcast_to(mult * per(jnp.asarray(m), jnp.asarray(i)), (4, 3)))
+        blocks = []
+        for g in BODY_GROUPS:
+            m, i = jnp.asarray(getattr(self, g.mass)), jnp.asarray(getattr(self, g.inertia))
+            per = g.multiplicity * jnp.stack([m, m, i]).astype(float)
+            blocks.append(jnp.broadcast_to(per, (g.count, 3)))
         return jnp.concatenate(blocks, axis=0).reshape(-1)
 
     @property
@@ -324,77 +355,204 @@ class Vehicle(eqx.Module):
     def without_resistance(self) -> "Vehicle":
         return eqx.tree_at(lambda v: (v.davis_a, v.davis_b, v.davis_c), self, (0.0, 0.0, 0.0))
 
+    # ---- parameters by dotted path ---------------------------------------------------------
+    def leaf_paths(self) -> tuple[str, ...]:
+        """The dotted path of every float parameter ("kzp", "gear.face_width", ...)."""
+        return tuple(_leaf_paths(self, ""))
+
+    def replace(self, mapping: Mapping[str, Any]) -> "Vehicle":
+        """A copy with the parameters at the dotted paths of `mapping` replaced (validated again).
+
+        Example: ``vehicle.replace({"kzp": 1.2e6, "gear.face_width": 0.06})``. Values are
+        floats or arrays (a leading batch axis makes a batch); static fields such as
+        "gear.pinion_teeth" can be replaced too.
+
+        Raises:
+            TypeError: `mapping` is not a mapping of str paths.
+            ValueError: an unknown path (the message lists the closest known ones), or a
+                value the checks of `Vehicle` / `GearPair` refuse.
+        """
+        if not isinstance(mapping, Mapping):
+            raise TypeError(f"Vehicle.replace takes a mapping {{dotted path: value}}, got {type(mapping).__name__}")
+        known = set(_all_paths(self, ""))
+        for path in mapping:
+            if not isinstance(path, str) or path not in known:
+                close = difflib.get_close_matches(str(path), sorted(known), n=5, cutoff=0.5)
+                hint = f"; did you mean {close}?" if close else "; known paths: Vehicle.leaf_paths()"
+                raise ValueError(f"Vehicle.replace: unknown parameter path {path!r}{hint}")
+        return _replace(self, {tuple(k.split(".")): v for k, v in mapping.items()})
+
     # ---- elements -------------------------------------------------------------------------
     def elements(self) -> ElementSet:
-        """All linear spring-damper elements of eqs. (1)-(10), 90 of them.
+        """All linear spring-damper elements of eqs. (1)-(10): one group per entry of
+        `LINEAR_ELEMENTS` (90 elements for the paper's vehicle)."""
+        return concatenate([g for build in LINEAR_ELEMENTS for g in build(self)])
 
-        Lever arms (l_x forward, l_z downward, from each body's centre of mass) follow from
-        the nominal geometry: x-springs act at their own heights on each body (the paper's
-        H_*), z-springs at their longitudinal offsets (the paper's l_*).
-        """
-        w = np.arange(4)
-        bog = 1 + WHEELSET_BOGIE
-        t = jnp.asarray(WHEELSET_SIDE)
-        s = jnp.asarray(BOGIE_SIDE)
-        h_c, h_b, r_w = self.car_cg_height, self.bogie_cg_height, self.wheel_radius
-        L, rise = self.drive_horizontal, self.drive_rise
-        h_p = r_w + rise  # pinion, rotor and motor housing axis
-        h_gh = r_w + rise * self.l_gbgh / L  # gearbox housing centre on the centre line
-        l_w = self.half_wheelbase
-        g = []
-        # secondary suspension (eq. 2), car (a) - bogie (b), two per bogie
+
+class _Geometry(NamedTuple):
+    """Nominal heights (m above rail) and lever arms shared by the element builders."""
+
+    t: Array  # (4,) wheelset side of its bogie, +1 front
+    s: Array  # (2,) bogie side of the car
+    bog: np.ndarray  # (4,) body index of each wheelset's bogie
+    h_c: Array
+    h_b: Array
+    r_w: Array
+    h_p: Array  # pinion, rotor and motor housing axis
+    h_gh: Array  # gearbox housing centre on the centre line
+    l_w: Array  # half wheelbase
+    L: Array  # horizontal axle-pinion distance
+
+
+def _geometry(v: "Vehicle") -> _Geometry:
+    L, rise = v.drive_horizontal, v.drive_rise
+    return _Geometry(
+        t=jnp.asarray(WHEELSET_SIDE),
+        s=jnp.asarray(BOGIE_SIDE),
+        bog=BOGIE[WHEELSET_BOGIE],
+        h_c=v.car_cg_height,
+        h_b=v.bogie_cg_height,
+        r_w=v.wheel_radius,
+        h_p=v.wheel_radius + rise,
+        h_gh=v.wheel_radius + rise * v.l_gbgh / L,
+        l_w=v.half_wheelbase,
+        L=L,
+    )
+
+
+# Lever arms (l_x forward, l_z downward, from each body's centre of mass) follow from the
+# nominal geometry: x-springs act at their own heights on each body (the paper's H_*),
+# z-springs at their longitudinal offsets (the paper's l_*).
+def _secondary_and_traction_rods(v: "Vehicle") -> list[ElementSet]:
+    """Secondary suspension (eq. 2) and traction rods (eq. 3), car (a) - bogie (b), two per bogie."""
+    g, out = _geometry(v), []
+    for d in ("x", "z"):
+        k, c = (v.kxs, v.cxs) if d == "x" else (v.kzs, v.czs)
+        ra = translation_row(d, g.s * v.l_skc, (g.h_c - v.secondary_top_height) * jnp.ones(2))
+        rb = translation_row(d, jnp.zeros(2), (g.h_b - v.secondary_bottom_height) * jnp.ones(2))
+        out.append(group(f"secondary_{d}", [CAR, CAR], BOGIE, ra, rb, k, c, 2))
+    ra = translation_row("x", g.s * v.l_skc, (g.h_c - v.traction_rod_height) * jnp.ones(2))
+    rb = translation_row("x", jnp.zeros(2), (g.h_b - v.traction_rod_height) * jnp.ones(2))
+    out.append(group("traction_rod", [CAR, CAR], BOGIE, ra, rb, v.ktr, v.ctr, 2))
+    return out
+
+
+def _primary(v: "Vehicle") -> list[ElementSet]:
+    """Primary suspension (eq. 1), bogie (a) - axlebox (b), outer and inner, left and right."""
+    g, out = _geometry(v), []
+    for which, lb, la in (("outer", v.l_epkb, v.l_epka), ("inner", v.l_ipkb, -v.l_ipka)):
         for d in ("x", "z"):
-            k, c = (self.kxs, self.cxs) if d == "x" else (self.kzs, self.czs)
-            ra = translation_row(d, s * self.l_skc, (h_c - self.secondary_top_height) * jnp.ones(2))
-            rb = translation_row(d, jnp.zeros(2), (h_b - self.secondary_bottom_height) * jnp.ones(2))
-            g.append(group(f"secondary_{d}", [CAR, CAR], [1, 2], ra, rb, k, c, 2))
-        # traction rods (eq. 3): x only, two per bogie
-        ra = translation_row("x", s * self.l_skc, (h_c - self.traction_rod_height) * jnp.ones(2))
-        rb = translation_row("x", jnp.zeros(2), (h_b - self.traction_rod_height) * jnp.ones(2))
-        g.append(group("traction_rod", [CAR, CAR], [1, 2], ra, rb, self.ktr, self.ctr, 2))
-        # primary suspension (eq. 1), bogie (a) - axlebox (b), outer and inner, left and right
-        for which, lb, la in (("outer", self.l_epkb, self.l_epka), ("inner", self.l_ipkb, -self.l_ipka)):
-            for d in ("x", "z"):
-                k, c = (self.kxp, self.cxp) if d == "x" else (self.kzp, self.czp)
-                ra = translation_row(d, t * lb, (h_b - self.primary_top_height) * jnp.ones(4))
-                rb = translation_row(d, t * la, (r_w - self.primary_bottom_height) * jnp.ones(4))
-                g.append(group(f"primary_{which}_{d}", bog, AXLEBOX, ra, rb, k, c, 2))
-        zero4 = jnp.zeros(4)
-        for d in ("x", "z"):
-            # axlebox bearings (eq. 4), axlebox - wheelset, left and right
-            r0 = translation_row(d, zero4, zero4)
-            g.append(group(f"axlebox_bearing_{d}", AXLEBOX, WHEELSET, r0, r0, self.kb, self.cb, 2))
-            # pinion-side bearings (eq. 5), pinion - housing
-            rb = translation_row(d, -t * self.l_pbgh, (h_gh - h_p) * jnp.ones(4))
-            g.append(group(f"pinion_bearing_{d}", PINION, GEARBOX, r0, rb, self.kb, self.cb, 2))
-            # gear-side bearings (eq. 6), wheelset - housing (eq. 6a: beta, not beta_dot)
-            rb = translation_row(d, t * self.l_gbgh, (h_gh - r_w) * jnp.ones(4))
-            g.append(group(f"gear_bearing_{d}", WHEELSET, GEARBOX, r0, rb, self.kb, self.cb, 2))
-            # motor bearings (eq. 7), rotor - motor housing (coaxial)
-            g.append(group(f"motor_bearing_{d}", ROTOR, MOTOR, r0, r0, self.kb, self.cb, 2))
-            # motor-pinion coupling, radial (eq. 8a-b), rotor - pinion (coaxial)
-            g.append(group(f"coupling_{d}", ROTOR, PINION, r0, r0, self.kmp, self.cmp, 1))
-            # gearbox suspender (eq. 9), housing - bogie: a link at the pinion end
-            k, c = (self.kxgh, self.cxgh) if d == "x" else (self.kzgh, self.czgh)
-            ra = translation_row(d, -t * self.gearbox_suspender_lever, -self.gearbox_suspender_bottom_offset * jnp.ones(4))
-            rb = translation_row(
-                d,
-                t * (l_w - self.l_gbgh - self.gearbox_suspender_lever),
-                (h_b - self.gearbox_suspender_top_height) * jnp.ones(4),
-            )
-            g.append(group(f"gearbox_suspender_{d}", GEARBOX, bog, ra, rb, k, c, 1))
-            # motor suspenders (eq. 10 a-d, upper and lower), motor housing - bogie, mounts
-            # of zero length at l_mhmh from the motor axis towards the bogie centre
-            k, c = (self.kxmh, self.cxmh) if d == "x" else (self.kzmh, self.czmh)
-            for which, sign in (("upper", -1.0), ("lower", 1.0)):
-                h_mount = h_p - sign * self.motor_suspender_half_spacing
-                ra = translation_row(d, -t * self.l_mhmh, (h_p - h_mount) * jnp.ones(4))
-                rb = translation_row(d, t * (l_w - L - self.l_mhmh), (h_b - h_mount) * jnp.ones(4))
-                g.append(group(f"motor_suspender_{which}_{d}", MOTOR, bog, ra, rb, k, c, 2))
-        # motor-pinion coupling, torsion (eq. 8c): T_mp = K_c (beta_mr - beta_p)
-        g.append(group("coupling_torsion", ROTOR, PINION, torsion_row((4,)), torsion_row((4,)), self.kc, self.cc, 1))
-        del w
-        return concatenate(g)
+            k, c = (v.kxp, v.cxp) if d == "x" else (v.kzp, v.czp)
+            ra = translation_row(d, g.t * lb, (g.h_b - v.primary_top_height) * jnp.ones(4))
+            rb = translation_row(d, g.t * la, (g.r_w - v.primary_bottom_height) * jnp.ones(4))
+            out.append(group(f"primary_{which}_{d}", g.bog, AXLEBOX, ra, rb, k, c, 2))
+    return out
+
+
+def _bearings_and_coupling(v: "Vehicle") -> list[ElementSet]:
+    """Axlebox (eq. 4), pinion-side (eq. 5), gear-side (eq. 6), motor (eq. 7) bearings and the
+    radial motor-pinion coupling (eq. 8a-b)."""
+    g, out = _geometry(v), []
+    zero4 = jnp.zeros(4)
+    for d in ("x", "z"):
+        r0 = translation_row(d, zero4, zero4)
+        out.append(group(f"axlebox_bearing_{d}", AXLEBOX, WHEELSET, r0, r0, v.kb, v.cb, 2))
+        rb = translation_row(d, -g.t * v.l_pbgh, (g.h_gh - g.h_p) * jnp.ones(4))
+        out.append(group(f"pinion_bearing_{d}", PINION, GEARBOX, r0, rb, v.kb, v.cb, 2))
+        # eq. 6a: beta, not beta_dot
+        rb = translation_row(d, g.t * v.l_gbgh, (g.h_gh - g.r_w) * jnp.ones(4))
+        out.append(group(f"gear_bearing_{d}", WHEELSET, GEARBOX, r0, rb, v.kb, v.cb, 2))
+        out.append(group(f"motor_bearing_{d}", ROTOR, MOTOR, r0, r0, v.kb, v.cb, 2))
+        out.append(group(f"coupling_{d}", ROTOR, PINION, r0, r0, v.kmp, v.cmp, 1))
+    return out
+
+
+def _suspenders(v: "Vehicle") -> list[ElementSet]:
+    """Gearbox suspender (eq. 9) and motor suspenders (eq. 10 a-d, upper and lower), to the bogie."""
+    g, out = _geometry(v), []
+    for d in ("x", "z"):
+        # the gearbox suspender: a link at the pinion end
+        k, c = (v.kxgh, v.cxgh) if d == "x" else (v.kzgh, v.czgh)
+        ra = translation_row(d, -g.t * v.gearbox_suspender_lever, -v.gearbox_suspender_bottom_offset * jnp.ones(4))
+        rb = translation_row(
+            d,
+            g.t * (g.l_w - v.l_gbgh - v.gearbox_suspender_lever),
+            (g.h_b - v.gearbox_suspender_top_height) * jnp.ones(4),
+        )
+        out.append(group(f"gearbox_suspender_{d}", GEARBOX, g.bog, ra, rb, k, c, 1))
+        # motor mounts of zero length at l_mhmh from the motor axis towards the bogie centre
+        k, c = (v.kxmh, v.cxmh) if d == "x" else (v.kzmh, v.czmh)
+        for which, sign in (("upper", -1.0), ("lower", 1.0)):
+            h_mount = g.h_p - sign * v.motor_suspender_half_spacing
+            ra = translation_row(d, -g.t * v.l_mhmh, (g.h_p - h_mount) * jnp.ones(4))
+            rb = translation_row(d, g.t * (g.l_w - g.L - v.l_mhmh), (g.h_b - h_mount) * jnp.ones(4))
+            out.append(group(f"motor_suspender_{which}_{d}", MOTOR, g.bog, ra, rb, k, c, 2))
+    return out
+
+
+def _coupling_torsion(v: "Vehicle") -> list[ElementSet]:
+    """Motor-pinion coupling, torsion (eq. 8c): T_mp = K_c (beta_mr - beta_p)."""
+    return [group("coupling_torsion", ROTOR, PINION, torsion_row((4,)), torsion_row((4,)), v.kc, v.cc, 1)]
+
+
+#: The linear elements, one builder (Vehicle -> list of ElementSet) per element type, in the
+#: order of `Vehicle.elements`. Adding an element type is one entry here.
+LINEAR_ELEMENTS: list[Callable[["Vehicle"], list[ElementSet]]] = [
+    _secondary_and_traction_rods,
+    _primary,
+    _bearings_and_coupling,
+    _suspenders,
+    _coupling_torsion,
+]
+
+
+def _is_module(x) -> bool:
+    return isinstance(x, eqx.Module)
+
+
+def _all_paths(obj, prefix: str):
+    """Dotted paths of every dataclass field (static ones included), recursing into Modules."""
+    for f in dataclasses.fields(obj):
+        value = getattr(obj, f.name)
+        path = prefix + f.name
+        if _is_module(value):
+            yield from _all_paths(value, path + ".")
+        else:
+            yield path
+
+
+def _leaf_paths(obj, prefix: str):
+    for f in dataclasses.fields(obj):
+        value = getattr(obj, f.name)
+        if _is_module(value):
+            yield from _leaf_paths(value, prefix + f.name + ".")
+        elif not f.metadata.get("static", False):
+            yield prefix + f.name
+
+
+def _replace(obj, updates: dict[tuple[str, ...], Any]):
+    here = {k[0]: v for k, v in updates.items() if len(k) == 1}
+    for name in {k[0] for k in updates if len(k) > 1}:
+        sub = {k[1:]: v for k, v in updates.items() if len(k) > 1 and k[0] == name}
+        here[name] = _replace(getattr(obj, name), sub)
+    return dataclasses.replace(obj, **here)
+
+
+def _check_real(name: str, v) -> None:
+    """A real number or array of them, finite where concrete (heights and phases included)."""
+    if isinstance(v, (bool, str, bytes)) or v is None:
+        raise TypeError(f"{name} must be a float or an array of floats, got {v!r} ({type(v).__name__})")
+    if not isinstance(v, jax.core.Tracer):
+        kind = np.asarray(v).dtype.kind if not isinstance(v, jax.Array) else np.dtype(v.dtype).kind
+        if kind not in "iuf":
+            raise TypeError(f"{name} must be a float or an array of floats, got {v!r}")
+        if not bool(jnp.all(jnp.isfinite(jnp.asarray(v)))):
+            raise ValueError(f"{name} must be finite, got {v!r}")
+
+
+def mesh_frequency(vehicle: Vehicle, speed) -> float | Array:
+    """Mesh frequency f_m = z_g v / (2 pi r_w), Hz, at vehicle speed `speed` (m/s)."""
+    return vehicle.gear.gear_teeth * speed / (2.0 * math.pi * vehicle.wheel_radius)
 
 
 def check_vehicle(vehicle: Vehicle) -> None:
@@ -402,5 +560,4 @@ def check_vehicle(vehicle: Vehicle) -> None:
     vehicle.__check_init__()
 
 
-__all__ = ["Vehicle", "GRAVITY", "N_DOF", "N_BODIES", "BODY_NAMES"]
-_ = math
+__all__ = ["Vehicle", "GRAVITY", "N_DOF", "N_BODIES", "BODY_NAMES", "BODY_GROUPS", "BodyGroup", "LINEAR_ELEMENTS", "mesh_frequency", "body_index"]

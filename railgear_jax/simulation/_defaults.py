@@ -1,0 +1,34 @@
+"""Numerical defaults and limits of the simulation layer (docs/design.md sec. 4 and 7)."""
+
+from __future__ import annotations
+
+DEFAULT_STEP = 2.0e-5
+"""Default integration step, s: the largest step whose halving changes the gearbox
+indicators by less than 1 % (measured: < 0.1 % from 2e-5 to 1e-5 s at 40 and 80 km/h), and
+inside RK4's stability limit (`RK4_STABILITY_LIMIT` / omega_max = 8.9e-5 s for `Vehicle()`)."""
+
+DEFAULT_SAMPLE_RATE = 10_000.0
+"""Default output rate, Hz: above twice the mesh frequency up to 200 km/h."""
+
+DEFAULT_POINTS_PER_MESH = 64
+"""Default samples of the mesh stiffness table per mesh period."""
+
+MIN_POINTS_PER_MESH = 8
+"""Fewest table points per mesh period: the double-contact steps of K_m(theta) need a few
+points each, and the interpolant of a coarser table no longer resolves the mesh cycle."""
+
+EQUILIBRIUM_TOLERANCE = 1e-3
+"""N: the steady state's largest admitted force residual (converged cases: about 1e-7 N)."""
+
+RK4_STABILITY_LIMIT = 2.785
+"""|dt lambda| of the classical RK4 method's stability boundary on the negative real axis, its
+nearest point to the origin in the left half-plane (2 sqrt 2 = 2.83 on the imaginary axis):
+dt omega_max <= 2.785 keeps every mode stable, lightly or heavily damped."""
+
+DIVERGENCE_DISPLACEMENT = 0.1
+"""m: the largest admitted body displacement perturbation (x, z of any body) or gear mesh
+deflection; physical ones are millimetres (suspension) and micrometres (teeth)."""
+
+DIVERGENCE_ROTATION = 1.0
+"""rad: the largest admitted pitch perturbation of a body that does not roll (car body,
+frames, axleboxes, housings); physical ones are milliradians."""
