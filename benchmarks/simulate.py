@@ -41,7 +41,7 @@ def main() -> None:
     jax.config.update("jax_enable_x64", True)
     from railgear_jax import ConstantSpeed, TractionRun, Vehicle
     from railgear_jax.vehicle._dynamics import vector_field
-    from railgear_jax.simulation._simulate import DEFAULT_STEP, prepare, run
+    from railgear_jax.simulation import DEFAULT_STEP, prepare, run
     from railgear_jax.gear._spall import Spall
 
     veh = Vehicle()
@@ -56,7 +56,7 @@ def main() -> None:
 
     print(f"devices: {jax.devices()}", file=sys.stderr)
     # ---- one case -------------------------------------------------------------------------
-    sc = ConstantSpeed(speed=v, time=args.sim_time)
+    sc = ConstantSpeed(speed=v, duration=args.sim_time)
     spall = Spall(length=16e-3, width=4e-3, depth=4e-3)
     p = prepare(veh, sc, spall)
     for solver in ("diffrax", "scan"):
@@ -89,7 +89,7 @@ def main() -> None:
     print("vector field", us_eval, "us/eval", file=sys.stderr)
 
     # ---- batches ------------------------------------------------------------------------------
-    sc_b = ConstantSpeed(speed=v, time=args.batch_time)
+    sc_b = ConstantSpeed(speed=v, duration=args.batch_time)
     for B in [int(b) for b in args.batches.split(",")]:
         lengths = jnp.linspace(0.0, 20e-3, B)
         pb = prepare(veh, sc_b, Spall(length=lengths, width=4e-3, depth=4e-3))

@@ -16,7 +16,7 @@ import scipy.integrate
 import scipy.signal
 
 import railgear_jax  # noqa: F401  (float64)
-from railgear_jax.track._track import (
+from railgear_jax.track import (
     DEFAULT_TRACK,
     DEFAULT_WAVELENGTH_BAND,
     TRACK_SPECTRA,

@@ -11,7 +11,9 @@ import pytest
 
 from railgear_jax.vehicle._dynamics import frozen, mechanical_energy, signals, vector_field
 from railgear_jax.vehicle._scenario import ConstantSpeed, TractionRun, running_resistance
-from railgear_jax.simulation._simulate import DEFAULT_STEP, _chunk_runner, max_speed_bound, prepare, run, simulate
+from railgear_jax.simulation import DEFAULT_STEP, prepare, run, simulate
+from railgear_jax.simulation._simulate import max_speed_bound
+from railgear_jax.simulation._solvers import chunk_runner
 from railgear_jax.gear._spall import Spall
 from railgear_jax.gear._table import MeshStiffnessTable
 from railgear_jax.vehicle._vehicle import N_DOF, Vehicle
@@ -28,7 +30,7 @@ def _constant_mesh(p, k=1.4e9):
 def test_energy_conserved():
     """Damping, adhesion, traction, resistance and TE off, smooth track, constant mesh stiffness."""
     veh = VEH.without_damping().without_adhesion().without_transmission_error().without_resistance()
-    sc = ConstantSpeed(speed=V40, time=1.0, motor_torque_set=0.0, kp=0.0, ki=0.0)
+    sc = ConstantSpeed(speed=V40, duration=1.0, motor_torque=0.0, kp=0.0, ki=0.0)
     p = prepare(veh, sc)
     case = frozen(p.case, transmission_error=False)
     e_eq = mechanical_energy(p.y0, case)
@@ -36,7 +38,7 @@ def test_energy_conserved():
     y0 = p.y0.at[3 + N_DOF + 1].add(0.05).at[3 + N_DOF + 5].add(0.02)
     y0 = y0.at[3 + 33 + 2].add(-2e-4).at[3 + N_DOF + 3 * 7 + 1].add(0.01)
     e0 = mechanical_energy(y0, case)
-    y1, sig, status = _chunk_runner(10_000, 10, 1e-5, "diffrax", False)(y0, 0.0, case)
+    y1, sig, status = chunk_runner(10_000, 10, 1e-5, "diffrax", False)(y0, 0.0, case)
     assert int(status) == 0
     e1 = mechanical_energy(y1, case)
     assert float(e0 - e_eq) > 10.0  # a real perturbation (J)
@@ -46,7 +48,7 @@ def test_energy_conserved():
 
 def test_quiet_start():
     """Constant speed, smooth track, frozen mesh, no TE: the steady state stays put."""
-    p = prepare(VEH.without_transmission_error(), ConstantSpeed(speed=V40, time=0.2))
+    p = prepare(VEH.without_transmission_error(), ConstantSpeed(speed=V40, duration=0.2))
     p = eqx.tree_at(lambda p: p.case, p, frozen(p.case))
     _, sig, status = run(p, solver="scan")
     assert int(status) == 0
@@ -60,7 +62,7 @@ def spall_pair():
     """Healthy and 16 mm spall on pinion tooth 0 of gearbox 1, one vmapped batch, 0.5 s."""
     ds = simulate(
         VEH,
-        ConstantSpeed(speed=V40, time=0.5),
+        ConstantSpeed(speed=V40, duration=0.5),
         Spall(length=jnp.array([0.0, 16e-3]), width=4e-3, depth=4e-3),
         sample_rate=FS,
         solver="scan",
@@ -142,7 +144,7 @@ def test_traction_acceleration_and_speed_bound():
 
 @pytest.fixture(scope="module")
 def short_case():
-    return prepare(VEH, ConstantSpeed(speed=V40, time=0.2), Spall(length=16e-3, width=4e-3, depth=4e-3))
+    return prepare(VEH, ConstantSpeed(speed=V40, duration=0.2), Spall(length=16e-3, width=4e-3, depth=4e-3))
 
 
 def test_solve_ivp_agrees_smooth_mesh():
@@ -155,7 +157,7 @@ def test_solve_ivp_agrees_smooth_mesh():
     import scipy.integrate
 
     # dt = 1e-5 s (half the default): RK4's own error at the default step is ~1e-4 here.
-    p = _constant_mesh(prepare(VEH, ConstantSpeed(speed=V40, time=0.05), dt=1e-5))
+    p = _constant_mesh(prepare(VEH, ConstantSpeed(speed=V40, duration=0.05), dt=1e-5))
     times, sig, status = run(p, solver="diffrax")
     a = np.asarray(sig["gearbox_acc_z"])
     f = jax.jit(lambda t, y: vector_field(t, y, p.case))
@@ -177,7 +179,7 @@ def test_step_convergence(short_case):
     """Indicators of the gearbox vertical acceleration change < 1% when the step is halved."""
 
     def indicators(dt):
-        p = prepare(VEH, ConstantSpeed(speed=V40, time=0.2), Spall(length=16e-3, width=4e-3, depth=4e-3), dt=dt)
+        p = prepare(VEH, ConstantSpeed(speed=V40, duration=0.2), Spall(length=16e-3, width=4e-3, depth=4e-3), dt=dt)
         _, sig, _ = run(p, solver="scan")
         a = np.asarray(sig["gearbox_acc_z"][:, 0])
         a = a - a.mean()
@@ -190,7 +192,7 @@ def test_step_convergence(short_case):
 
 def test_gradient_wrt_spall_matches_finite_differences():
     def rms(x):
-        p = prepare(VEH, ConstantSpeed(speed=V40, time=0.2), Spall(length=x[0], width=x[1], depth=x[2]))
+        p = prepare(VEH, ConstantSpeed(speed=V40, duration=0.2), Spall(length=x[0], width=x[1], depth=x[2]))
         _, sig, _ = run(p)
         a = sig["gearbox_acc_z"][:, 0]
         a = a - jnp.mean(a)
@@ -208,17 +210,17 @@ def test_gradient_wrt_spall_matches_finite_differences():
 
 def test_vmap_over_speeds_and_stiffness():
     """Batches over a scenario leaf and a vehicle leaf (one compiled program each)."""
-    ds = simulate(VEH, ConstantSpeed(speed=jnp.array([30 / 3.6, 50 / 3.6]), time=0.05), solver="scan")
+    ds = simulate(VEH, ConstantSpeed(speed=jnp.array([30 / 3.6, 50 / 3.6]), duration=0.05), solver="scan")
     assert list(ds.status.values) == [0, 0]
     assert np.allclose(ds.speed.values[:, -1], [30 / 3.6, 50 / 3.6], rtol=2e-5)
     veh = eqx.tree_at(lambda v: v.kzs, VEH, jnp.array([2.06e5, 3.0e5]))
-    ds = simulate(veh, ConstantSpeed(speed=V40, time=0.05), solver="scan")
+    ds = simulate(veh, ConstantSpeed(speed=V40, duration=0.05), solver="scan")
     assert list(ds.status.values) == [0, 0]
 
 
 def test_status_reports_failure_per_case():
     """A case driven unstable (dt far beyond the RK4 limit) is flagged, the other is not."""
-    p = prepare(VEH, ConstantSpeed(speed=V40, time=0.05), Spall(length=jnp.array([0.0, 0.0]), width=4e-3, depth=4e-3))
+    p = prepare(VEH, ConstantSpeed(speed=V40, duration=0.05), Spall(length=jnp.array([0.0, 0.0]), width=4e-3, depth=4e-3))
     assert p.case.tables.values.shape[0] == 2  # one table set per case
     # make case 1's pinion mesh absurdly stiff: its mode leaves RK4's stability region
     vals = p.case.tables.values.at[1].multiply(1e4)

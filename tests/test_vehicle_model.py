@@ -21,12 +21,12 @@ VEH = Vehicle()
 @pytest.fixture(scope="module")
 def loaded():
     """Constant speed 40 km/h under full motor torque: the traction preload."""
-    return prepare(VEH, ConstantSpeed(speed=40 / 3.6, time=0.1))
+    return prepare(VEH, ConstantSpeed(speed=40 / 3.6, duration=0.1))
 
 
 @pytest.fixture(scope="module")
 def modes():
-    return natural_frequencies(VEH, ConstantSpeed(speed=40 / 3.6, time=0.1))
+    return natural_frequencies(VEH, ConstantSpeed(speed=40 / 3.6, duration=0.1))
 
 
 def test_state_size():
@@ -34,7 +34,7 @@ def test_state_size():
     assert len(VEH.elements().names) == 90
 
 
-@pytest.mark.parametrize("scenario", [ConstantSpeed(speed=40 / 3.6, time=0.1), TractionRun()])
+@pytest.mark.parametrize("scenario", [ConstantSpeed(speed=40 / 3.6, duration=0.1), TractionRun()])
 def test_wheel_loads_sum_to_weight(scenario):
     p = prepare(VEH, scenario)
     n = wheel_loads(p.y0, p.case)
@@ -152,14 +152,14 @@ def test_mesh_direction_drives_forward(loaded):
         lambda: Vehicle(pinion_inertia=0.0),
         lambda: ConstantSpeed(speed=0.0),
         lambda: ConstantSpeed(speed=-3.0),
-        lambda: ConstantSpeed(speed=10.0, time=0.0),
-        lambda: ConstantSpeed(speed=10.0, time=-1.0),
+        lambda: ConstantSpeed(speed=10.0, duration=0.0),
+        lambda: ConstantSpeed(speed=10.0, duration=-1.0),
         lambda: TractionRun(stable_time=0.0, traction_time=0.0),
-        lambda: prepare(VEH, ConstantSpeed(speed=10.0, time=0.1), Spall(length=0.2, width=4e-3, depth=4e-3)),
-        lambda: prepare(VEH, ConstantSpeed(speed=10.0, time=0.1), track="no_such_track"),
-        lambda: prepare(VEH, ConstantSpeed(speed=80 / 3.6, time=0.1), sample_rate=2000.0),
-        lambda: prepare(VEH, ConstantSpeed(speed=10.0, time=0.1), dt=0.0),
-        lambda: prepare(VEH, ConstantSpeed(speed=10.0, time=0.1, motor_torque_set=5000.0)),
+        lambda: prepare(VEH, ConstantSpeed(speed=10.0, duration=0.1), Spall(length=0.2, width=4e-3, depth=4e-3)),
+        lambda: prepare(VEH, ConstantSpeed(speed=10.0, duration=0.1), track="no_such_track"),
+        lambda: prepare(VEH, ConstantSpeed(speed=80 / 3.6, duration=0.1), sample_rate=2000.0),
+        lambda: prepare(VEH, ConstantSpeed(speed=10.0, duration=0.1), dt=0.0),
+        lambda: prepare(VEH, ConstantSpeed(speed=10.0, duration=0.1, motor_torque=5000.0)),
     ],
 )
 def test_bad_input_raises_early(make):
@@ -177,7 +177,7 @@ def test_equilibrium_on_an_irregular_track():
     from railgear_jax.vehicle._dynamics import _evaluate
     from railgear_jax.vehicle._equilibrium import equilibrium
 
-    p = prepare(VEH, ConstantSpeed(speed=60 / 3.6, time=0.1), track="fra6", seed=1)
+    p = prepare(VEH, ConstantSpeed(speed=60 / 3.6, duration=0.1), track="fra6", seed=1)
     z0 = np.asarray(p.case.track.elevation(VEH.wheelset_positions))
     assert np.ptp(z0) > 1e-3  # the case really is far from a flat rail
     eq = equilibrium(p.case)

@@ -32,3 +32,9 @@ deflection; physical ones are millimetres (suspension) and micrometres (teeth)."
 DIVERGENCE_ROTATION = 1.0
 """rad: the largest admitted pitch perturbation of a body that does not roll (car body,
 frames, axleboxes, housings); physical ones are milliradians."""
+
+DIVERGENCE_MESH_RATE = 5.0
+"""m/s: the largest admitted rate of a gear mesh deflection. Measured: at most 0.5 m/s at
+80 km/h on FRA class 1 track with a 20 mm spall (dt = 2e-5 s); 7.8 m/s after 0.1 s at
+dt = 1.5e-4 s, past RK4's stability limit. A step just past the limit (1e-4 s) stays below
+every state bound (the teeth separate and cap the growth): `validate_inputs` refuses it."""

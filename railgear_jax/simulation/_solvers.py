@@ -18,9 +18,9 @@ import jax.numpy as jnp
 import numpy as np
 
 from .._status import Status
-from ..vehicle._dynamics import IQ, N_STATE, Case, signals, vector_field
+from ..vehicle._dynamics import IQ, IQD, N_STATE, Case, signals, vector_field
 from ..vehicle._equilibrium import equilibrium
-from ._defaults import DIVERGENCE_DISPLACEMENT, DIVERGENCE_ROTATION
+from ._defaults import DIVERGENCE_DISPLACEMENT, DIVERGENCE_MESH_RATE, DIVERGENCE_ROTATION
 
 SOLVERS = ("scan", "diffrax")
 
@@ -54,7 +54,8 @@ def diverged(y, y_ref, case: Case) -> jax.Array:
     big = jnp.where(translation, jnp.abs(q) > DIVERGENCE_DISPLACEMENT, False)
     big = big | jnp.where(fixed_pitch, jnp.abs(q) > DIVERGENCE_ROTATION, False)
     mesh = jnp.abs(case.structure.mesh_rows @ q) > DIVERGENCE_DISPLACEMENT
-    return jnp.any(big) | jnp.any(mesh)
+    mesh_rate = jnp.abs(case.structure.mesh_rows @ y[IQD]) > DIVERGENCE_MESH_RATE
+    return jnp.any(big) | jnp.any(mesh) | jnp.any(mesh_rate)
 
 
 def _combine(status, y, bad):

@@ -4,6 +4,7 @@ from ._profile import TrackProfile as TrackProfile
 from ._profile import wheelset_offsets as wheelset_offsets
 from ._sampling import sample_track as sample_track
 from ._spectra import DEFAULT_TRACK as DEFAULT_TRACK
+from ._spectra import DEFAULT_WAVELENGTH_BAND as DEFAULT_WAVELENGTH_BAND
 from ._spectra import TRACK_SPECTRA as TRACK_SPECTRA
 from ._spectra import BandJoinedSpectrum as BandJoinedSpectrum
 from ._spectra import CallableSpectrum as CallableSpectrum
