@@ -128,13 +128,16 @@ def test_measured_profile_must_cover_the_wheels():
     validate_inputs(VEH, SC, track=TrackProfile.from_samples(s, 1e-3 * np.sin(s)), **OK)
 
 
-def test_x64_required(monkeypatch):
+def test_x64_required():
     from railgear_jax.simulation import natural_frequencies, prepare, simulate
 
-    monkeypatch.setattr(jax.config, "jax_enable_x64", False)
-    for f in (simulate, prepare, natural_frequencies):
-        with pytest.raises(RuntimeError, match="jax_enable_x64"):
-            f(VEH, SC)
+    jax.config.update("jax_enable_x64", False)
+    try:
+        for f in (simulate, prepare, natural_frequencies):
+            with pytest.raises(RuntimeError, match="jax_enable_x64"):
+                f(VEH, SC)
+    finally:
+        jax.config.update("jax_enable_x64", True)
 
 
 def test_status_codes_are_the_package_codes():

@@ -22,6 +22,7 @@ VEH = Vehicle()
 SC = ConstantSpeed(speed=60 / 3.6, duration=0.02)
 
 
+@pytest.mark.slow
 def test_highest_frequency_matches_the_linearised_model():
     """Independent method: natural_frequencies (the Jacobian of the full model about its
     steady state, mesh at its mean stiffness) gives the top mode within a few percent below
@@ -34,11 +35,11 @@ def test_highest_frequency_matches_the_linearised_model():
 
 
 def test_limit_scales_with_stiffness():
-    """omega_max of a bearing-dominated mode scales as sqrt(k): raising every bearing
-    stiffness 4x (far above the mesh) comes close to doubling omega_max."""
-    w1 = highest_natural_frequency(VEH.replace({"kb": 4.0e9}))
-    w2 = highest_natural_frequency(VEH.replace({"kb": 1.6e10}))
-    assert w2 / w1 == pytest.approx(2.0, rel=0.05)
+    """omega_max of a bearing-dominated mode scales as sqrt(k): with the bearings 100x and
+    400x stiffer than the mesh, quadrupling them doubles omega_max."""
+    w1 = highest_natural_frequency(VEH.replace({"kb": 1.6e11}))
+    w2 = highest_natural_frequency(VEH.replace({"kb": 6.4e11}))
+    assert w2 / w1 == pytest.approx(2.0, rel=0.01)
     assert max_stable_step(VEH) == pytest.approx(RK4_STABILITY_LIMIT / highest_natural_frequency(VEH))
 
 

@@ -98,7 +98,7 @@ def test_car_body_bounce_and_pitch(modes):
     f_pitch = math.sqrt(2 * k * VEH.l_skc**2 / VEH.car_inertia) / (2 * math.pi)
     assert abs(bounce - f_bounce) / f_bounce < 0.01
     assert abs(pitch - f_pitch) / f_pitch < 0.02
-    # DESIGN.md sec. 6's rigid-bogie formula, sqrt(4 K_zs / M_c) / 2 pi = 0.768 Hz
+    # the rigid-bogie formula, sqrt(4 K_zs / M_c) / 2 pi = 0.768 Hz
     simple = math.sqrt(4 * VEH.kzs / VEH.car_mass) / (2 * math.pi)
     assert abs(bounce - simple) / simple < 0.03
 
@@ -107,7 +107,7 @@ def test_highest_modes_and_step(modes):
     f = modes[0]
     # 5 zero modes: the longitudinal rigid motion and each drive train's rolling
     assert np.sum(f < 1e-3) == 5
-    assert 3e3 < f[-1] < 6e3  # pinion on the mesh (DESIGN.md: 3-5 kHz)
+    assert 3e3 < f[-1] < 6e3  # pinion on the mesh (3-5 kHz)
     # RK4 stability limit on the imaginary axis is 2.83 / (omega dt)
     assert 2 * math.pi * f[-1] * DEFAULT_STEP < 2.83 / 4
 

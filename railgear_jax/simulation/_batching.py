@@ -45,7 +45,10 @@ def batch_info(vehicle, scenario, spalls, track):
         flags["track"] = True
         sizes.add(int(track.values.shape[0]))
     if len(sizes) > 1:
-        raise ValueError(f"batched inputs have different batch sizes: {sorted(sizes)}")
+        raise ValueError(
+            f"batched inputs (leaves of vehicle, scenario, spalls or track with a leading case axis) "
+            f"have different batch sizes: {sorted(sizes)}; give every batched leaf the same length"
+        )
     return flags, (sizes.pop() if sizes else None)
 
 

@@ -240,14 +240,13 @@ def validate_inputs(
             f"({f_mesh:.0f} Hz at {v_max * 3.6:.1f} km/h); use at least {2 * f_mesh:.0f} Hz"
         )
     _check_track(track, vehicle, scenario)
+    batch_info(vehicle, scenario, spalls, track if isinstance(track, TrackProfile) else None)
     if spalls is not None:
         from ..gear._spall import as_spall_tuple
         from ..gear._tvms import validate_spalls
 
         with jax.ensure_compile_time_eval():
             validate_spalls(vehicle.gear, as_spall_tuple(spalls))
-    profile_stub = track if isinstance(track, TrackProfile) else None
-    batch_info(vehicle, scenario, spalls, profile_stub)  # batch sizes agree
     _check_step(vehicle, sample_rate, dt, points_per_mesh)
     return v_max
 

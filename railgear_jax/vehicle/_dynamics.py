@@ -1,6 +1,6 @@
 """The vector field of the 81-DOF vehicle (paper eqs. 11-18 with the forces of eqs. 1-25).
 
-State (flat, 165 = 3 + 81 + 81), perturbations about the rigid rolling motion (DESIGN.md sec. 3):
+State (flat, 165 = 3 + 81 + 81), perturbations about the rigid rolling motion (docs/design.md sec. 3):
 
     y = [s, v, xi, q (81), q_dot (81)]
 

@@ -21,7 +21,7 @@ with force (or torque) f = n (k Delta + c Delta_dot) for n identical elements in
 Q_a = -f B_a, Q_b = +f B_b. Action equals reaction by construction (the x and z parts of
 B_a and B_b are the same), moments follow from the attachment geometry, and the assembled
 stiffness K = G^T diag(n k) G is symmetric. This replaces the paper's hand-written lever-arm
-terms of eqs. (11c)-(18c), several of which have sign or lever-arm typos (DESIGN.md sec. 5).
+terms of eqs. (11c)-(18c), several of which have sign or lever-arm typos (docs/design.md sec. 6).
 """
 
 from __future__ import annotations

@@ -1,4 +1,4 @@
-"""Quiet start: the steady state under gravity and the traction preload (DESIGN.md sec. 3).
+"""Quiet start: the steady state under gravity and the traction preload (docs/design.md sec. 3).
 
 At t = 0 the vehicle runs at the scenario's initial speed with the motors delivering the
 scenario's feed-forward torque. The steady state is not static for the drive train: under

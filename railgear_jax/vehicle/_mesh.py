@@ -14,7 +14,7 @@ circles; the paper's r_p, r_g). Positive delta is tooth compression. The force (
 (wheelset), -F n on the pinion, with moments +F r_bg on the wheelset and +F r_bp on the
 pinion (eqs. 14-15, derived).
 
-Static transmission error (25), with DESIGN.md sec. 5's typo fixed (the eccentricity term
+Static transmission error (25), with the paper's typo resolved (docs/design.md sec. 6) (the eccentricity term
 turns once per pinion revolution, the manufacturing term at mesh order):
 
     e = A_l cos(theta_p + phi_s) + A_s cos(z_p theta_p + phi_m),

@@ -19,7 +19,7 @@ mirrored (the paper's (-1)^i factors in eqs. 1, 5, 6, 9, 10, 14c-16c).
 All forces of eqs. (1)-(10) are built from `ElementSet` (railgear_jax.vehicle._elements), one
 entry of `LINEAR_ELEMENTS` per element type, with lever
 arms from the nominal geometry (heights above rail, Table 1's longitudinal distances), so
-that action equals reaction and moments come from geometry (DESIGN.md sec. 5).
+that action equals reaction and moments come from geometry (docs/design.md sec. 5).
 """
 
 from __future__ import annotations
