@@ -4,6 +4,7 @@
 import math
 import time
 
+import equinox as eqx
 import jax
 import jax.numpy as jnp
 import numpy as np
@@ -80,6 +81,12 @@ def test_vehicle_replace_and_leaf_paths():
         VEH.replace({"car_mass": -1.0})  # validated again
 
 
+def _mismatched_spall():
+    # leaves of batch lengths 3 and 2 (tree_at skips Spall's own checks)
+    sp = Spall(length=4e-3, width=4e-3, depth=4e-3)
+    return eqx.tree_at(lambda s: (s.length, s.width), sp, (jnp.full(3, 4e-3), jnp.full(2, 4e-3)))
+
+
 @pytest.mark.parametrize(
     "make, exc, name",
     [
@@ -97,7 +104,7 @@ def test_vehicle_replace_and_leaf_paths():
         (lambda: validate_inputs(VEH, SC, points_per_mesh=1, **OK), ValueError, "points_per_mesh"),
         (lambda: validate_inputs(VEH, ConstantSpeed(speed=jnp.ones((2, 2)), duration=0.1), **OK), ValueError, "scenario"),
         (lambda: validate_inputs(VEH, ConstantSpeed(speed=10.0, duration=0.1, motor_torque=5000.0), **OK), ValueError, "motor_torque"),
-        (lambda: validate_inputs(VEH, SC, Spall(length=jnp.ones(3) * 4e-3, width=jnp.ones(2) * 4e-3, depth=4e-3), **OK), ValueError, "batch"),
+        (lambda: validate_inputs(VEH, SC, _mismatched_spall(), **OK), ValueError, "batch sizes"),
         (lambda: validate_inputs("car", SC, **OK), TypeError, "vehicle"),
         (lambda: validate_inputs(VEH, 3.0, **OK), TypeError, "scenario"),
     ],
