@@ -168,4 +168,6 @@ def test_batch_with_a_non_default_gear_and_one_based_wheelset():
     assert ds.attrs["spall_wheelset"] == 2 and list(ds.status.values) == [0, 0]
     k = ds.mesh_stiffness.values  # (case, time, wheelset)
     diff = np.abs(k[1] - k[0]).max(axis=0)
-    assert diff[1] > 1e7 and np.all(diff[[0, 2, 3]] == 0.0)
+    # gearbox 2 reads the spalled table; the others the healthy one, at pinion angles that
+    # differ between the cases only by the tiny coupled vibration (2e-7 of K_m)
+    assert diff[1] > 1e7 and np.all(diff[[0, 2, 3]] < 1e-5 * k.mean())
