@@ -53,7 +53,7 @@ def _run(track: str, speeds_kmh: tuple, lengths_mm: tuple) -> np.ndarray:
         width=jnp.full(N, 4e-3),
         depth=jnp.full(N, 4e-3),
     )
-    sc = ConstantSpeed(speed=jnp.asarray(np.asarray(speeds_kmh) / 3.6), time=DURATION)
+    sc = ConstantSpeed(speed=jnp.asarray(np.asarray(speeds_kmh) / 3.6), duration=DURATION)
     ds = simulate(VEH, sc, sp, track=_profile(track), sample_rate=FS, chunk_time=DURATION, progress=False)
     assert np.all(ds.status.values == 0)
     z = ds.gearbox_acc_z.isel(wheelset=0).values

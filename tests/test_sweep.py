@@ -37,7 +37,7 @@ from railgear_jax import (
 from railgear_jax.study.sweep import _compute
 
 # The scenario registry of the simulation layer (railgear_jax.vehicle.SCENARIOS by contract).
-from railgear_jax.study.sweep._compat import SCENARIOS
+from railgear_jax.vehicle import SCENARIOS
 
 REPO = pathlib.Path(__file__).resolve().parents[1]
 

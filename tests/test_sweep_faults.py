@@ -335,7 +335,7 @@ def test_open_sweep_of_no_store_is_a_clear_error(tmp_path):
 
 def test_track_extent_is_one_per_group_and_covers_every_case():
     """Every chunk of a track group asks for the same extent: a seed gives one profile."""
-    from railgear_jax.study.sweep import _compat
+    from railgear_jax.simulation import track_extent
 
     d = {"sweep": {"duration_s": 0.05, "chunk_size": 2}, "grid": {"speed_kmh": [40, 70, 100], "track": ["fra6", "none"], "seed": [0, 1]}}
     spec = SweepSpec.from_dict(d)
@@ -345,6 +345,6 @@ def test_track_extent_is_one_per_group_and_covers_every_case():
     (length, start), = extents
     members = [i for k in fra6 for i in spec.chunk(k)]
     veh, scen, _, _ = _compute.build_inputs(spec.s, spec.cases(members), {"scenario": "constant"}, frozenset())
-    assert (length, start) == _compat.track_extent(veh, scen)  # the fastest case (100 km/h) sets it
-    slow, _ = _compat.track_extent(*_compute.build_inputs(spec.s, spec.cases(members[:2]), {"scenario": "constant"}, frozenset())[:2])
+    assert (length, start) == track_extent(veh, scen)  # the fastest case (100 km/h) sets it
+    slow, _ = track_extent(*_compute.build_inputs(spec.s, spec.cases(members[:2]), {"scenario": "constant"}, frozenset())[:2])
     assert length > slow

@@ -9,6 +9,8 @@ from __future__ import annotations
 
 import argparse
 
+from .._defaults import DEFAULT_SAMPLE_RATE, DEFAULT_SOLVER, DEFAULT_SPALL_SIZE, DEFAULT_STEP, SOLVERS
+
 from ._common import (
     PLOT_SUFFIXES,
     CliError,
@@ -36,8 +38,8 @@ def register(subparsers) -> None:
         "Negative values may be written '--flag -1e-3' or '--flag=-1e-3'.",
     )
     p.add_argument("--spall-length-mm", type=nonnegative_float, default=None, help="spall length along the face width, mm (0 or absent: healthy gear)")
-    p.add_argument("--spall-width-mm", type=positive_float, default=4.0, help="spall width along the profile, mm (default 4)")
-    p.add_argument("--spall-depth-mm", type=positive_float, default=4.0, help="spall depth, mm (default 4)")
+    p.add_argument("--spall-width-mm", type=positive_float, default=DEFAULT_SPALL_SIZE / MM, help=f"spall width along the profile, mm (default {DEFAULT_SPALL_SIZE / MM:g})")
+    p.add_argument("--spall-depth-mm", type=positive_float, default=DEFAULT_SPALL_SIZE / MM, help=f"spall depth, mm (default {DEFAULT_SPALL_SIZE / MM:g})")
     p.add_argument("--spall-on", choices=("pinion", "gear"), default="pinion")
     p.add_argument("--spall-tooth", type=int_in(0), default=0, help="index of the spalled tooth (0-based, as `railgear tvms --tooth`)")
     p.add_argument("--spall-wheelset", type=int_in(1, 4), default=1, help="gearbox carrying the spall, 1..4 (paper numbering; default 1)")
@@ -56,9 +58,9 @@ def register(subparsers) -> None:
     p.add_argument("--duration-s", "--duration", dest="duration_s", type=positive_float, default=None, help="simulated time, s (traction: stable 5 s + rest)")
     p.add_argument("--track", default="none", help="track spectrum name in railgear_jax.TRACK_SPECTRA ('none', the default: smooth track)")
     p.add_argument("--seed", type=int_in(0, 2**32 - 1), default=0, help="random seed of the track sample")
-    p.add_argument("--sample-rate-hz", "--sample-rate", dest="sample_rate_hz", type=positive_float, default=10_000.0, help="output rate, Hz")
-    p.add_argument("--dt-s", "--dt", dest="dt_s", type=positive_float, default=None, help="integration step, s (default: railgear_jax.simulation's DEFAULT_STEP)")
-    p.add_argument("--solver", choices=("scan", "diffrax"), default="scan")
+    p.add_argument("--sample-rate-hz", "--sample-rate", dest="sample_rate_hz", type=positive_float, default=DEFAULT_SAMPLE_RATE, help=f"output rate, Hz (default {DEFAULT_SAMPLE_RATE:g})")
+    p.add_argument("--dt-s", "--dt", dest="dt_s", type=positive_float, default=None, help=f"integration step, s (default {DEFAULT_STEP:g})")
+    p.add_argument("--solver", choices=SOLVERS, default=DEFAULT_SOLVER)
     p.add_argument("--plot", default=None, metavar="IMAGE", help=f"also write a quick-look plot ({', '.join(PLOT_SUFFIXES)})")
     p.add_argument("--out", required=True, help="output netCDF file")
     p.set_defaults(func=main, check=check_arguments)
@@ -87,12 +89,11 @@ def check_arguments(args: argparse.Namespace) -> None:
 
 
 def _scenario(args):
-    from ..study.reproduce._compat import constant_speed
-    from ..vehicle._scenario import TractionRun
+    from ..vehicle._scenario import ConstantSpeed, TractionRun
 
     if args.speed_kmh is not None:
         duration = CONSTANT_SPEED_DURATION_S if args.duration_s is None else args.duration_s
-        return constant_speed(args.speed_kmh * KMH, duration, args.motor_torque_nm)
+        return ConstantSpeed(speed=args.speed_kmh * KMH, duration=duration, motor_torque=args.motor_torque_nm)
     start = {} if args.start_speed_kmh is None else {"start_speed": args.start_speed_kmh * KMH}
     if args.duration_s is None:
         return TractionRun(**start)
@@ -115,7 +116,7 @@ def _spall(args):
 
 
 def _check_track(name: str) -> None:
-    from ..track._track import track_spectrum
+    from ..track import track_spectrum
 
     if name.strip().lower() not in ("none", "smooth"):
         try:
@@ -146,15 +147,13 @@ def _checked_spall(args):
 
 
 def main(args: argparse.Namespace) -> int:
-    from ..simulation._simulate import DEFAULT_STEP, simulate
-    from ..study.reproduce._compat import validate_inputs
+    from ..simulation import simulate, validate_inputs
     from ..vehicle._vehicle import Vehicle
 
     _check_track(args.track)
     vehicle, scenario, spall = Vehicle(), _scenario(args), _checked_spall(args)
     dt = DEFAULT_STEP if args.dt_s is None else args.dt_s
-    if validate_inputs is not None:
-        validate_inputs(vehicle, scenario, spall, sample_rate=args.sample_rate_hz, dt=dt, spall_wheelset=args.spall_wheelset)
+    validate_inputs(vehicle, scenario, spall, sample_rate=args.sample_rate_hz, dt=dt, spall_wheelset=args.spall_wheelset)
     ds = simulate(
         vehicle,
         scenario,

@@ -9,7 +9,7 @@ import pathlib
 import sys
 import time
 
-from ..gear._constants import DEFAULT_SPALL_SIZE, MIN_POINTS_PER_MESH
+from .._defaults import DEFAULT_SPALL_SIZE, MIN_POINTS_PER_MESH
 
 _DEFAULT_MM = DEFAULT_SPALL_SIZE * 1e3
 

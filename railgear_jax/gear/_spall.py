@@ -23,7 +23,7 @@ import jax
 import jax.numpy as jnp
 from jaxtyping import Array, Float, Int
 
-from ._constants import DEFAULT_SPALL_SIZE as DEFAULT_SPALL_SIZE
+from .._defaults import DEFAULT_SPALL_SIZE as DEFAULT_SPALL_SIZE
 from ._geometry import GearPair, _concrete
 
 _MEMBERS = ("pinion", "gear")

@@ -26,7 +26,7 @@ import numpy as np
 from jaxtyping import Array, ArrayLike, Float
 
 from .._precision import require_x64
-from ._constants import MIN_POINTS_PER_MESH as MIN_POINTS_PER_MESH
+from .._defaults import MIN_POINTS_PER_MESH as MIN_POINTS_PER_MESH
 from ._geometry import GearPair, _concrete
 from ._pem import (
     PEMQuadrature as PEMQuadrature,

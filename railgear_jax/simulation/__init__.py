@@ -1,9 +1,10 @@
 """Simulation layer: validation, batching, RK4 integration and labelled output."""
 
-from ._defaults import DEFAULT_POINTS_PER_MESH as DEFAULT_POINTS_PER_MESH
-from ._defaults import DEFAULT_SAMPLE_RATE as DEFAULT_SAMPLE_RATE
-from ._defaults import DEFAULT_STEP as DEFAULT_STEP
-from ._defaults import RK4_STABILITY_LIMIT as RK4_STABILITY_LIMIT
+from .._defaults import DEFAULT_POINTS_PER_MESH as DEFAULT_POINTS_PER_MESH
+from .._defaults import DEFAULT_SAMPLE_RATE as DEFAULT_SAMPLE_RATE
+from .._defaults import DEFAULT_SOLVER as DEFAULT_SOLVER
+from .._defaults import DEFAULT_STEP as DEFAULT_STEP
+from .._defaults import RK4_STABILITY_LIMIT as RK4_STABILITY_LIMIT
 from ._signals import SIGNALS as SIGNALS
 from ._signals import Signal as Signal
 from ._simulate import Prepared as Prepared

@@ -39,7 +39,7 @@ from ..vehicle._dynamics import N_STATE, Case, make_case
 from ..vehicle._scenario import AbstractScenario, ConstantSpeed, TractionRun, running_resistance
 from ..vehicle._vehicle import Vehicle
 from ._batching import Axes, as_array, axes, batch_info, case_axes
-from ._defaults import DEFAULT_POINTS_PER_MESH, DEFAULT_SAMPLE_RATE, DEFAULT_STEP, EQUILIBRIUM_TOLERANCE
+from .._defaults import DEFAULT_POINTS_PER_MESH, DEFAULT_SAMPLE_RATE, DEFAULT_SOLVER, DEFAULT_STEP, EQUILIBRIUM_TOLERANCE
 from ._signals import SIGNALS
 from ._solvers import RK4, chunk_runner, equilibrium_fn, initial_signals_fn
 from ._validate import check_seed, check_solver, effective_step, make_track, track_extent, validate_inputs
@@ -157,7 +157,7 @@ def _progress(c, n_chunks, chunk, n_total, fs, start):
     )
 
 
-def run(prepared: Prepared, *, solver: str = "scan", chunk_time: float = 1.0, progress: bool | None = None):
+def run(prepared: Prepared, *, solver: str = DEFAULT_SOLVER, chunk_time: float = 1.0, progress: bool | None = None):
     """Integrate a prepared case: (times (N+1,), signals dict of arrays, status). Differentiable.
 
     The run is split into equal chunks of at most `chunk_time` simulated seconds (one
@@ -232,7 +232,7 @@ def simulate(
     dt: float = DEFAULT_STEP,
     spall_wheelset: int = 1,
     points_per_mesh: int = DEFAULT_POINTS_PER_MESH,
-    solver: str = "scan",
+    solver: str = DEFAULT_SOLVER,
     chunk_time: float = 1.0,
     progress: bool | None = None,
 ):

@@ -20,9 +20,9 @@ import numpy as np
 from .._status import Status
 from ..vehicle._dynamics import IQ, IQD, N_STATE, Case, signals, vector_field
 from ..vehicle._equilibrium import equilibrium
-from ._defaults import DIVERGENCE_DISPLACEMENT, DIVERGENCE_MESH_RATE, DIVERGENCE_ROTATION
+from .._defaults import SOLVERS as SOLVERS
+from .._defaults import DIVERGENCE_DISPLACEMENT, DIVERGENCE_MESH_RATE, DIVERGENCE_ROTATION
 
-SOLVERS = ("scan", "diffrax")
 
 
 class RK4(diffrax.AbstractERK):

@@ -16,7 +16,7 @@ from ..track._profile import TrackProfile
 from ..vehicle._scenario import AbstractScenario
 from ..vehicle._vehicle import GRAVITY, N_BODIES, Vehicle, mesh_frequency
 from ._batching import batch_info, check_batch_rank
-from ._defaults import DEFAULT_POINTS_PER_MESH, MIN_POINTS_PER_MESH, RK4_STABILITY_LIMIT
+from .._defaults import DEFAULT_POINTS_PER_MESH, MIN_POINTS_PER_MESH, RK4_STABILITY_LIMIT
 
 TRACK_MARGIN = 8.0
 """m: track beyond the outermost wheelset at each end, for the wheels' longitudinal

@@ -20,7 +20,7 @@ import jax
 import jax.numpy as jnp
 import numpy as np
 
-from ..gear._constants import DEFAULT_SPALL_SIZE
+from .._defaults import DEFAULT_SPALL_SIZE
 from ..gear._geometry import GearPair
 from ..gear._spall import Spall, validate_spalls
 from ..gear._tvms import PEMQuadrature, stiffness_table

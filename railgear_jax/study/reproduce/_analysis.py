@@ -16,7 +16,7 @@ from typing import NamedTuple
 import numpy as np
 
 from ...signal._registry import INDICATORS, PAPER_INDICATORS
-from ._compat import mesh_frequency
+from ...vehicle import mesh_frequency
 from ._config import DIRECTIONS, TRACKS, StudyConfig
 
 #: Windows count as "mesh above the cut-off" when their mean mesh frequency is at least this

@@ -12,8 +12,8 @@ import pathlib
 from collections.abc import Mapping
 from typing import Any
 
-from ...track._track import DEFAULT_TRACK
-from ._compat import DEFAULT_START_SPEED
+from ...track import DEFAULT_TRACK
+from ...vehicle import DEFAULT_START_SPEED
 
 #: The two track conditions of every spall length, in the order of the batch.
 TRACKS: tuple[str, ...] = ("smooth", "irregular")
@@ -200,7 +200,6 @@ def load_vehicle_spec(path) -> dict[str, Any]:
 def vehicle_from_spec(path, base=None):
     """`base` (default `Vehicle()`) with the parameters of the TOML spec at `path` replaced."""
     from ...vehicle._vehicle import Vehicle
-    from ._compat import replace_vehicle
 
     base = Vehicle() if base is None else base
-    return replace_vehicle(base, load_vehicle_spec(path))
+    return base.replace(load_vehicle_spec(path))

@@ -12,7 +12,7 @@ import numpy as np
 
 from ...signal._registry import INDICATORS, PAPER_INDICATORS, indicator_unit
 from ._analysis import Analysis
-from ._compat import mesh_frequency
+from ...vehicle import mesh_frequency
 from ._config import TRACKS, StudyConfig
 
 #: Figure key -> file name (the data file has the same stem).

@@ -15,8 +15,8 @@ import time
 
 import numpy as np
 
-from ...track._track import TrackProfile
-from ._compat import track_extent
+from ...track import TrackProfile
+from ...simulation import track_extent
 from ._config import KMH, MM, TRACKS, StudyConfig, simulation_fingerprint
 
 #: What the study reads of the simulation: name in signals.nc -> (simulate's signal, attrs).
@@ -66,7 +66,7 @@ def study_tracks(vehicle, scenario, config: StudyConfig) -> TrackProfile:
     import jax
     import jax.numpy as jnp
 
-    from ...track._track import sample_track
+    from ...track import sample_track
 
     length, start = track_extent(vehicle, scenario)
     rough = sample_track(config.track, jax.random.PRNGKey(config.seed), length, start=start)

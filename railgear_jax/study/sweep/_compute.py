@@ -43,7 +43,6 @@ def build_inputs(s: Mapping, cols: Mapping[str, np.ndarray], static: Mapping[str
     """
     from ...gear._spall import Spall
     from ...vehicle._vehicle import Vehicle
-    from . import _compat
 
     vehicle = Vehicle()
     vpaths = [k for k in cols if k.startswith(_VEHICLE_PREFIX)]
@@ -51,7 +50,7 @@ def build_inputs(s: Mapping, cols: Mapping[str, np.ndarray], static: Mapping[str
         # a swept leaf has the batch axis in every chunk (even one whose values happen to be
         # equal), so one compiled program serves the sweep
         vals = {k[len(_VEHICLE_PREFIX) :]: jnp.asarray(cols[k], dtype=float) if k in swept else jnp.asarray(float(cols[k][0])) for k in vpaths}
-        vehicle = _compat.vehicle_replace(vehicle, vals)
+        vehicle = vehicle.replace(vals)
     speed = jnp.asarray(cols["speed"], dtype=float)
     torque = jnp.asarray(cols["motor_torque"], dtype=float) if "motor_torque" in cols else None
     scenario = _build_scenario(s, static.get("scenario", "constant"), speed, torque)
@@ -70,10 +69,10 @@ def build_inputs(s: Mapping, cols: Mapping[str, np.ndarray], static: Mapping[str
 
 def validate_batch(s: Mapping, cols, static, swept) -> None:
     """The simulation layer's own input checks on a batch of cases (raises ValueError/TypeError)."""
-    from . import _compat
+    from ...simulation import validate_inputs
 
     vehicle, scenario, spalls, _ = build_inputs(s, cols, static, swept)
-    _compat.validate_inputs(
+    validate_inputs(
         vehicle,
         scenario,
         spalls,
@@ -126,13 +125,13 @@ class ChunkContext:
         """
         key = tuple(sorted(static.items()))
         if key not in self._extent:
-            from . import _compat
+            from ...simulation import track_extent
 
             members = [i for k in self.spec.group_chunks(chunk_id) for i in self.spec.chunk(k)]
             start, end = math.inf, -math.inf
             for b in range(0, len(members), _EXTENT_BLOCK):
                 vehicle, scenario, _, _ = build_inputs(self.s, self.take(members[b : b + _EXTENT_BLOCK]), static, self.swept)
-                length, x0 = _compat.track_extent(vehicle, scenario)
+                length, x0 = track_extent(vehicle, scenario)
                 start, end = min(start, x0), max(end, x0 + length)
             self._extent[key] = (end - start, start)
         return self._extent[key]
@@ -144,8 +143,8 @@ class ChunkContext:
 # ---- the simulator and the analysis programs ---------------------------------------------------
 def simulate_batch(s: Mapping, cols, static, swept, extent) -> tuple[dict[str, np.ndarray], np.ndarray, float]:
     """Simulate a batch of B cases: ({signal: (B, time, 4)}, status (B,), output rate Hz)."""
-    from ...track._track import sample_track
-    from . import _compat
+    from ...simulation import simulate
+    from ...track import sample_track
 
     vehicle, scenario, spalls, track = build_inputs(s, cols, static, swept)
     profile = None
@@ -153,7 +152,7 @@ def simulate_batch(s: Mapping, cols, static, swept, extent) -> tuple[dict[str, n
         length, start = extent
         keys = jax.vmap(jax.random.PRNGKey)(jnp.asarray(cols["seed"]))
         profile = jax.vmap(lambda k: sample_track(track, k, length, start=start))(keys)
-    ds = _compat.simulate(
+    ds = simulate(
         vehicle,
         scenario,
         spalls,

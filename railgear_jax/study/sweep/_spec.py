@@ -134,7 +134,7 @@ SCENARIO_SETTINGS = {
 
 
 def _simulator_defaults() -> dict[str, Any]:
-    from . import _compat as c
+    from ... import _defaults as c
 
     return {
         "sample_rate_hz": float(c.DEFAULT_SAMPLE_RATE),
@@ -145,17 +145,16 @@ def _simulator_defaults() -> dict[str, Any]:
 
 
 def _scenario_classes() -> dict[str, type]:
-    from . import _compat
+    from ...vehicle import SCENARIOS
 
-    return dict(_compat.SCENARIOS)
+    return dict(SCENARIOS)
 
 
 def channel_units() -> dict[str, str]:
     """The per-wheelset signals of the simulator -> unit (the channels a sweep can analyse)."""
-    from . import _compat
+    from ...simulation import SIGNALS
 
-    # Signal(unit, per_wheelset, description): indexed, so a plain tuple works as well
-    return {name: sig[0] for name, sig in _compat.SIGNALS.items() if sig[1]}
+    return {name: sig.unit for name, sig in SIGNALS.items() if sig.per_wheelset}
 
 
 def paper_indicators() -> tuple[str, ...]:
@@ -211,9 +210,8 @@ def param_unit(pname: str) -> str:
 def _vehicle_leaf(path: str, key: str) -> float:
     """Check that `path` is a scalar float leaf of Vehicle(); return its default value."""
     from ...vehicle._vehicle import Vehicle
-    from . import _compat
 
-    paths = _compat.vehicle_leaf_paths()
+    paths = Vehicle().leaf_paths()
     if path not in paths:
         close = difflib.get_close_matches(path, paths, n=6, cutoff=0.5)
         raise SweepSpecError(
@@ -232,7 +230,7 @@ def _check_str(key: str, pname: str, v: Any, where: str) -> str:
     if not isinstance(v, str):
         raise SweepSpecError(f"{where}: {key} must be a string, got {v!r}")
     if pname == "track":
-        from ...track._track import TRACK_SPECTRA
+        from ...track import TRACK_SPECTRA
 
         names = ["none", *sorted(TRACK_SPECTRA)]
         if v.lower() not in names:
@@ -645,9 +643,9 @@ class SweepSpec:
             # (np.full with dtype=str would truncate the strings to one character)
             cols[name] = np.asarray([default] * n, dtype=str if kind == "str" else (np.int64 if kind == "int" else float))
         if "speed" not in cols:
-            from . import _compat
+            from ...vehicle import DEFAULT_START_SPEED
 
-            cols["speed"] = np.full(n, float(_compat.DEFAULT_START_SPEED))
+            cols["speed"] = np.full(n, float(DEFAULT_START_SPEED))
         return cols
 
     # -- chunks: cases that share the compiled program --------------------------------------------

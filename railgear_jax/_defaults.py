@@ -1,7 +1,24 @@
-"""Numerical defaults and limits of the simulation layer (docs/design.md sec. 4 and 7)."""
+"""Numerical defaults and limits: plain numbers, importable without JAX (the command line
+reads its defaults here), each written once (docs/design.md sec. 4 and 7).
+
+Physical parameters the paper does not give are not here but in `ASSUMPTIONS`.
+"""
 
 from __future__ import annotations
 
+# ---- gear ---------------------------------------------------------------------------------
+DEFAULT_SPALL_SIZE = 4e-3
+"""m: the default spall length, width and depth (paper Sec. 4.1 holds width = depth = 4 mm
+and starts its length series at 4 mm)."""
+
+MIN_POINTS_PER_MESH = 8
+"""The fewest table samples per mesh period: the linear interpolant must resolve the two
+switches between double and single contact in each period. With the paper's contact ratio
+1.73 single contact lasts 27 % of the period; 8 samples put at least two samples in each
+zone for any contact ratio between 1.25 and 1.75, fewer leave a zone with one or none (1
+sample gives a constant table, 0 none at all)."""
+
+# ---- simulation ---------------------------------------------------------------------------
 DEFAULT_STEP = 2.0e-5
 """Default integration step, s: the largest step whose halving changes the gearbox
 indicators by less than 1 % (measured: < 0.1 % from 2e-5 to 1e-5 s at 40 and 80 km/h), and
@@ -13,9 +30,6 @@ DEFAULT_SAMPLE_RATE = 10_000.0
 DEFAULT_POINTS_PER_MESH = 64
 """Default samples of the mesh stiffness table per mesh period."""
 
-MIN_POINTS_PER_MESH = 8
-"""Fewest table points per mesh period: the double-contact steps of K_m(theta) need a few
-points each, and the interpolant of a coarser table no longer resolves the mesh cycle."""
 
 EQUILIBRIUM_TOLERANCE = 1e-3
 """N: the steady state's largest admitted force residual (converged cases: about 1e-7 N)."""
@@ -38,3 +52,10 @@ DIVERGENCE_MESH_RATE = 5.0
 80 km/h on FRA class 1 track with a 20 mm spall (dt = 2e-5 s); 7.8 m/s after 0.1 s at
 dt = 1.5e-4 s, past RK4's stability limit. A step just past the limit (1e-4 s) stays below
 every state bound (the teeth separate and cap the growth): `validate_inputs` refuses it."""
+
+SOLVERS = ("scan", "diffrax")
+"""The integrators `simulate(solver=...)` accepts."""
+
+DEFAULT_SOLVER = "scan"
+"""The default integrator: the lax.scan RK4 (the same method as the diffrax path, "diffrax",
+and faster on a CPU; benchmarks/simulate.py)."""
