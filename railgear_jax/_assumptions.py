@@ -29,13 +29,13 @@ class Assumption:
 ASSUMPTIONS: dict[str, Assumption] = {
     # ---- gear pair (TVMS) -------------------------------------------------------------
     "face_width": Assumption(
-        0.070, "m", "Not in the paper; typical metro traction gear (DESIGN.md sec. 4)."
+        0.070, "m", "Not in the paper; typical metro traction gear (docs/design.md sec. 9)."
     ),
     "pinion_bore_radius": Assumption(
-        0.035, "m", "Bore diameter 70 mm (DESIGN.md sec. 4); enters Sainsot's fillet-foundation term."
+        0.035, "m", "Bore diameter 70 mm (docs/design.md sec. 9); enters Sainsot's fillet-foundation term."
     ),
     "gear_bore_radius": Assumption(
-        0.100, "m", "Bore diameter 200 mm (DESIGN.md sec. 4); enters Sainsot's fillet-foundation term."
+        0.100, "m", "Bore diameter 200 mm (docs/design.md sec. 9); enters Sainsot's fillet-foundation term."
     ),
     "addendum_coefficient": Assumption(
         1.0, "-", "Standard basic rack, ISO 53 profile A: addendum 1 m."
@@ -71,7 +71,7 @@ def assumptions_table() -> str:
 # eqs. (1)-(18) follow from them (railgear_jax._vehicle.Vehicle.elements).
 ASSUMPTIONS.update(
     {
-        "wheel_radius": Assumption(0.42, "m", "r_w: 840 mm new metro wheel (DESIGN.md sec. 4)."),
+        "wheel_radius": Assumption(0.42, "m", "r_w: 840 mm new metro wheel (docs/design.md sec. 9)."),
         "hertz_constant": Assumption(
             3.86e-8 * 0.42**-0.115,
             "m/N^(2/3)",
@@ -79,11 +79,11 @@ ASSUMPTIONS.update(
             "deflection of about 0.066 mm and about 1.4e9 N/m contact stiffness per wheel.",
         ),
         "primary_vertical_stiffness": Assumption(
-            1.2e6, "N/m", "K_zp per spring (outer and inner each); metro motor-car range (DESIGN.md sec. 4). "
+            1.2e6, "N/m", "K_zp per spring (outer and inner each); metro motor-car range (docs/design.md sec. 9). "
             "Bogie bounce about 8.7 Hz, static deflection about 21 mm."
         ),
         "primary_longitudinal_stiffness": Assumption(
-            1.0e7, "N/m", "K_xp per spring; metro motor-car range (DESIGN.md sec. 4)."
+            1.0e7, "N/m", "K_xp per spring; metro motor-car range (docs/design.md sec. 9)."
         ),
         "traction_rod_stiffness": Assumption(1.0e7, "N/m", "K_tr of eq. (3), per rod, two rods per bogie as in (11a)."),
         "traction_rod_damping": Assumption(0.0, "N s/m", "Eq. (3) has no damping term; kept at zero."),
@@ -93,9 +93,9 @@ ASSUMPTIONS.update(
         "gearbox_suspender_damping": Assumption(
             1.0e3, "N s/m", "C_xgh and C_zgh: Table 1 lists C_zmh twice; the first entry is read as C_zgh."
         ),
-        "coupling_radial_stiffness": Assumption(1.0e8, "N/m", "K_mp of eq. (8a-b), gear coupling (DESIGN.md sec. 4)."),
+        "coupling_radial_stiffness": Assumption(1.0e8, "N/m", "K_mp of eq. (8a-b), gear coupling (docs/design.md sec. 9)."),
         "coupling_radial_damping": Assumption(1.0e3, "N s/m", "C_mp, same order as the bearing damping C_b."),
-        "coupling_torsional_stiffness": Assumption(1.0e6, "N m/rad", "K_c of eq. (8c) (DESIGN.md sec. 4)."),
+        "coupling_torsional_stiffness": Assumption(1.0e6, "N m/rad", "K_c of eq. (8c) (docs/design.md sec. 9)."),
         "coupling_torsional_damping": Assumption(
             10.0, "N m s/rad", "C_c: about 6% of critical for the pinion twisting on the coupling."
         ),
@@ -117,19 +117,19 @@ ASSUMPTIONS.update(
             0.15, "m", "H_mhmh: the upper and lower motor mounts sit this far above/below the motor axis."
         ),
         "mesh_damping_ratio": Assumption(
-            0.07, "-", "zeta of c_m = 2 zeta sqrt(k_mean m_e), m_e the mesh's equivalent mass (DESIGN.md sec. 4)."
+            0.07, "-", "zeta of c_m = 2 zeta sqrt(k_mean m_e), m_e the mesh's equivalent mass (docs/design.md sec. 9)."
         ),
         "eccentricity_error": Assumption(
-            10.0e-6, "m", "A_l of eq. (25), at pinion shaft order (DESIGN.md sec. 4 and sec. 5 typo)."
+            10.0e-6, "m", "A_l of eq. (25), at pinion shaft order (docs/design.md sec. 9; the typo of sec. 6)."
         ),
-        "manufacturing_error": Assumption(5.0e-6, "m", "A_s of eq. (25), at mesh order (DESIGN.md sec. 4)."),
+        "manufacturing_error": Assumption(5.0e-6, "m", "A_s of eq. (25), at mesh order (docs/design.md sec. 9)."),
         "adhesion_a": Assumption(
             0.46, "s/m", "a_mu of eq. (21), v_slip in m/s: with b = 10 a and c = d the peak is mu = 0.29 at 2 km/h slip."
         ),
         "adhesion_b": Assumption(4.6, "s/m", "b_mu of eq. (21), v_slip in m/s."),
-        "adhesion_c": Assumption(0.416, "-", "c_mu of eq. (21); d_mu = c_mu so that mu(0) = 0 (DESIGN.md sec. 4)."),
+        "adhesion_c": Assumption(0.416, "-", "c_mu of eq. (21); d_mu = c_mu so that mu(0) = 0 (docs/design.md sec. 9)."),
         "adhesion_d": Assumption(0.416, "-", "d_mu of eq. (21)."),
-        "motor_max_torque": Assumption(900.0, "N m", "Fig. 7 shape: constant torque to the base speed (DESIGN.md sec. 4)."),
+        "motor_max_torque": Assumption(900.0, "N m", "Fig. 7 shape: constant torque to the base speed (docs/design.md sec. 9)."),
         "motor_max_power": Assumption(
             190.0e3, "W", "Fig. 7: constant power above the base speed, 211 rad/s (about 53 km/h)."
         ),

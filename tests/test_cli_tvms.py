@@ -78,8 +78,9 @@ def test_one_case_json_for_a_gear_tooth(tmp_path, tooth):
         (["--spall-length-mm", "5", "--tooth", "133", "--on", "gear"], "does not exist"),
     ],
 )
-def test_bad_cli_input_is_a_clear_message(tmp_path, argv, match):
+def test_bad_cli_input_is_a_clear_message(tmp_path, capsys, argv, match):
     if "--json" not in argv and match != "--json":
         argv = argv + ["--json", str(tmp_path / "x.json")]
-    with pytest.raises(SystemExit, match=match):
-        main(["tvms", *argv])
+    assert main(["tvms", *argv]) == 2
+    err = capsys.readouterr().err.strip()
+    assert len(err.splitlines()) == 1 and match in err and "Traceback" not in err
