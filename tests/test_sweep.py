@@ -259,8 +259,9 @@ def test_not_a_store_and_cli_errors(tmp_path, spec_file, capsys):
 
 def test_failed_case_is_recorded_and_spoils_nothing(tmp_path):
     """A case whose integration blows up (bearing stiffness 1e14 N/m: RK4 at 1e-5 s is
-    unstable) and a case the simulator refuses (spall longer than the face width) are
-    recorded with their status; the other cases equal a sweep without them, bit for bit."""
+    unstable: the step check refuses it, naming RK4's limit) and a case the simulator refuses
+    (spall longer than the face width) are recorded with their status and the simulator's
+    own message; the other cases equal a sweep without them, bit for bit."""
     ok = [(0, 40.0, 1e8), (8, 40.0, 1e8), (16, 60.0, 1e8)]
     blowup, invalid = (8, 60.0, 1e14), (80, 40.0, 1e8)
     rows = [ok[0], ok[1], blowup, ok[2], invalid]
@@ -269,21 +270,20 @@ def test_failed_case_is_recorded_and_spoils_nothing(tmp_path):
     assert rep.complete and rep.n_failed == 2
     run_sweep({**_base(), "case": [as_case(r) for r in ok]}, tmp_path / "b", progress=False)
     a, b = open_sweep(tmp_path / "a"), open_sweep(tmp_path / "b")
-    # the sweep records what the simulator itself reports for the blown-up case
-    from railgear_jax import Spall, Vehicle, simulate
+    # the sweep records what the simulator itself says of the too-stiff case
+    from railgear_jax import Spall, Vehicle, validate_inputs
 
-    two = lambda v: jnp.full(2, v)
-    direct = simulate(
-        eqx.tree_at(lambda v: v.kb, Vehicle(), two(1e14)),
-        SCENARIOS["constant"].from_settings(two(60 / 3.6), {"duration": 0.05}),
-        Spall(two(8e-3), two(4e-3), two(4e-3), None, jnp.zeros(2, dtype=int)),
-        progress=False,
-    )
-    code = int(direct["status"].values[0])
-    assert code != 0 and code not in (rg.Status.INVALID_INPUT, rg.Status.NOT_COMPUTED)
-    assert a["status"].values.tolist()[:4] == [0, 0, code, 0]
-    assert a["message"].values[2].startswith(f"status {code}:")
-    assert a["status"].values[4] == rg.Status.INVALID_INPUT and "face width" in a["message"].values[4]
+    with pytest.raises(ValueError, match="stability limit") as refused:
+        validate_inputs(
+            Vehicle().replace({"kb": 1e14}),
+            SCENARIOS["constant"].from_settings(60 / 3.6, {"duration": 0.05}),
+            Spall(8e-3, 4e-3, 4e-3),
+            sample_rate=rg.DEFAULT_SAMPLE_RATE,
+            dt=rg.DEFAULT_STEP,
+        )
+    assert a["status"].values.tolist() == [0, 0, rg.Status.INVALID_INPUT, 0, rg.Status.INVALID_INPUT]
+    assert "stability limit" in a["message"].values[2] and "stability limit" in str(refused.value)
+    assert "face width" in a["message"].values[4]
     for name in ("rms", "kurtosis", "crest_factor", "variance"):
         assert np.all(np.isnan(a[name].values[[2, 4]]))
         np.testing.assert_array_equal(a[name].values[[0, 1, 3]], b[name].values)
