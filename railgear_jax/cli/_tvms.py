@@ -1,4 +1,9 @@
-"""`railgear tvms`: the paper's TVMS study (Figs. 4-6), or one spall's summary as JSON."""
+"""`railgear tvms`: the paper's TVMS study (Figs. 4-6), or one spall's summary as JSON.
+
+Order of the checks: the arguments (type, finiteness, range: while parsing), their
+combinations and the output paths (without JAX), then the spall against the gear pair;
+only then the computation. Any failure is one line on stderr and exit status 2.
+"""
 
 from __future__ import annotations
 
@@ -9,9 +14,14 @@ import pathlib
 import sys
 import time
 
-from .._defaults import DEFAULT_SPALL_SIZE, MIN_POINTS_PER_MESH
+from .._defaults import DEFAULT_POINTS_PER_MESH, DEFAULT_SPALL_SIZE, MIN_POINTS_PER_MESH
+from ._common import CliError, check_output_dir, check_output_file, int_in, nonnegative_float, positive_float
 
-_DEFAULT_MM = DEFAULT_SPALL_SIZE * 1e3
+MM = 1e-3  # m per mm
+_DEFAULT_MM = DEFAULT_SPALL_SIZE / MM
+#: The study's folder when --out is not given.
+DEFAULT_OUT = pathlib.Path("results/tvms")
+_ONE_CASE_FLAGS = ("--spall-width-mm", "--spall-depth-mm", "--spall-position-mm", "--tooth", "--on")
 
 
 def register(subparsers) -> None:
@@ -21,38 +31,75 @@ def register(subparsers) -> None:
         description=__doc__,
         formatter_class=argparse.ArgumentDefaultsHelpFormatter,
     )
-    p.add_argument("--out", type=pathlib.Path, help="folder for the study's PNG, netCDF and CSV files")
-    p.add_argument("--spall-length-mm", type=float, help="one case: spall length along the face width, mm")
-    p.add_argument("--spall-width-mm", type=float, default=_DEFAULT_MM, help="one case: spall width along the profile, mm")
-    p.add_argument("--spall-depth-mm", type=float, default=_DEFAULT_MM, help="one case: spall depth, mm")
-    p.add_argument("--spall-position-mm", type=float, default=None, help="radius of the spall centre, mm (default: pitch circle)")
-    p.add_argument("--tooth", type=int, default=0, help="index of the spalled tooth")
-    p.add_argument("--on", choices=("pinion", "gear"), default="pinion", help="which gear carries the spall")
-    p.add_argument("--json", type=pathlib.Path, help="one case: write the summary and the curve here")
-    p.add_argument("--points-per-mesh", type=int, default=64, help="samples per mesh period")
-    p.set_defaults(func=run)
+    p.add_argument("--out", type=pathlib.Path, default=None, help=f"study: folder for the PNG, netCDF and CSV files (default {DEFAULT_OUT})")
+    p.add_argument("--spall-length-mm", type=nonnegative_float, default=None, help="one case: spall length along the face width, mm (0: healthy)")
+    p.add_argument("--spall-width-mm", type=positive_float, default=None, help=f"one case: spall width along the profile, mm (default {_DEFAULT_MM:g})")
+    p.add_argument("--spall-depth-mm", type=positive_float, default=None, help=f"one case: spall depth, mm (default {_DEFAULT_MM:g})")
+    p.add_argument("--spall-position-mm", type=positive_float, default=None, help="one case: radius of the spall centre, mm (default: pitch circle)")
+    p.add_argument("--tooth", type=int_in(0), default=None, help="one case: index of the spalled tooth (default 0)")
+    p.add_argument("--on", choices=("pinion", "gear"), default=None, help="one case: which gear carries the spall (default pinion)")
+    p.add_argument("--json", type=pathlib.Path, default=None, help="one case: write the summary and the curve here")
+    p.add_argument(
+        "--points-per-mesh",
+        type=int_in(MIN_POINTS_PER_MESH),
+        default=DEFAULT_POINTS_PER_MESH,
+        help=f"samples per mesh period (>= {MIN_POINTS_PER_MESH}: the table must resolve the switches "
+        "between double and single tooth contact)",
+    )
+    p.set_defaults(func=run, check=check_arguments)
+
+
+def _given(args, flag: str) -> bool:
+    return getattr(args, flag.lstrip("-").replace("-", "_")) is not None
+
+
+def check_arguments(args: argparse.Namespace) -> None:
+    """Which mode, and its output path (writable, right kind); no JAX, nothing computed."""
+    one_case = args.spall_length_mm is not None or args.json is not None
+    if not one_case:
+        for flag in _ONE_CASE_FLAGS:
+            if _given(args, flag):
+                raise CliError(flag, "describes one case: give --spall-length-mm and --json FILE too")
+        check_output_dir(DEFAULT_OUT if args.out is None else args.out, "--out")
+        return
+    if args.spall_length_mm is None:
+        raise CliError("--spall-length-mm", "one case needs it (with --json FILE)")
+    if args.json is None:
+        raise CliError("--json", "one case needs the output file (with --spall-length-mm)")
+    if args.out is not None:
+        raise CliError("--out", "is the study's folder; one case (--spall-length-mm) writes only --json")
+    check_output_file(args.json, "--json")
+
+
+def _spall(args):
+    """The one case's Spall (SI), its tooth and sizes checked against the gear pair, named by flag."""
+    from ..gear._geometry import GearPair
+    from ..gear._spall import Spall, validate_spalls
+
+    on = args.on or "pinion"
+    tooth = 0 if args.tooth is None else args.tooth
+    pair = GearPair()
+    teeth = pair.pinion_teeth if on == "pinion" else pair.gear_teeth
+    if tooth >= teeth:
+        raise CliError("--tooth", f"the {on} has teeth 0..{teeth - 1}, got {tooth}")
+    width = _DEFAULT_MM if args.spall_width_mm is None else args.spall_width_mm
+    depth = _DEFAULT_MM if args.spall_depth_mm is None else args.spall_depth_mm
+    pos = None if args.spall_position_mm is None else args.spall_position_mm * MM
+    try:
+        spall = Spall(args.spall_length_mm * MM, width * MM, depth * MM, pos, tooth, on)
+        validate_spalls(pair, (spall,))
+    except (ValueError, TypeError) as e:
+        raise CliError("--spall-length-mm/--spall-width-mm/--spall-depth-mm/--spall-position-mm", str(e)) from None
+    return spall, dict(length=args.spall_length_mm, width=width, depth=depth, position=args.spall_position_mm, tooth=tooth, on=on)
 
 
 def run(args) -> int:
     from ..study import _tvms_study as study
-    from ..gear._spall import Spall
 
-    if args.points_per_mesh < MIN_POINTS_PER_MESH:
-        raise SystemExit(
-            f"railgear tvms: --points-per-mesh must be >= {MIN_POINTS_PER_MESH}, got {args.points_per_mesh} "
-            "(the table must resolve the switches between double and single tooth contact)"
-        )
-    if args.spall_length_mm is not None or args.json is not None:
-        if args.spall_length_mm is None or args.json is None:
-            raise SystemExit("one case needs both --spall-length-mm and --json FILE")
-        pos = None if args.spall_position_mm is None else args.spall_position_mm * 1e-3
-        try:
-            spall = Spall(args.spall_length_mm * 1e-3, args.spall_width_mm * 1e-3, args.spall_depth_mm * 1e-3, pos, args.tooth, args.on)
-            res = study.one_case(spall, points_per_mesh=args.points_per_mesh)
-        except (ValueError, TypeError) as e:
-            raise SystemExit(f"railgear tvms: {e}")
-        res["spall_mm"] = dict(length=args.spall_length_mm, width=args.spall_width_mm, depth=args.spall_depth_mm, position=args.spall_position_mm, tooth=args.tooth, on=args.on)
-        args.json.parent.mkdir(parents=True, exist_ok=True)
+    if args.json is not None:
+        spall, spall_mm = _spall(args)
+        res = study.one_case(spall, points_per_mesh=args.points_per_mesh)
+        res["spall_mm"] = spall_mm
         args.json.write_text(json.dumps(res))
         print(
             f"mean {res['mean']:.4e} N/m, min {res['min']:.4e}, max {res['max']:.4e}; loss at the spall "
@@ -60,7 +107,7 @@ def run(args) -> int:
             f" -> {args.json}"
         )
         return 0
-    out = args.out or pathlib.Path("results/tvms")
+    out = DEFAULT_OUT if args.out is None else args.out
     t0 = time.perf_counter()
     print(f"railgear tvms: paper Figs. 4-6 -> {out}/", file=sys.stderr)
     rows = study.run_study(out, points_per_mesh=args.points_per_mesh)

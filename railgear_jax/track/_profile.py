@@ -6,6 +6,7 @@ from __future__ import annotations
 import math
 
 import equinox as eqx
+import jax
 import jax.numpy as jnp
 import numpy as np
 from jaxtyping import Array, ArrayLike, Float
@@ -47,6 +48,34 @@ class TrackProfile(eqx.Module):
     start: float = eqx.field(static=True, default=0.0)
     dx: float = eqx.field(static=True, default=1.0)
     periodic: bool = eqx.field(static=True, default=False)
+
+    def __check_init__(self):
+        # Shapes and the static grid always; element values only where concrete (a profile
+        # built inside jit/vmap holds tracers).
+        for name in ("start", "dx"):
+            v = getattr(self, name)
+            if isinstance(v, (bool, str, bytes)) or not isinstance(v, (int, float, np.integer, np.floating)):
+                raise TypeError(f"TrackProfile.{name} must be a number of metres (float), got {v!r} ({type(v).__name__})")
+            if not math.isfinite(v) or (name == "dx" and v <= 0):
+                raise ValueError(f"TrackProfile.{name} must be finite{' and > 0' if name == 'dx' else ''} m, got {v!r}")
+        if not isinstance(self.periodic, (bool, np.bool_)):
+            raise TypeError(f"TrackProfile.periodic must be True or False, got {self.periodic!r}")
+        shapes = {}
+        for name in ("values", "slopes"):
+            v = getattr(self, name)
+            shape = getattr(v, "shape", None)
+            dtype = getattr(v, "dtype", None)
+            if shape is None or dtype is None or np.dtype(dtype).kind not in "iuf":
+                raise TypeError(f"TrackProfile.{name} must be an array of floats (m, or - for slopes), got {type(v).__name__}")
+            if len(shape) < 1 or shape[-1] < 2:
+                raise ValueError(f"TrackProfile.{name} must have shape (n,) with n >= 2 nodes (or (batch, n)), got {tuple(shape)}")
+            shapes[name] = tuple(shape)
+        if shapes["values"] != shapes["slopes"]:
+            raise ValueError(f"TrackProfile.values and slopes must have the same shape, got {shapes['values']} and {shapes['slopes']}")
+        if not isinstance(self.values, jax.core.Tracer) and not isinstance(self.slopes, jax.core.Tracer):
+            for name in ("values", "slopes"):
+                if not bool(np.all(np.isfinite(np.asarray(getattr(self, name))))):
+                    raise ValueError(f"TrackProfile.{name} must be finite (found NaN or inf)")
 
     # -- evaluation ------------------------------------------------------------------------
 

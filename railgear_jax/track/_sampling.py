@@ -19,6 +19,19 @@ _TWO_PI = 2.0 * math.pi
 # ---- sampling -----------------------------------------------------------------------------
 
 
+def _metres(name: str, value) -> float:
+    """A finite real number of metres (a Python or numpy scalar, or a 0-d array), else an error naming it."""
+    if isinstance(value, (bool, str, bytes)) or np.ndim(value) != 0:
+        raise TypeError(f"sample_track: {name} must be a number of metres, got {value!r} ({type(value).__name__})")
+    try:
+        v = float(value)
+    except (TypeError, ValueError):
+        raise TypeError(f"sample_track: {name} must be a number of metres, got {value!r} ({type(value).__name__})") from None
+    if not math.isfinite(v):
+        raise ValueError(f"sample_track: {name} must be finite, got {value!r}")
+    return v
+
+
 def _grid_size(length: float, dx: float) -> int:
     return int(math.ceil(length / dx - 1e-9))
 
@@ -116,13 +129,16 @@ def sample_track(
     """
     spec = as_spectrum(spectrum)
     lam_lo, lam_hi = _as_float_pair(wavelength_band, "wavelength_band")
-    length = float(length)
-    if not (math.isfinite(length) and length >= lam_hi):
+    length = _metres("length", length)
+    start = _metres("start", start)
+    if length < lam_hi:
         raise ValueError(
             f"length ({length} m) must be at least the longest wavelength of the band ({lam_hi} m); "
             "pass a shorter wavelength_band for a short profile"
         )
-    dx = lam_lo / DEFAULT_POINTS_PER_MIN_WAVELENGTH if dx is None else float(dx)
+    dx = lam_lo / DEFAULT_POINTS_PER_MIN_WAVELENGTH if dx is None else _metres("dx", dx)
+    if isinstance(quadrature_order, bool) or not isinstance(quadrature_order, (int, np.integer)) or quadrature_order < 1:
+        raise ValueError(f"quadrature_order must be an integer >= 1 (Gauss-Legendre nodes per cell), got {quadrature_order!r}")
     if not (dx > 0 and dx <= lam_lo / 2):
         raise ValueError(f"dx ({dx} m) must be positive and at most lambda_min / 2 = {lam_lo / 2} m")
     n = max(_grid_size(length, dx), 2)

@@ -44,9 +44,17 @@ def running_resistance(vehicle, v):
 
 
 def _positive(name, v, allow_zero=False):
+    """A real number or array of them (not a string or bool), finite and > 0 (>= 0) where concrete."""
     with jax.ensure_compile_time_eval():
-        if isinstance(v, (str, bytes)) or (isinstance(v, np.ndarray) and v.dtype.kind not in "biuf"):
-            raise TypeError(f"{name} must be a number (float or array of floats), got {v!r}")
+        if isinstance(v, (str, bytes, bool)) or v is None:
+            raise TypeError(f"{name} must be a number (float or array of floats), got {v!r} ({type(v).__name__})")
+        if not isinstance(v, jax.core.Tracer):
+            try:
+                kind = np.dtype(v.dtype).kind if isinstance(v, jax.Array) else np.asarray(v).dtype.kind
+            except (TypeError, ValueError):
+                kind = "O"
+            if kind not in "iuf":
+                raise TypeError(f"{name} must be a number (float or array of floats), got {v!r}")
         if _concrete(v):
             a = jnp.asarray(v)
             ok = (a >= 0) if allow_zero else (a > 0)
@@ -62,6 +70,12 @@ def _static_time(name, v, allow_zero=True):
     rel = ">= 0" if allow_zero else "> 0"
     if not math.isfinite(v) or v < 0 or (v == 0 and not allow_zero):
         raise ValueError(f"{name} must be finite and {rel} s, got {v!r}")
+
+
+def _gains(cls_name, scenario):
+    """The speed controller's gains: finite and >= 0 (a negative gain drives the speed away)."""
+    _positive(f"{cls_name}.kp (N m per m/s)", scenario.kp, allow_zero=True)
+    _positive(f"{cls_name}.ki (N m per m)", scenario.ki, allow_zero=True)
 
 
 class AbstractScenario(eqx.Module):
@@ -175,6 +189,7 @@ class TractionRun(AbstractScenario):
 
     def __check_init__(self):
         _positive("TractionRun.start_speed", self.start_speed)
+        _gains("TractionRun", self)
         for name in ("stable_time", "traction_time", "ramp_time"):
             _static_time(f"TractionRun.{name}", getattr(self, name))
         if self.stable_time + self.traction_time <= 0:
@@ -242,6 +257,7 @@ class ConstantSpeed(AbstractScenario):
 
     def __check_init__(self):
         _positive("ConstantSpeed.speed", self.speed)
+        _gains("ConstantSpeed", self)
         _static_time("ConstantSpeed.duration", self.duration, allow_zero=False)
         if self.motor_torque is not None:
             _positive("ConstantSpeed.motor_torque", self.motor_torque, allow_zero=True)
