@@ -394,6 +394,8 @@ CLI_REFUSED = [
     A(_tvms("--on", "gear", "--tooth", "133"), "--tooth", id="tvms-tooth-past-last-gear"),
     A(_tvms("--spall-width-mm", "100"), "--spall-width-mm", id="tvms-width-off-flank"),
     A(_tvms("--spall-depth-mm", "0"), "--spall-depth-mm", id="tvms-depth-zero"),
+    A(_tvms("--spall-depth-mm", "-1"), "--spall-depth-mm", id="tvms-depth-negative"),
+    A(["tvms", "--spall-length-mm", "80", "--json", "OUT/c.json"], "face width", id="tvms-length-over-face-width"),
     A(_tvms("--points-per-mesh", "1"), "--points-per-mesh", id="tvms-points-per-mesh-1"),
     A(_tvms("--on", "wheel"), "--on", id="tvms-on-unknown"),
     # simulate: the cases
