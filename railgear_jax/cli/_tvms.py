@@ -71,6 +71,19 @@ def check_arguments(args: argparse.Namespace) -> None:
     check_output_file(args.json, "--json")
 
 
+def _flag_of(message: str) -> str:
+    """The flag a library message about the spall refers to: its first word after the spall's tag
+    ("spall 0 (on the pinion): depth ...") or the field it names ("Spall.depth must ...")."""
+    flags = {"length": "--spall-length-mm", "width": "--spall-width-mm", "depth": "--spall-depth-mm", "position": "--spall-position-mm"}
+    head = message.split("): ", 1)[1] if "): " in message else message.removeprefix("Spall.")
+    word = head.split(" ", 1)[0].rstrip(",.:")
+    if word in flags:
+        return flags[word]
+    if "active flank" in message:
+        return "--spall-width-mm/--spall-position-mm"
+    return "/".join(flags.values())
+
+
 def _spall(args):
     """The one case's Spall (SI), its tooth and sizes checked against the gear pair, named by flag."""
     from ..gear._geometry import GearPair
@@ -89,7 +102,7 @@ def _spall(args):
         spall = Spall(args.spall_length_mm * MM, width * MM, depth * MM, pos, tooth, on)
         validate_spalls(pair, (spall,))
     except (ValueError, TypeError) as e:
-        raise CliError("--spall-length-mm/--spall-width-mm/--spall-depth-mm/--spall-position-mm", str(e)) from None
+        raise CliError(_flag_of(str(e)), str(e)) from None
     return spall, dict(length=args.spall_length_mm, width=width, depth=depth, position=args.spall_position_mm, tooth=tooth, on=on)
 
 
