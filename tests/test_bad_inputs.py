@@ -249,7 +249,7 @@ API_REFUSED = [
     A(lambda: rg.ButterworthFilter(4, 350.0, 1e4, btype="notch"), ValueError, ("btype", "'notch'"), id="filter-btype-unknown"),
     A(lambda: rg.ButterworthFilter.paper_highpass(sample_rate_hz=100.0), ValueError, ("cut-off", "50"), id="paper-highpass-rate-too-low"),
     A(lambda: rg.Windows(length=0, hop=1), ValueError, ("window length",), id="windows-length-0"),
-    A(lambda: rg.Windows.from_seconds(1e4, -1.0), ValueError, ("window length",), id="windows-negative-seconds"),
+    A(lambda: rg.Windows.from_seconds(1e4, -1.0), ValueError, ("window_s",), id="windows-negative-seconds"),
 ]
 
 
@@ -270,21 +270,11 @@ def test_api_refuses_before_compiling(call, exc, names):
 # Refusals that do not yet name the parameter (or are late): each the exact defect, outside
 # the files of this suite's owner.
 API_XFAIL = [
-    A(lambda: GearPair(face_width="a"), TypeError, ("face_width",), id="gearpair-string-unnamed",
-      marks=pytest.mark.xfail(strict=True, reason="gear/_geometry.py GearPair: a string field fails inside jnp.asarray "
-                              "('Value 'a' with dtype <U1 is not a valid JAX array type') without naming face_width")),
-    A(lambda: rg.ButterworthFilter("four", 350.0, 1e4), TypeError, ("order",), id="filter-order-string-unnamed",
-      marks=pytest.mark.xfail(strict=True, reason="signal/_filters.py ButterworthFilter: int('four') raises "
-                              "'invalid literal for int()' without naming order")),
-    A(lambda: rg.ButterworthFilter(4, 350.0, NAN), ValueError, ("sample_rate_hz",), id="filter-rate-nan-unnamed",
-      marks=pytest.mark.xfail(strict=True, reason="signal/_filters.py ButterworthFilter: sample_rate_hz=nan passes the "
-                              "cut-off check (comparisons with nan are False) and fails in scipy")),
-    A(lambda: rg.Windows.from_seconds(NAN, 0.1), ValueError, ("sample_rate_hz",), id="windows-rate-nan-unnamed",
-      marks=pytest.mark.xfail(strict=True, reason="signal/_indicators.py Windows.from_seconds: round(nan) raises "
-                              "'cannot convert float NaN to integer' without naming sample_rate_hz")),
-    A(lambda: rg.rms("abc"), TypeError, ("x",), id="indicator-string-unnamed",
-      marks=pytest.mark.xfail(strict=True, reason="signal/_indicators.py rms: a string fails inside jnp.asarray "
-                              "without naming the signal argument x")),
+    A(lambda: GearPair(face_width="a"), TypeError, ("face_width",), id="gearpair-string-unnamed",),
+    A(lambda: rg.ButterworthFilter("four", 350.0, 1e4), TypeError, ("order",), id="filter-order-string-unnamed",),
+    A(lambda: rg.ButterworthFilter(4, 350.0, NAN), ValueError, ("sample_rate_hz",), id="filter-rate-nan-unnamed",),
+    A(lambda: rg.Windows.from_seconds(NAN, 0.1), ValueError, ("sample_rate_hz",), id="windows-rate-nan-unnamed",),
+    A(lambda: rg.rms("abc"), TypeError, ("x",), id="indicator-string-unnamed",),
     A(_vi(track="cobblestones"), ValueError, ("known: ['china",), id="track-message-lists-none-once",
       marks=pytest.mark.xfail(strict=True, reason="simulation/_validate.py _check_track: the unknown-track message is "
                               "['none', *sorted(TRACK_SPECTRA)] and TRACK_SPECTRA holds 'none': it lists 'none' twice "

@@ -20,11 +20,13 @@ traced formula covers both, and a batch may mix them.
 
 from __future__ import annotations
 
+import dataclasses
 import math
 
 import equinox as eqx
 import jax
 import jax.numpy as jnp
+import numpy as np
 from jaxtyping import Array, ArrayLike, Float
 
 from .._assumptions import ASSUMPTIONS
@@ -170,6 +172,12 @@ class GearPair(eqx.Module):
             self._check()
 
     def _check(self):
+        for f in dataclasses.fields(self):
+            v = getattr(self, f.name)
+            if f.metadata.get("static", False):
+                continue
+            if isinstance(v, (str, bytes, bool)) or v is None or (isinstance(v, np.ndarray) and v.dtype.kind not in "iuf"):
+                raise TypeError(f"GearPair.{f.name} must be a number (float or array of floats), got {v!r}")
         for name in ("pinion_teeth", "gear_teeth"):
             z = getattr(self, name)
             if not isinstance(z, int) or z < 12:

@@ -25,6 +25,8 @@ autodiff through the scan gives it exactly.
 
 from __future__ import annotations
 
+import math
+
 import equinox as eqx
 import jax
 import jax.numpy as jnp
@@ -208,9 +210,15 @@ class ButterworthFilter(eqx.Module):
             raise ValueError(f"unknown btype {btype!r}")
         if padtype not in _PADTYPES:
             raise ValueError(f"padtype must be one of {_PADTYPES}, got {padtype!r}")
+        if isinstance(order, bool) or not isinstance(order, (int, np.integer)):
+            raise TypeError(f"order must be an integer >= 1, got {order!r}")
         order = int(order)
         if order < 1:
-            raise ValueError("order must be >= 1")
+            raise ValueError(f"order must be >= 1, got {order}")
+        if isinstance(sample_rate_hz, (bool, str, bytes)) or not hasattr(sample_rate_hz, "__float__"):
+            raise TypeError(f"sample_rate_hz must be a number of Hz, got {sample_rate_hz!r}")
+        if not (math.isfinite(float(sample_rate_hz)) and float(sample_rate_hz) > 0):
+            raise ValueError(f"sample_rate_hz must be finite and > 0 Hz, got {sample_rate_hz!r}")
         nyquist = 0.5 * float(sample_rate_hz)
         edges = np.atleast_1d(np.asarray(cutoff_hz, dtype=float))
         if np.any(edges <= 0) or np.any(edges >= nyquist):

@@ -29,6 +29,8 @@ x = 0 (a "double where" square root).
 
 from __future__ import annotations
 
+import math
+
 import equinox as eqx
 import jax.numpy as jnp
 import numpy as np
@@ -56,6 +58,13 @@ __all__ = [
 ]
 
 
+def _signal(x) -> Array:
+    """x as an array; a string or another non-numeric input is a TypeError naming x."""
+    if isinstance(x, (str, bytes)) or (isinstance(x, np.ndarray) and x.dtype.kind not in "biufc"):
+        raise TypeError(f"x (the signal) must be an array of numbers, got {type(x).__name__} {x!r:.60}")
+    return jnp.asarray(x)
+
+
 def _safe_sqrt(a: Array) -> Array:
     """sqrt with value and gradient 0 at a = 0 (instead of an infinite gradient)."""
     positive = a > 0
@@ -76,7 +85,7 @@ def rms(x: Float[ArrayLike, "... n"]) -> Float[Array, "..."]:
 
     Not mean-removed: for a zero-mean vibration it equals the standard deviation.
     """
-    x = jnp.asarray(x)
+    x = _signal(x)
     return _safe_sqrt(jnp.mean(x * x, axis=-1))
 
 
@@ -92,7 +101,7 @@ def peak_to_peak(x: Float[ArrayLike, "... n"]) -> Float[Array, "..."]:
     The gradient is a subgradient: +1 at the maximum, -1 at the minimum (split equally
     between tied samples, jnp.max's convention).
     """
-    x = jnp.asarray(x)
+    x = _signal(x)
     return jnp.max(x, axis=-1) - jnp.min(x, axis=-1)
 
 
@@ -125,7 +134,7 @@ def crest_factor(x: Float[ArrayLike, "... n"]) -> Float[Array, "..."]:
     subgradient (split equally over tied samples) keeps the gradient finite everywhere
     the RMS is non-zero, and it is the true gradient wherever the peak is unique.
     """
-    x = jnp.asarray(x)
+    x = _signal(x)
     return jnp.max(jnp.abs(x), axis=-1) / rms(x)
 
 
@@ -134,7 +143,7 @@ def paper_indicators(x: Float[ArrayLike, "... n"]) -> dict[str, Float[Array, "..
 
     Each value has shape x.shape[:-1].
     """
-    x = jnp.asarray(x)
+    x = _signal(x)
     return {
         "rms": rms(x),
         "kurtosis": kurtosis(x),
@@ -203,6 +212,13 @@ class Windows(eqx.Module):
         Both are rounded to whole samples at `sample_rate_hz` (Hz; a Python number, since
         it fixes shapes).
         """
+        for name, v in (("sample_rate_hz", sample_rate_hz), ("window_s", window_s), ("hop_s", hop_s)):
+            if v is None and name == "hop_s":
+                continue
+            if isinstance(v, (bool, str, bytes)) or not hasattr(v, "__float__"):
+                raise TypeError(f"Windows.from_seconds: {name} must be a number, got {v!r}")
+            if not (math.isfinite(float(v)) and float(v) > 0):
+                raise ValueError(f"Windows.from_seconds: {name} must be finite and > 0, got {v!r}")
         length = int(round(window_s * sample_rate_hz))
         hop = length if hop_s is None else int(round(hop_s * sample_rate_hz))
         return cls(length=length, hop=hop, from_end=from_end)
@@ -241,7 +257,7 @@ def sliding_windows(
 
 def last_seconds(x: Float[ArrayLike, "... n"], sample_rate_hz: float, seconds: float) -> Float[Array, "... m"]:
     """The last `seconds` of x (rounded to whole samples): shape (..., m), m = round(seconds * fs)."""
-    x = jnp.asarray(x)
+    x = _signal(x)
     m = int(round(seconds * sample_rate_hz))
     if not 1 <= m <= x.shape[-1]:
         raise ValueError(f"cannot take the last {m} samples of a record of {x.shape[-1]}")
@@ -275,7 +291,7 @@ def difference_signal(
         sample_rate: Hz, or samples per revolution for an order-domain signal.
         components: mesh and shaft frequencies (Hz or orders) and band half-width.
     """
-    x = jnp.asarray(x)
+    x = _signal(x)
     mask = components.removal_mask(x.shape[-1], sample_rate, sidebands=True)
     return _remove_bins(x, mask)
 
@@ -288,7 +304,7 @@ def residual_signal(
     As `difference_signal` but the sidebands are kept (Zakrajsek et al. 1993, sec. "NA4"):
     they carry the modulation that grows as damage spreads.
     """
-    x = jnp.asarray(x)
+    x = _signal(x)
     mask = components.removal_mask(x.shape[-1], sample_rate, sidebands=False)
     return _remove_bins(x, mask)
 
@@ -304,7 +320,7 @@ def fm0(
     that leaks over neighbouring bins is still recovered. Harmonics above Nyquist add 0.
     Dimensionless. Gradient: PP's subgradient (see `peak_to_peak`).
     """
-    x = jnp.asarray(x)
+    x = _signal(x)
     n = x.shape[-1]
     _, power = power_spectrum(x, sample_rate)
     masks = components.band_masks(components.harmonic_frequencies(), n, sample_rate)
