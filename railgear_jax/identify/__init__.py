@@ -1,0 +1,25 @@
+"""Spall identification from gearbox-housing vibration (docs/design.md sec. 8).
+
+`identify(record, ...)` fits the simulator's phase-free order-domain features to a record
+by Levenberg-Marquardt with forward-mode Jacobians and returns an `Identification`
+(estimates, covariance, 95 % intervals, profile likelihood, status, detection).
+"""
+
+from ._identify import CONDITION_LIMIT, NUISANCE, PRIORS, UNKNOWNS, Identification, identify, parameter_bounds
+from ._record import CSV_COLUMNS, MIN_REVOLUTIONS, RecordError, check_record, read_record_csv, record_from_arrays
+
+__all__ = [
+    "identify",
+    "Identification",
+    "parameter_bounds",
+    "UNKNOWNS",
+    "NUISANCE",
+    "PRIORS",
+    "CONDITION_LIMIT",
+    "RecordError",
+    "record_from_arrays",
+    "read_record_csv",
+    "check_record",
+    "CSV_COLUMNS",
+    "MIN_REVOLUTIONS",
+]

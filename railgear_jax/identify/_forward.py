@@ -1,0 +1,125 @@
+"""The forward model of the identification: physical parameters -> housing accelerations.
+
+Every use of the simulator's internals by `railgear_jax.identify` is in this module, so
+that one place follows the simulator's API. The functions are pure and traceable (no
+Python validation inside: `identify` validates once, before compiling), built for
+`jax.jit`, `jax.jacfwd` and `jax.vmap`:
+
+    p = (length, width, depth, zeta, A_l, A_s, phi_l), speed
+        -> stiffness tables (spall on one drive, built inside the trace)
+        -> Case at constant speed, smooth track
+        -> RK4 scan from a start state: n_settle + n_window output samples, n_sub steps each
+        -> gearbox accelerations of the chosen housings (n_window, C) and the exact
+           pinion angle theta_p = s z_g / (z_p r_w) - q_beta_p (the table's angle).
+
+The vector field does not depend on time at constant speed on a smooth track (autonomous),
+so a window may start from any state: `identify` starts each window from the end of the
+previous one (continuation), which is how the model reaches its periodic steady state
+although the housing's slowest mode decays over ~0.1 s (docs/design.md sec. 8).
+
+Units: SI (m, rad, s, m/s^2).
+"""
+
+from __future__ import annotations
+
+import equinox as eqx
+import jax
+import jax.numpy as jnp
+
+from ..gear._spall import Spall
+from ..simulation._simulate import DEFAULT_STEP, case_tables
+from ..vehicle._dynamics import N_STATE, P_B, make_case, signals, vector_field
+from ..vehicle._equilibrium import equilibrium
+from ..vehicle._scenario import ConstantSpeed
+from ..vehicle._vehicle import Vehicle
+
+__all__ = ["PARAMETERS", "ForwardModel", "DEFAULT_STEP", "N_STATE", "constant_speed"]
+
+PARAMETERS = ("length", "width", "depth", "damping_ratio", "eccentricity", "manufacturing", "eccentricity_phase")
+"""Order of the physical parameter vector p (7,): spall length, width, depth (m), mesh
+damping ratio (-), eccentricity and manufacturing transmission-error amplitudes (m), and
+the eccentricity's phase relative to the spalled tooth (rad; the spall sits on tooth 0)."""
+
+
+def constant_speed(speed, duration):
+    """The simulator's constant-speed scenario at `speed` (m/s) lasting `duration` (s)."""
+    return ConstantSpeed(speed=speed, time=duration)
+
+
+class ForwardModel(eqx.Module):
+    """One model window (static sizes; the vehicle is a pytree of arrays).
+
+    Attributes:
+        vehicle: the Vehicle (its TE amplitudes and mesh damping ratio are replaced by p).
+        channels: ((signal name, 0-based housing), ...) returned, e.g. (("gearbox_acc_z", 0),).
+        spall_wheelset: 0-based drive that carries the spall; its pinion angle is returned.
+        n_settle, n_window: output samples run before / returned in the window.
+        n_sub: RK4 steps per output sample; dt: step, s.
+        points_per_mesh: stiffness-table resolution.
+    """
+
+    vehicle: Vehicle
+    channels: tuple = eqx.field(static=True)
+    spall_wheelset: int = eqx.field(static=True)
+    n_settle: int = eqx.field(static=True)
+    n_window: int = eqx.field(static=True)
+    n_sub: int = eqx.field(static=True)
+    dt: float = eqx.field(static=True)
+    points_per_mesh: int = eqx.field(static=True, default=64)
+
+    @property
+    def sample_rate(self) -> float:
+        return 1.0 / (self.n_sub * self.dt)
+
+    def case(self, p, speed):
+        """The simulator's Case for parameters p (7,) at vehicle speed `speed` (m/s); pure."""
+        veh = eqx.tree_at(
+            lambda v: (v.mesh_damping_ratio, v.eccentricity_error, v.manufacturing_error, v.eccentricity_phase),
+            self.vehicle,
+            (p[3], p[4], p[5], p[6]),
+        )
+        spall = Spall(p[0], p[1], p[2])
+        tables = case_tables(veh.gear, spall, self.spall_wheelset, self.points_per_mesh)
+        scenario = constant_speed(speed, float((self.n_settle + self.n_window) * self.n_sub * self.dt))
+        return make_case(veh, tables, scenario, None)
+
+    def quiet_start(self, p, speed):
+        """(steady state y0 (165,) under the mean stiffness, creep velocities (4,) m/s)."""
+        eq = equilibrium(self.case(p, speed))
+        return eq.y0, eq.creep
+
+    def _advance(self, case, y, n):
+        def sample(y, _):
+            return jax.lax.fori_loop(0, self.n_sub, lambda j, y: _rk4(case, y, self.dt), y), None
+
+        return jax.lax.scan(sample, y, None, length=n)
+
+    def run(self, p, speed, y_start, n_samples: int):
+        """The state after n_samples output samples from y_start (no output kept)."""
+        case = self.case(p, speed)
+        y, _ = self._advance(case, y_start, n_samples)
+        return y
+
+    def __call__(self, p, speed, y_start):
+        """(signals (n_window, C) m/s^2, pinion angle (n_window,) rad, end state (165,))."""
+        case = self.case(p, speed)
+        ratio_r = case.vehicle.ratio / case.vehicle.wheel_radius
+        y, _ = self._advance(case, y_start, self.n_settle)
+
+        def sample(y, _):
+            y = jax.lax.fori_loop(0, self.n_sub, lambda j, y: _rk4(case, y, self.dt), y)
+            sig = signals(0.0, y, case)
+            out = jnp.stack([sig[name][h] for name, h in self.channels])
+            angle = y[0] * ratio_r - y[3 + int(P_B[self.spall_wheelset])]
+            return y, (out, angle)
+
+        y_end, (out, angle) = jax.lax.scan(sample, y, None, length=self.n_window)
+        return out, angle, y_end
+
+
+def _rk4(case, y, dt):
+    k1 = vector_field(0.0, y, case)
+    k2 = vector_field(0.0, y + (dt / 2) * k1, case)
+    k3 = vector_field(0.0, y + (dt / 2) * k2, case)
+    k4 = vector_field(0.0, y + dt * k3, case)
+    return y + (dt / 6) * (k1 + 2 * k2 + 2 * k3 + k4)

@@ -1,0 +1,694 @@
+"""Spall size from gearbox-housing vibration: a weighted least-squares fit through the simulator.
+
+    record --(mesh line: shaft speed, tacho-less)--> angle --> TSA amplitudes a_k, sigma_k
+    theta (unknowns + nuisance) --bijection--> p --ForwardModel--> model TSA amplitudes A_k(p)
+    loss(theta) = sum_k r_k^2 + priors,  r_k = (a_k - E[a | A_k]) / sd_k    (`_features.residuals`)
+
+Optimiser: Levenberg-Marquardt with forward-mode Jacobians (`jax.jacfwd`: 1 + n tangents
+through one model window, no stored trajectory), a fixed number of iterations in one
+`lax.scan` so that starts and records vmap into one compiled program. Each window starts
+from the previous window's end state, moved along its own tangent, y_start(theta) =
+y_a + T_a (theta - theta_a): the model's periodic steady state and its sensitivities are
+continued across iterations instead of being re-settled from rest each time (the housing's
+slowest mode needs ~0.5 s to settle from a quiet start; each window runs 5 revolutions).
+
+Unknowns and nuisance are mapped onto their bounds by p = lo + (hi - lo) sigmoid(theta).
+Nuisance parameters carry weak Gaussian priors (`PRIORS`). Uncertainty: the Gauss-Newton
+matrix J^T J at the optimum (Laplace approximation); the length's 95 % interval is the
+profile-likelihood interval {L : D(L) <= 3.84}, D(L) = loss(L, others re-fitted) - loss_min,
+the others re-fitted to first order about the optimum from a fresh, longer-settled model
+run at each grid length. Detection: D(0) > 2.71, the 5 % level of the likelihood-ratio
+test against a healthy gear with the length on its boundary (asymptotic law
+0.5 chi2_0 + 0.5 chi2_1).
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import functools
+import math
+import time as _time
+
+import numpy as np
+
+from . import _features as F
+from ._record import RecordError, check_record, mesh_line
+
+UNKNOWNS = ("length", "width", "depth")
+NUISANCE = ("damping_ratio", "eccentricity", "manufacturing", "eccentricity_phase")
+
+PRIORS = {
+    # name: (mean, standard deviation), SI. Weak: each spans the plausible range of a
+    # traction gearbox (docs/design.md sec. 8); the data decide within it.
+    "damping_ratio": (0.07, 0.04),
+    "eccentricity": (10.0e-6, 10.0e-6),
+    "manufacturing": (5.0e-6, 5.0e-6),
+}
+NUISANCE_BOUNDS = {
+    "damping_ratio": (0.005, 0.3),
+    "eccentricity": (0.0, 60.0e-6),
+    "manufacturing": (0.0, 30.0e-6),
+    # which tooth is spalled, relative to the eccentricity: a phase, no prior; the range
+    # exceeds one turn so that the bijection never pins a start at a bound
+    "eccentricity_phase": (-2.0 * math.pi, 2.0 * math.pi),
+}
+PHASE_STARTS = (0.0, math.pi)
+
+CONDITION_LIMIT = 1.0e4
+"""Largest condition number of the unknowns' marginal Fisher matrix (normalised to unit
+diagonal) for which they are called identifiable."""
+
+DETECTION_THRESHOLD = 2.71
+"""D(0) above this rejects the healthy gear at the 5 % level (0.5 chi2_0 + 0.5 chi2_1)."""
+
+INTERVAL_THRESHOLD = 3.84
+"""chi2_1 95 % quantile: the profile-likelihood interval's threshold."""
+
+MODEL_REVS = 4  # revolutions in each model window's TSA
+SETTLE_REVS = 1  # revolutions run before each window (the state is continued)
+PROFILE_SETTLE_REVS = 8  # a profile point moves far from the anchor: settle longer
+COLD_START_S = 0.5  # s from the quiet start before the first window (slowest mode ~0.1 s)
+AT_BOUND = 2.0e-3  # fraction of a parameter's range from a bound that counts as at the bound
+
+
+def parameter_bounds(vehicle) -> dict:
+    """Bounds (lo, hi) in SI of every parameter, from the pinion's geometry and NUISANCE_BOUNDS.
+
+    length < face width; width: the spall (centred on the pitch circle) stays on the
+    active flank; depth < the tooth thickness at the widest spall's outer edge.
+    """
+    g = vehicle.gear
+    pin = g.pinion
+    r = float(pin.pitch_radius)
+    half = min(r - float(g.start_of_active_profile("pinion")), float(pin.tip_radius) - r)
+    thick = float(pin.thickness(r + half))
+    b = {"length": (0.0, 0.999 * float(g.face_width)), "width": (0.2e-3, 0.999 * 2 * half), "depth": (0.2e-3, 0.999 * thick)}
+    b.update(NUISANCE_BOUNDS)
+    return b
+
+
+@dataclasses.dataclass(frozen=True)
+class Identification:
+    """The result of `identify` (SI units; `repr` in mm).
+
+    Attributes:
+        unknowns, nuisance: names of the estimated parameters.
+        estimate: {name: value} of every estimated parameter (m, or - for damping).
+        interval_95: {name: (low, high)}; the length's is the profile-likelihood interval.
+        covariance: (n, n) Laplace covariance of the estimated parameters (SI, order
+            unknowns + nuisance), from the Gauss-Newton matrix with the priors.
+        fisher: (n, n) Fisher information of the features alone (SI), `fisher_names`.
+        condition_number: of the unknowns' marginal Fisher matrix, normalised.
+        weakest: {name: coefficient} the least identifiable combination (unit vector in
+            parameters normalised by their standard deviation).
+        status: "converged", "at_bound", "not_identifiable" or "failed".
+        detected: the healthy gear is rejected at the 5 % level (`detection_statistic`).
+        profile_length, profile_deviance: the length's profile D(L) on a grid (m, -).
+        loss_history: loss per iteration of the best start.
+        starts: per start (estimate dict, final loss).
+        feature_names, measured, fitted, sigma: the features, their model values at the
+            estimate and their noise (m/s^2).
+        loss: final loss (sum of squared standardised residuals, priors included).
+        shaft_speed: estimated pinion speed, rev/s; model_speed: vehicle speed used, m/s.
+        wall_s: wall time of the call, s.
+    """
+
+    unknowns: tuple
+    nuisance: tuple
+    estimate: dict
+    interval_95: dict
+    covariance: np.ndarray
+    fisher: np.ndarray
+    fisher_names: tuple
+    condition_number: float
+    weakest: dict
+    status: str
+    detected: bool
+    detection_statistic: float
+    profile_length: np.ndarray
+    profile_deviance: np.ndarray
+    loss_history: np.ndarray
+    starts: tuple
+    feature_names: tuple
+    measured: np.ndarray
+    fitted: np.ndarray
+    sigma: np.ndarray
+    loss: float
+    shaft_speed: float
+    model_speed: float
+    wall_s: float
+
+    def __repr__(self) -> str:
+        parts = []
+        for n in self.unknowns:
+            lo, hi = self.interval_95[n]
+            parts.append(f"{n} {1e3 * self.estimate[n]:.2f} mm [{1e3 * lo:.2f}, {1e3 * hi:.2f}]")
+        return (
+            f"Identification({'; '.join(parts)}; status {self.status}; "
+            f"{'detected' if self.detected else 'not detected'} (D(0) = {self.detection_statistic:.1f}); "
+            f"{self.wall_s:.1f} s)"
+        )
+
+    def to_json(self) -> dict:
+        """The JSON summary (mm at this edge): estimate_mm, interval_95_mm, status, detected, ..."""
+        mm = lambda n, x: 1e3 * x if n in UNKNOWNS or n in ("eccentricity", "manufacturing") else x  # noqa: E731
+        return {
+            "estimate_mm": {n: mm(n, self.estimate[n]) for n in self.unknowns},
+            "interval_95_mm": {n: [mm(n, self.interval_95[n][0]), mm(n, self.interval_95[n][1])] for n in self.unknowns},
+            "nuisance": {
+                n: {"estimate": mm(n, self.estimate[n]), "interval_95": [mm(n, v) for v in self.interval_95[n]],
+                    "unit": "-" if n == "damping_ratio" else "mm"}
+                for n in self.nuisance
+            },
+            "status": self.status,
+            "detected": bool(self.detected),
+            "detection_statistic": float(self.detection_statistic),
+            "condition_number": float(self.condition_number),
+            "weakest_combination": self.weakest,
+            "loss": float(self.loss),
+            "n_features": len(self.feature_names),
+            "shaft_speed_rev_s": float(self.shaft_speed),
+            "wall_s": float(self.wall_s),
+        }
+
+
+# ---- static configuration and the compiled programs ---------------------------------------
+@dataclasses.dataclass(frozen=True)
+class _Config:
+    free: tuple  # names, unknowns first
+    channels: tuple  # ((signal, 0-based housing), ...)
+    spall_wheelset: int  # 0-based
+    n_sub: int
+    dt: float
+    points_per_mesh: int
+    orders: tuple
+    n_settle: int
+    n_window: int
+    n_profile_settle: int
+    n_cold: int
+    iterations: int
+
+    @property
+    def index(self):
+        from ._forward import PARAMETERS
+
+        return tuple(PARAMETERS.index(n) for n in self.free)
+
+
+def _model(cfg: _Config, vehicle, n_settle=None):
+    from ._forward import ForwardModel
+
+    return ForwardModel(
+        vehicle,
+        cfg.channels,
+        cfg.spall_wheelset,
+        n_settle=cfg.n_settle if n_settle is None else n_settle,
+        n_window=cfg.n_window,
+        n_sub=cfg.n_sub,
+        dt=cfg.dt,
+        points_per_mesh=cfg.points_per_mesh,
+    )
+
+
+def _physical(cfg, theta, data):
+    """p (6,) from the free coordinates theta (n,) and the record's fixed values."""
+    import jax
+    import jax.numpy as jnp
+
+    idx = jnp.asarray(cfg.index)
+    lo, hi = data["lo"][idx], data["hi"][idx]
+    return data["fixed"].at[idx].set(lo + (hi - lo) * jax.nn.sigmoid(theta))
+
+
+def _residual_fn(cfg, vehicle, data, n_settle=None):
+    """theta, anchor -> ((residuals, end state), (residuals, end state, model amplitudes))."""
+    import jax.numpy as jnp
+
+    fm = _model(cfg, vehicle, n_settle)
+    orders = np.asarray(cfg.orders)
+    idx = np.asarray(cfg.index)
+
+    def f(theta, anchor):
+        theta_a, y_a, T_a = anchor
+        p = _physical(cfg, theta, data)
+        y0 = y_a + T_a @ (theta - theta_a)
+        out, angle, y_end = fm(p, data["speed"], y0)
+        A, s_model = F.tsa_statistics(out.T, angle, MODEL_REVS, orders)
+        A = A.reshape(-1)
+        r = F.residuals(A, data["measured"], data["sigma"], s_model.reshape(-1))
+        prior = (p[idx] - data["prior_mean"][idx]) / data["prior_sd"][idx]
+        res = jnp.concatenate([r, prior])
+        return (res, y_end), (res, y_end, A)
+
+    return f
+
+
+def _speed_and_cold_state(cfg, vehicle, data, theta0):
+    import jax.numpy as jnp
+
+    fm = _model(cfg, vehicle)
+    p0 = _physical(cfg, theta0, data)
+    # the record gives the shaft speed; the vehicle runs slower by the wheels' creep
+    v_shaft = data["shaft_rate"] * vehicle.wheel_radius / vehicle.ratio
+    _, creep = fm.quiet_start(p0, v_shaft)
+    v = v_shaft - creep[cfg.spall_wheelset]
+    y0, _ = fm.quiet_start(p0, v)
+    y = fm.run(p0, v, y0, cfg.n_cold)
+    return v, jnp.asarray(y)
+
+
+@functools.lru_cache(maxsize=None)
+def _solver(cfg: _Config):
+    """A jitted (vehicle, data, starts (S, n)) -> per-start results, vmappable over records."""
+    import equinox as eqx
+    import jax
+    import jax.numpy as jnp
+
+    def solve(vehicle, data, starts):
+        v, y_cold = _speed_and_cold_state(cfg, vehicle, data, starts[0])
+        data = dict(data, speed=v)
+        f = _residual_fn(cfg, vehicle, data)
+        n = len(cfg.free)
+
+        def evaluate(theta, anchor):
+            (jr, jy), (r, y_end, A) = jax.jacfwd(lambda th: f(th, anchor), has_aux=True)(theta)
+            return r, jr, (theta, y_end, jy), A
+
+        def one_start(theta0):
+            anchor0 = (theta0, y_cold, jnp.zeros((y_cold.shape[0], n)))
+            r, J, anchor, A = evaluate(theta0, anchor0)
+            cost = jnp.sum(r * r)
+
+            def step(carry, _):
+                theta, lam, cost, r, J, anchor, A = carry
+                g = J.T @ r
+                H = J.T @ J
+                D = jnp.diag(jnp.diag(H)) + 1e-9 * jnp.eye(n)
+                delta = -jnp.linalg.solve(H + lam * D, g)
+                delta = jnp.clip(delta, -3.0, 3.0)  # sigmoid coordinates: bounded moves
+                theta_t = theta + delta
+                r_t, J_t, anchor_t, A_t = evaluate(theta_t, anchor)
+                cost_t = jnp.sum(r_t * r_t)
+                # The model state is continued from every evaluation (accepted or not): each
+                # window settles it further, so the same theta reads a slightly different
+                # cost from one window to the next; only a clear increase is a bad step.
+                finite = jnp.isfinite(cost_t) & jnp.all(jnp.isfinite(J_t)) & jnp.all(jnp.isfinite(anchor_t[1]))
+                ok = finite & (cost_t <= 1.2 * cost + 2.0)
+                pick = lambda a, b: jax.tree.map(lambda x, y: jnp.where(ok, x, y), a, b)  # noqa: E731
+                theta, cost, r, J, A = pick((theta_t, cost_t, r_t, J_t, A_t), (theta, cost, r, J, A))
+                anchor = jax.tree.map(lambda x, y: jnp.where(finite, x, y), anchor_t, anchor)
+                lam = jnp.clip(jnp.where(ok, lam / 3.0, lam * 4.0), 1e-6, 1e6)
+                return (theta, lam, cost, r, J, anchor, A), cost
+
+            carry = (theta0, jnp.asarray(1e-2), cost, r, J, anchor, A)
+            carry, history = jax.lax.scan(step, carry, None, length=cfg.iterations)
+            theta, _, cost, r, J, anchor, A = carry
+            # two more windows at the estimate: residual and Jacobian of the settled state
+            r, J, anchor, A = evaluate(theta, anchor)
+            r, J, anchor, A = evaluate(theta, anchor)
+            return dict(theta=theta, cost=jnp.sum(r * r), r=r, J=J, A=A, history=history,
+                        y_a=anchor[1], T_a=anchor[2], theta_a=anchor[0])
+
+        out = jax.vmap(one_start)(starts)
+        out["speed"] = v
+        return out
+
+    return eqx.filter_jit(solve), eqx.filter_jit(jax.vmap(solve, in_axes=(None, 0, 0)))
+
+
+@functools.lru_cache(maxsize=None)
+def _profiler(cfg: _Config):
+    """A jitted (vehicle, data, best, grid (G,)) -> (residual vectors (G, R)): length profile."""
+    import equinox as eqx
+    import jax
+    import jax.numpy as jnp
+
+    def profile(vehicle, data, best, grid):
+        f = _residual_fn(cfg, vehicle, dict(data, speed=best["speed"]), n_settle=cfg.n_profile_settle)
+        lo, hi = data["lo"][0], data["hi"][0]
+        anchor = (best["theta_a"], best["y_a"], best["T_a"])
+
+        def at(L):
+            x = jnp.clip((L - lo) / (hi - lo), 1e-7, 1 - 1e-7)
+            theta = best["theta"].at[0].set(jnp.log(x) - jnp.log1p(-x))
+            (r, _), _ = f(theta, anchor)
+            return r
+
+        return jax.vmap(at)(grid)
+
+    return eqx.filter_jit(profile), eqx.filter_jit(jax.vmap(profile, in_axes=(None, 0, 0, 0)))
+
+
+# ---- the user's way in ----------------------------------------------------------------------
+def _prepare(record, vehicle, wheelset, unknowns, nuisance, housings, channels, orders, fixed, iterations, dt, points_per_mesh):
+    """Validate (before compiling) and extract the record's features. Returns (cfg, data, info)."""
+    import jax.numpy as jnp
+
+    from ._forward import PARAMETERS
+
+    for u in unknowns:
+        if u not in UNKNOWNS:
+            raise ValueError(f"unknowns: {u!r} is not one of {', '.join(UNKNOWNS)} (position is not supported)")
+    if "length" not in unknowns:
+        raise ValueError(f"unknowns must include 'length', got {tuple(unknowns)}")
+    if len(set(unknowns)) != len(unknowns):
+        raise ValueError(f"unknowns has repeated names: {tuple(unknowns)}")
+    for n in nuisance:
+        if n not in NUISANCE:
+            raise ValueError(f"nuisance: {n!r} is not one of {', '.join(NUISANCE)}")
+    if not (isinstance(iterations, int) and iterations >= 1):
+        raise ValueError(f"iterations must be an integer >= 1, got {iterations!r}")
+    rec = check_record(record, vehicle, wheelset)
+    # channels: (signal, housing) pairs present in the record
+    hs = (wheelset,) if housings is None else tuple(housings)
+    if housings == "all":
+        hs = tuple(int(w) for w in rec.wheelsets)
+    for h in hs:
+        if h not in list(rec.wheelsets):
+            raise RecordError(f"housings: the record holds housings {list(rec.wheelsets)}, not {h}")
+    if channels is None:
+        channels = ("gearbox_acc_z",) + (("gearbox_acc_x",) if "gearbox_acc_x" in record else ())
+    sigs = {"gearbox_acc_z": rec.acc}
+    if "gearbox_acc_x" in channels:
+        if "gearbox_acc_x" not in record:
+            raise RecordError("channels: the record has no 'gearbox_acc_x'")
+        ax = record["gearbox_acc_x"]
+        from ._record import ACC_UNITS, _units
+
+        _units(ax, ACC_UNITS, "gearbox_acc_x")
+        ax = np.asarray(ax.transpose("time", "wheelset").values if "wheelset" in ax.dims else ax.values[:, None], dtype=float)
+        if not np.isfinite(ax).all():
+            raise RecordError(f"channel 'gearbox_acc_x' has {int((~np.isfinite(ax)).sum())} NaN or infinite samples")
+        sigs["gearbox_acc_x"] = ax
+    for c in channels:
+        if c not in sigs:
+            raise ValueError(f"channels: {c!r} is not one of gearbox_acc_z, gearbox_acc_x")
+    ws = list(rec.wheelsets)
+    # shaft speed from the spalled housing's mesh line
+    r_w = float(np.asarray(vehicle.wheel_radius))
+    zp = vehicle.gear.pinion_teeth
+    f_guess = vehicle.gear.gear_teeth * float(np.mean(rec.speed)) / (2 * math.pi * r_w)
+    fm = mesh_line(rec.acc[:, ws.index(wheelset)], rec.sample_rate, f_guess)
+    shaft = fm / zp
+    t = rec.time - rec.time[0]
+    angle = 2 * math.pi * shaft * t
+    n_revs = int(np.floor(angle[-1] / (2 * math.pi))) - 1
+    from ._record import MIN_REVOLUTIONS
+
+    if n_revs < MIN_REVOLUTIONS:
+        raise RecordError(f"the record holds {n_revs} whole pinion revolutions; at least {MIN_REVOLUTIONS} are needed")
+    orders = np.asarray(F.default_orders(zp) if orders is None else orders, dtype=int)
+    if orders.ndim != 1 or orders.size < 1 or orders.min() < 1 or orders.max() >= F.SAMPLES_PER_REV // 2:
+        raise ValueError(f"orders must be integers 1..{F.SAMPLES_PER_REV // 2 - 1}, got {orders}")
+    meas, sig, names, chan = [], [], [], []
+    for c in channels:
+        for h in hs:
+            x = sigs[c][:, ws.index(h)]
+            a, s = F.tsa_statistics(jnp.asarray(x), jnp.asarray(angle), n_revs, orders)
+            meas.append(np.asarray(a))
+            sig.append(np.asarray(s))
+            names += [f"{c}[{h}] order {k}" for k in orders]
+            chan.append((c, h - 1))
+    # numerics of the model window
+    fs = rec.sample_rate
+    n_sub = max(int(round(1.0 / (fs * dt))), 1)
+    dt_m = float(1.0 / (fs * n_sub))
+    per_rev = fs / shaft
+    b = parameter_bounds(vehicle)
+    lo = np.array([b[n][0] for n in PARAMETERS])
+    hi = np.array([b[n][1] for n in PARAMETERS])
+
+    base = {"length": 0.0, "width": 4.0e-3, "depth": 4.0e-3,
+            "damping_ratio": float(np.asarray(vehicle.mesh_damping_ratio)),
+            "eccentricity": float(np.asarray(vehicle.eccentricity_error)),
+            "manufacturing": float(np.asarray(vehicle.manufacturing_error)),
+            "eccentricity_phase": float(np.asarray(vehicle.eccentricity_phase))}
+    for k, val in (fixed or {}).items():
+        if k not in base:
+            raise ValueError(f"fixed: {k!r} is not one of {', '.join(base)}")
+        lo_k, hi_k = b[k]
+        if not (np.isfinite(val) and lo_k <= val <= hi_k):
+            raise ValueError(f"fixed: {k} = {val!r} is outside its bounds {lo_k:g}..{hi_k:g} (SI)")
+        base[k] = float(val)
+    free = tuple(unknowns) + tuple(n for n in nuisance)
+    prior_mean = np.array([PRIORS.get(n, (0.0, np.inf))[0] for n in PARAMETERS])
+    prior_sd = np.array([PRIORS.get(n, (0.0, np.inf))[1] for n in PARAMETERS])
+    cfg = _Config(
+        free=free, channels=tuple(chan), spall_wheelset=wheelset - 1, n_sub=n_sub, dt=dt_m,
+        points_per_mesh=points_per_mesh, orders=tuple(int(k) for k in orders),
+        n_settle=int(math.ceil(SETTLE_REVS * per_rev)), n_window=int(math.ceil(MODEL_REVS * per_rev)) + 4,
+        n_profile_settle=int(math.ceil(PROFILE_SETTLE_REVS * per_rev)), n_cold=int(math.ceil(COLD_START_S * fs)),
+        iterations=iterations,
+    )
+    data = dict(
+        measured=np.concatenate(meas), sigma=np.concatenate(sig), shaft_rate=2 * math.pi * shaft,
+        fixed=np.array([base[n] for n in PARAMETERS]), lo=lo, hi=hi, prior_mean=prior_mean, prior_sd=prior_sd,
+    )
+    return cfg, data, dict(names=tuple(names), shaft=shaft, n_revs=n_revs)
+
+
+def _start_thetas(cfg, data, starts):
+    """(S, n) start coordinates: lengths `starts` (m) x PHASE_STARTS (when the phase is
+    estimated), the others at their prior means (or fixed values)."""
+    from ._forward import PARAMETERS
+
+    rows = []
+    phases = PHASE_STARTS if "eccentricity_phase" in cfg.free else (None,)
+    for L, ph in ((L, ph) for L in starts for ph in phases):
+        th = []
+        for n in cfg.free:
+            i = PARAMETERS.index(n)
+            val = L if n == "length" else ph if n == "eccentricity_phase" else (PRIORS[n][0] if n in PRIORS else data["fixed"][i])
+            x = np.clip((val - data["lo"][i]) / (data["hi"][i] - data["lo"][i]), 1e-4, 1 - 1e-4)
+            th.append(math.log(x / (1 - x)))
+        rows.append(th)
+    return np.array(rows)
+
+
+def _sigmoid(x):
+    return 1.0 / (1.0 + np.exp(-x))
+
+
+def _summarise(cfg, data, info, out, prof_r, grid, wall_s) -> Identification:
+    """Estimates, covariance, intervals, status and detection from the compiled results (numpy)."""
+    from ._forward import PARAMETERS
+
+    costs = np.asarray(out["cost"])
+    ok = np.isfinite(costs)
+    b = int(np.argmin(np.where(ok, costs, np.inf))) if ok.any() else 0
+    pick = lambda k: np.asarray(out[k])[b]  # noqa: E731
+    theta, r, J = pick("theta"), pick("r"), pick("J")
+    idx = np.asarray(cfg.index)
+    lo, hi = data["lo"][idx], data["hi"][idx]
+    s = _sigmoid(theta)
+    p = lo + (hi - lo) * s
+    dpdt = (hi - lo) * s * (1 - s)  # dp/dtheta
+    n = len(cfg.free)
+    nf = len(info["names"])
+    H = J.T @ J
+    Jp = J[:nf] / dpdt[None, :]  # features only, physical parameters
+    fisher = Jp.T @ Jp
+    try:
+        cov_t = np.linalg.inv(H)
+    except np.linalg.LinAlgError:
+        cov_t = np.linalg.pinv(H)
+    cov = cov_t * np.outer(dpdt, dpdt)
+    sd_t = np.sqrt(np.clip(np.diag(cov_t), 0, None))
+    est = {nm: float(p[i]) for i, nm in enumerate(cfg.free)}
+    interval = {}
+    for i, nm in enumerate(cfg.free):
+        a, c = theta[i] - 1.96 * sd_t[i], theta[i] + 1.96 * sd_t[i]
+        interval[nm] = (float(lo[i] + (hi[i] - lo[i]) * _sigmoid(a)), float(lo[i] + (hi[i] - lo[i]) * _sigmoid(c)))
+    # profile of the length: others re-fitted to first order about the optimum
+    cost_min = float(np.sum(r * r))
+    Jo = J[:, 1:]
+    dev = []
+    for rg in np.asarray(prof_r):
+        if n > 1:
+            d = np.linalg.lstsq(Jo, -rg, rcond=None)[0]
+            rr = rg + Jo @ d
+        else:
+            rr = rg
+        dev.append(float(np.sum(rr * rr)) - cost_min)
+    dev = np.array(dev)
+    grid = np.asarray(grid)
+    order = np.argsort(grid)
+    grid, dev = grid[order], dev[order]
+    # the profile's own minimum may sit slightly below the fit's (a longer-settled state)
+    dmin = min(0.0, float(dev.min()))
+    dev = dev - dmin
+    d0 = float(dev[0]) if grid[0] == 0.0 else float("nan")
+    inside = dev <= INTERVAL_THRESHOLD
+    Lhat = est["length"]
+    if inside.any():
+        i_lo, i_hi = int(np.argmax(inside)), len(inside) - 1 - int(np.argmax(inside[::-1]))
+        low = grid[0] if i_lo == 0 else float(np.interp(INTERVAL_THRESHOLD, [dev[i_lo], dev[i_lo - 1]], [grid[i_lo], grid[i_lo - 1]]))
+        high = data["hi"][0] if i_hi == len(grid) - 1 else float(
+            np.interp(INTERVAL_THRESHOLD, [dev[i_hi], dev[i_hi + 1]], [grid[i_hi], grid[i_hi + 1]]))
+        interval["length"] = (float(min(low, Lhat)), float(max(high, Lhat)))
+    # identifiability of the unknowns: marginal Fisher (nuisance with priors), unit diagonal
+    nu = sum(1 for nm in cfg.free if nm in UNKNOWNS)
+    Hp = H / np.outer(dpdt, dpdt)
+    Huu = Hp[:nu, :nu]
+    if n > nu:
+        Huu = Huu - Hp[:nu, nu:] @ np.linalg.solve(Hp[nu:, nu:], Hp[nu:, :nu])
+    dg = np.sqrt(np.clip(np.diag(Huu), 1e-300, None))
+    Hn = Huu / np.outer(dg, dg)
+    w, V = np.linalg.eigh(Hn)
+    cond = float(w[-1] / max(w[0], 1e-300))
+    vec = V[:, 0] * np.sign(V[np.argmax(np.abs(V[:, 0])), 0])
+    weakest = {nm: float(vec[i]) for i, nm in enumerate(cfg.free[:nu])}
+    at_bound = any(min(x, 1 - x) < AT_BOUND for x in s[:nu])
+    if not np.all(np.isfinite(theta)) or not np.isfinite(cost_min):
+        status = "failed"
+    elif nu > 1 and cond > CONDITION_LIMIT:
+        status = "not_identifiable"
+    elif at_bound:
+        status = "at_bound"
+    else:
+        status = "converged"
+    starts = tuple(
+        ({nm: float(v) for nm, v in zip(cfg.free, lo + (hi - lo) * _sigmoid(np.asarray(out["theta"])[k]))}, float(costs[k]))
+        for k in range(costs.shape[0])
+    )
+    return Identification(
+        unknowns=tuple(nm for nm in cfg.free if nm in UNKNOWNS), nuisance=tuple(nm for nm in cfg.free if nm not in UNKNOWNS),
+        estimate=est, interval_95=interval, covariance=cov, fisher=fisher, fisher_names=tuple(cfg.free),
+        condition_number=cond, weakest=weakest, status=status,
+        detected=bool(np.isfinite(d0) and d0 > DETECTION_THRESHOLD), detection_statistic=d0,
+        profile_length=grid, profile_deviance=dev, loss_history=np.asarray(out["history"])[b], starts=starts,
+        feature_names=info["names"], measured=data["measured"], fitted=np.asarray(out["A"])[b], sigma=data["sigma"],
+        loss=cost_min, shaft_speed=info["shaft"], model_speed=float(np.asarray(out["speed"])), wall_s=wall_s,
+    )
+
+
+def _profile_grid(cfg, data, out, n_grid):
+    """Lengths (m) for the profile: 0 and n_grid - 1 points about the best start's estimate."""
+    costs = np.asarray(out["cost"])
+    b = int(np.nanargmin(costs))
+    theta = np.asarray(out["theta"])[b]
+    J = np.asarray(out["J"])[b]
+    lo, hi = data["lo"][0], data["hi"][0]
+    s = _sigmoid(theta[0])
+    L = lo + (hi - lo) * s
+    try:
+        sd_t = math.sqrt(max(np.linalg.inv(J.T @ J)[0, 0], 0.0))
+    except np.linalg.LinAlgError:
+        sd_t = 1.0
+    sd = max((hi - lo) * s * (1 - s) * sd_t, 0.05e-3)
+    span = min(max(4.0 * sd, 0.5e-3), 0.5 * (hi - lo))
+    pts = np.linspace(max(L - span, 0.0), min(L + span, hi), n_grid - 1)
+    return np.concatenate([[0.0], pts[pts > 1e-6] if (pts > 1e-6).all() else np.linspace(max(L - span, 1e-4), min(L + span, hi), n_grid - 1)])
+
+
+def identify(
+    record,
+    vehicle=None,
+    *,
+    wheelset: int = 1,
+    unknowns=("length",),
+    nuisance=NUISANCE,
+    housings=None,
+    channels=None,
+    orders=None,
+    fixed=None,
+    starts=(8.0e-3,),
+    iterations: int = 10,
+    profile_points: int = 13,
+    dt: float = 2.0e-5,
+    points_per_mesh: int = 64,
+):
+    """Identify the spall on drive `wheelset` from a gearbox-housing vibration record.
+
+    Args:
+        record: an xarray.Dataset (`railgear simulate` output, `record_from_arrays`,
+            `read_record_csv`); or a sequence of them: a batch, identified by one vmapped
+            program (records of the same length and sample rate).
+        vehicle: the Vehicle (default `Vehicle()`).
+        wheelset: the drive whose pinion is suspected, 1..4 (paper numbering).
+        unknowns: subset of ("length", "width", "depth"), "length" required; the others
+            are held at `fixed` (default 4 mm).
+        nuisance: subset of NUISANCE estimated jointly (weak priors PRIORS); the rest held.
+        housings: housings whose features enter (default: the spalled drive's); "all".
+        channels: signals used (default gearbox_acc_z, and gearbox_acc_x when recorded).
+        orders: pinion orders of the TSA amplitudes (default `default_orders`).
+        fixed: {name: value} SI for parameters not estimated.
+        starts: initial lengths (m); with the eccentricity phase estimated each is run
+            from every phase of PHASE_STARTS; all starts are one vmapped batch.
+        iterations: Levenberg-Marquardt iterations (each: one forward-mode Jacobian).
+        profile_points: points of the length's profile likelihood (0 included).
+        dt, points_per_mesh: the model's step (s) and stiffness table.
+
+    Returns:
+        An `Identification` (a list of them for a batch).
+
+    Raises:
+        RecordError (a ValueError) for a record that cannot be identified, before compiling.
+    """
+    from .._precision import require_x64
+
+    require_x64("identify")
+    from ..vehicle._vehicle import Vehicle
+
+    vehicle = Vehicle() if vehicle is None else vehicle
+    if not isinstance(vehicle, Vehicle):
+        raise TypeError(f"vehicle must be a railgear_jax.Vehicle, got {type(vehicle).__name__}")
+    if isinstance(unknowns, str):
+        unknowns = tuple(s.strip() for s in unknowns.split(","))
+    starts = tuple(float(s) for s in np.atleast_1d(starts))
+    if not starts or not all(np.isfinite(starts)) or min(starts) <= 0:
+        raise ValueError(f"starts must be positive lengths in m, got {starts}")
+    if not (isinstance(profile_points, int) and profile_points >= 5):
+        raise ValueError(f"profile_points must be an integer >= 5, got {profile_points!r}")
+    batch = isinstance(record, (list, tuple))
+    records = list(record) if batch else [record]
+    if batch and not records:
+        raise ValueError("record: an empty batch")
+    t0 = _time.perf_counter()
+    prepared = [
+        _prepare(r, vehicle, wheelset, tuple(unknowns), tuple(nuisance), housings, channels, orders, fixed, iterations, dt, points_per_mesh)
+        for r in records
+    ]
+    cfgs = [c for c, _, _ in prepared]
+    # one program for the batch: the longest window (lowest speed) serves every record
+    cfg = dataclasses.replace(
+        cfgs[0],
+        n_settle=max(c.n_settle for c in cfgs),
+        n_window=max(c.n_window for c in cfgs),
+        n_profile_settle=max(c.n_profile_settle for c in cfgs),
+        n_cold=max(c.n_cold for c in cfgs),
+    )
+    for c in cfgs:
+        if (c.n_sub, c.dt, c.channels, c.orders) != (cfg.n_sub, cfg.dt, cfg.channels, cfg.orders):
+            raise RecordError("a batch of records must share sample rate, housings and channels")
+    datas = [d for _, d, _ in prepared]
+    th0 = np.stack([_start_thetas(cfg, d, starts) for d in datas])
+    solve1, solveB = _solver(cfg)
+    prof1, profB = _profiler(cfg)
+    import jax
+
+    if batch:
+        dB = jax.tree.map(lambda *x: np.stack(x), *datas)
+        out = jax.device_get(solveB(vehicle, dB, th0))
+        outs = [jax.tree.map(lambda x: x[i], out) for i in range(len(records))]
+        grids = np.stack([_profile_grid(cfg, d, o, profile_points) for d, o in zip(datas, outs)])
+        best = [_best(o) for o in outs]
+        bB = jax.tree.map(lambda *x: np.stack(x), *best)
+        prB = np.asarray(profB(vehicle, dB, bB, grids))
+        wall = _time.perf_counter() - t0
+        return [_summarise(cfg, d, inf, o, prB[i], grids[i], wall / len(records))
+                for i, (d, (_, _, inf), o) in enumerate(zip(datas, prepared, outs))]
+    out = jax.device_get(solve1(vehicle, datas[0], th0[0]))
+    grid = _profile_grid(cfg, datas[0], out, profile_points)
+    pr = np.asarray(prof1(vehicle, datas[0], _best(out), grid))
+    wall = _time.perf_counter() - t0
+    return _summarise(cfg, datas[0], prepared[0][2], out, pr, grid, wall)
+
+
+def _best(out):
+    costs = np.asarray(out["cost"])
+    b = int(np.nanargmin(np.where(np.isfinite(costs), costs, np.nan))) if np.isfinite(costs).any() else 0
+    return {k: np.asarray(out[k])[b] for k in ("theta", "theta_a", "y_a", "T_a")} | {"speed": np.asarray(out["speed"])}
+
+
+__all__ = ["identify", "Identification", "parameter_bounds", "UNKNOWNS", "NUISANCE", "PRIORS", "CONDITION_LIMIT"]
