@@ -31,7 +31,6 @@ import time as _time
 
 import numpy as np
 
-from . import _features as F
 from ._record import RecordError, check_record, mesh_line
 
 UNKNOWNS = ("length", "width", "depth")
@@ -64,7 +63,7 @@ DETECTION_THRESHOLD = 2.71
 INTERVAL_THRESHOLD = 3.84
 """chi2_1 95 % quantile: the profile-likelihood interval's threshold."""
 
-MODEL_REVS = 4  # revolutions in each model window's TSA
+MODEL_REVS = 8  # revolutions in each model window's TSA (4: intervals 1.7x wider, measured)
 SETTLE_REVS = 1  # revolutions run before each window (the state is continued)
 PROFILE_SETTLE_REVS = 8  # a profile point moves far from the anchor: settle longer
 COLD_START_S = 0.5  # s from the quiet start before the first window (slowest mode ~0.1 s)
@@ -224,6 +223,8 @@ def _residual_fn(cfg, vehicle, data, n_settle=None):
     """theta, anchor -> ((residuals, end state), (residuals, end state, model amplitudes))."""
     import jax.numpy as jnp
 
+    from . import _features as F
+
     fm = _model(cfg, vehicle, n_settle)
     orders = np.asarray(cfg.orders)
     idx = np.asarray(cfg.index)
@@ -344,6 +345,7 @@ def _prepare(record, vehicle, wheelset, unknowns, nuisance, housings, channels, 
     """Validate (before compiling) and extract the record's features. Returns (cfg, data, info)."""
     import jax.numpy as jnp
 
+    from . import _features as F
     from ._forward import PARAMETERS
 
     for u in unknowns:

@@ -1,0 +1,215 @@
+"""Record construction and validation for `identify`, and the feature statistics (fast).
+
+Bad records must be refused with a RecordError naming the problem before anything
+compiles; the CLI turns them into one line on stderr and exit code 2.
+"""
+
+import argparse
+import json
+import math
+
+import numpy as np
+import pytest
+
+import railgear_jax as rg
+from railgear_jax.identify import RecordError, check_record, read_record_csv, record_from_arrays
+from railgear_jax.identify import _features as F
+from railgear_jax.identify._record import mesh_line
+
+VEH = rg.Vehicle()
+V = 60.0 / 3.6
+FS = 10_000.0
+
+
+def _good(duration=0.5, fs=FS, n_h=1, v=V):
+    t = np.arange(int(duration * fs)) / fs
+    f_m = VEH.gear.gear_teeth * v / (2 * math.pi * float(VEH.wheel_radius))
+    rng = np.random.default_rng(0)
+    z = np.sin(2 * math.pi * f_m * t)[:, None] + 0.1 * rng.standard_normal((t.size, n_h))
+    return record_from_arrays(t, z, np.full(t.size, v), acc_x=z.copy())
+
+
+def test_good_record_passes():
+    rec = check_record(_good(), VEH, 1)
+    assert rec.acc.shape[1] == 1 and abs(rec.sample_rate - FS) < 1e-6
+
+
+def _without(name):
+    return _good().drop_vars(name)
+
+
+def _units(name, unit):
+    ds = _good()
+    ds[name].attrs["units"] = unit
+    return ds
+
+
+def _nan():
+    ds = _good()
+    ds["gearbox_acc_z"].values[100, 0] = np.nan
+    return ds
+
+
+def _nonuniform():
+    ds = _good()
+    t = ds.time.values.copy()
+    t[50:] += 0.3 / FS
+    return ds.assign_coords(time=("time", t, {"units": "s"}))
+
+
+def _speed(values):
+    ds = _good()
+    ds["speed"].values[:] = values
+    return ds
+
+
+def _speed_ramp():
+    ds = _good()
+    ds["speed"].values[:] = np.linspace(0.8 * V, 1.2 * V, ds.time.size)
+    return ds
+
+
+BAD = {
+    "missing acc_z": (lambda: _without("gearbox_acc_z"), "gearbox_acc_z"),
+    "missing speed": (lambda: _without("speed"), "speed"),
+    "acc in g": (lambda: _units("gearbox_acc_z", "g"), "units"),
+    "acc no units": (lambda: _units("gearbox_acc_z", None), "units"),
+    "speed in km/h": (lambda: _units("speed", "km/h"), "units"),
+    "NaN sample": (_nan, "NaN"),
+    "non-uniform time": (_nonuniform, "uniform"),
+    "sample rate below 2 f_mesh": (lambda: _good(fs=1500.0), "twice the mesh frequency"),
+    "too few revolutions": (lambda: _good(duration=0.1), "revolutions"),
+    "zero speed": (lambda: _speed(0.0), "speed must be > 0"),
+    "negative speed": (lambda: _speed(-V), "speed must be > 0"),
+    "speed not constant": (_speed_ramp, "constant-speed"),
+    "not a Dataset": (lambda: {"gearbox_acc_z": np.zeros(10)}, "xarray.Dataset"),
+}
+
+
+@pytest.mark.parametrize("case", sorted(BAD))
+def test_bad_record_is_refused(case):
+    make, words = BAD[case]
+    with pytest.raises(RecordError, match=words):
+        check_record(make(), VEH, 1)
+
+
+def test_wheelset_not_in_record_and_out_of_range():
+    with pytest.raises(RecordError, match="housing 3"):
+        check_record(_good(), VEH, 3)
+    with pytest.raises(RecordError, match="1..4"):
+        check_record(_good(n_h=4), VEH, 5)
+
+
+def test_record_from_arrays_shapes_refused():
+    with pytest.raises(RecordError, match="acc_z"):
+        record_from_arrays(np.arange(10.0), np.zeros((9, 1)), 1.0)
+    with pytest.raises(RecordError, match="time"):
+        record_from_arrays(np.zeros((3, 3)), np.zeros(3), 1.0)
+
+
+def test_csv_round_trip_and_bad_csv(tmp_path):
+    ds = _good(n_h=2)
+    p = tmp_path / "rec.csv"
+    z = ds.gearbox_acc_z.values
+    cols = np.column_stack([ds.time.values, z[:, 0], z[:, 1], ds.speed.values])
+    np.savetxt(p, cols, delimiter=",", header="time_s,acc_z_1_m_s2,acc_z_2_m_s2,speed_m_s", comments="")
+    back = read_record_csv(p)
+    np.testing.assert_allclose(back.gearbox_acc_z.values, z, rtol=1e-12, atol=1e-12)
+    assert list(back.wheelset.values) == [1, 2]
+    q = tmp_path / "bad.csv"
+    q.write_text("time_s,acc_z_1_m_s2\n0,1\n1,2\n")
+    with pytest.raises(RecordError, match="speed_m_s"):
+        read_record_csv(q)
+    q.write_text("time_s,acc_z_1_m_s2,speed_m_s\n0,abc,1\n")
+    with pytest.raises(RecordError, match="non-numeric"):
+        read_record_csv(q)
+
+
+def test_mesh_line_recovers_a_known_frequency():
+    """Independent truth: a tone of known frequency in noise, read within 3x the Cramer-Rao
+    bound, sd(f) = fs / (2 pi) sqrt(24 s^2 / (A^2 N (N^2 - 1))) (Rife & Boorstyn 1974)."""
+    n, s = 10_000, 0.5
+    t = np.arange(n) / FS
+    crb = FS / (2 * math.pi) * math.sqrt(24 * s**2 / (n * (n**2 - 1)))
+    for seed, f0 in ((3, 843.217), (4, 611.9)):
+        rng = np.random.default_rng(seed)
+        x = np.cos(2 * math.pi * f0 * t + 0.4) + s * rng.standard_normal(t.size)
+        assert abs(mesh_line(x, FS, f0 * 0.99) - f0) < 3 * crb
+
+
+def test_rice_moments_match_monte_carlo():
+    """E|Z| and Var|Z| of a complex Gaussian against 200,000 samples (independent method)."""
+    import jax.numpy as jnp
+
+    rng = np.random.default_rng(5)
+    sigma = 0.7
+    for A in (0.0, 0.3, 1.0, 4.0):
+        z = A + sigma / math.sqrt(2) * (rng.standard_normal(200_000) + 1j * rng.standard_normal(200_000))
+        m, v = F.rice_moments(jnp.asarray(A), jnp.asarray(sigma))
+        assert abs(float(m) - np.abs(z).mean()) < 5e-3
+        assert abs(float(v) - np.abs(z).var()) < 5e-3
+
+
+def test_tsa_statistics_of_a_synchronous_tone_in_noise():
+    """A tone at order 8 of amplitude 0.3 reads 0.3 at order 8; noise sigma_k ~ 2 s / sqrt(N n)."""
+    import jax.numpy as jnp
+
+    n_revs, spr = 40, F.SAMPLES_PER_REV
+    ang = np.arange(n_revs * 300 + 10) * (2 * math.pi / 300)
+    rng = np.random.default_rng(2)
+    s = 0.2
+    x = 0.3 * np.cos(8 * ang + 1.0) + s * rng.standard_normal(ang.size)
+    a, sig = F.tsa_statistics(jnp.asarray(x), jnp.asarray(ang), n_revs, np.array([8, 13]))
+    # white noise of variance s^2 at 300 samples/rev, interpolated to 256: per-revolution
+    # complex variance of the DFT ~ 4 s^2 / 300 (order of magnitude: 0.7..1.3 of it)
+    expect = 2 * s / math.sqrt(300 * n_revs)
+    assert abs(float(a[0]) - 0.3) < 4 * float(sig[0])
+    assert 0.6 * expect < float(sig[1]) < 1.4 * expect
+
+
+def _cli(argv):
+    from railgear_jax.cli import _identify
+
+    parser = argparse.ArgumentParser(prog="railgear")
+    sub = parser.add_subparsers(dest="command", required=True)
+    _identify.register(sub)
+    args = parser.parse_args(argv)
+    return args.func(args)
+
+
+def test_cli_bad_records_exit_2_before_compiling(tmp_path, capsys, monkeypatch):
+    import railgear_jax.identify._identify as I
+
+    def boom(*a, **k):
+        raise AssertionError("compiled for a bad record")
+
+    monkeypatch.setattr(I, "_solver", boom)
+    out = tmp_path / "r.json"
+    cases = []
+    p = tmp_path / "nan.nc"
+    _nan().to_netcdf(p)
+    cases.append(([str(p)], "NaN"))
+    p = tmp_path / "short.nc"
+    _good(duration=0.1).to_netcdf(p)
+    cases.append(([str(p)], "revolutions"))
+    p = tmp_path / "slow.nc"
+    _good(fs=1500.0).to_netcdf(p)
+    cases.append(([str(p)], "mesh frequency"))
+    cases.append(([str(tmp_path / "missing.nc")], "does not exist"))
+    p = tmp_path / "junk.nc"
+    p.write_text("not a netcdf")
+    cases.append(([str(p)], "cannot be read"))
+    good = tmp_path / "good.nc"
+    _good().to_netcdf(good)
+    cases.append(([str(good), "--unknowns", "length,colour"], "--unknowns"))
+    cases.append(([str(good), "--wheelset", "7"], "--wheelset"))
+    cases.append(([str(good), "--track-class", "nosuch"], "--track-class"))
+    for argv, words in cases:
+        rc = _cli(["identify", *argv, "--out", str(out)])
+        err = capsys.readouterr().err
+        assert rc == 2, (argv, err)
+        assert words in err and err.count("\n") == 1 and "Traceback" not in err, err
+    rc = _cli(["identify", str(good), "--out", str(tmp_path / "nodir" / "r.json")])
+    assert rc == 2 and "--out" in capsys.readouterr().err
+    assert not out.exists()
+    json  # noqa: B018 - the CLI writes JSON only after a successful identification
