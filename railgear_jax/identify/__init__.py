@@ -5,11 +5,12 @@ by Levenberg-Marquardt with forward-mode Jacobians and returns an `Identificatio
 (estimates, covariance, 95 % intervals, profile likelihood, status, detection).
 """
 
-from ._identify import CONDITION_LIMIT, NUISANCE, PRIORS, UNKNOWNS, Identification, identify, parameter_bounds
+from ._identify import CONDITION_LIMIT, NUISANCE, PRIORS, UNKNOWNS, Identification, identify, loss_landscape, parameter_bounds
 from ._record import CSV_COLUMNS, MIN_REVOLUTIONS, RecordError, check_record, read_record_csv, record_from_arrays
 
 __all__ = [
     "identify",
+    "loss_landscape",
     "Identification",
     "parameter_bounds",
     "UNKNOWNS",

@@ -693,4 +693,62 @@ def _best(out):
     return {k: np.asarray(out[k])[b] for k in ("theta", "theta_a", "y_a", "T_a")} | {"speed": np.asarray(out["speed"])}
 
 
-__all__ = ["identify", "Identification", "parameter_bounds", "UNKNOWNS", "NUISANCE", "PRIORS", "CONDITION_LIMIT"]
+__all__ = ["identify", "loss_landscape", "Identification", "parameter_bounds", "UNKNOWNS", "NUISANCE", "PRIORS", "CONDITION_LIMIT"]
+
+
+def loss_landscape(record, grid: dict, vehicle=None, *, wheelset: int = 1, settle_s: float = 0.5, **fixed):
+    """The loss (sum of squared standardised residuals) on a grid of spall sizes.
+
+    Args:
+        record: a record Dataset (see `identify`).
+        grid: {name: 1-D array (m)} for one or two of "length", "width", "depth".
+        vehicle: the Vehicle (default `Vehicle()`); its nuisance values are used unless
+            given in `fixed` (SI, names of `NUISANCE` or sizes).
+        settle_s: model time from the quiet start before the window, s.
+
+    Returns:
+        (loss array of the grid's shape (ij indexing), feature names). One vmapped program;
+        every point is a fresh model run (no continuation), nuisance held fixed.
+    """
+    from .._precision import require_x64
+
+    require_x64("loss_landscape")
+    import equinox as eqx
+    import jax
+    import jax.numpy as jnp
+
+    from . import _features as F
+    from ._forward import PARAMETERS
+    from ..vehicle._vehicle import Vehicle
+
+    vehicle = Vehicle() if vehicle is None else vehicle
+    names = tuple(grid)
+    if not 1 <= len(names) <= 2 or any(n not in UNKNOWNS for n in names):
+        raise ValueError(f"grid: give one or two of {', '.join(UNKNOWNS)}, got {names}")
+    cfg, data, info = _prepare(record, vehicle, wheelset, ("length",), (), None, None, None, fixed or None, 1, 2.0e-5, 64)
+    axes = [np.asarray(grid[n], dtype=float) for n in names]
+    mesh = np.meshgrid(*axes, indexing="ij")
+    P = np.repeat(data["fixed"][None, :], mesh[0].size, axis=0)
+    for n, m in zip(names, mesh):
+        P[:, PARAMETERS.index(n)] = m.ravel()
+    n_cold = int(math.ceil(settle_s * (1.0 / (cfg.n_sub * cfg.dt))))
+    fm = _model(cfg, vehicle)
+    orders = np.asarray(cfg.orders)
+
+    @eqx.filter_jit
+    def run(vehicle, P, data):
+        def one(p):
+            v_shaft = data["shaft_rate"] * vehicle.wheel_radius / vehicle.ratio
+            _, creep = fm.quiet_start(p, v_shaft)
+            v = v_shaft - creep[cfg.spall_wheelset]
+            y0, _ = fm.quiet_start(p, v)
+            y = fm.run(p, v, y0, n_cold)
+            out, angle, _ = fm(p, v, y)
+            A, s = F.tsa_statistics(out.T, angle, MODEL_REVS, orders)
+            r = F.residuals(A.reshape(-1), data["measured"], data["sigma"], s.reshape(-1))
+            return jnp.sum(r * r)
+
+        return jax.vmap(one)(P)
+
+    loss = np.asarray(run(vehicle, jnp.asarray(P), {k: jnp.asarray(v) for k, v in data.items()}))
+    return loss.reshape(mesh[0].shape), info["names"]

@@ -1,0 +1,119 @@
+"""Cost of the spall identification on this machine.
+
+    python benchmarks/identify.py [--batch 16] [--duration 1.0] [--skip-batch]
+
+Measures (f64, the identification's defaults: step 2e-5 s, 64 points per mesh, 8-revolution
+model windows, 10 Levenberg-Marquardt iterations, 2 starts):
+  * one identification of a 1 s record at 60 km/h, wall time including compilation, and a
+    second call (compiled);
+  * a batch of `--batch` records (lengths 4-20 mm, 40-70 km/h) as one vmapped program;
+  * the cost of one loss + forward-mode Jacobian evaluation against one forward run of
+    the same window (same run, same machine), and the same for a reverse-mode gradient;
+  * peak resident memory of the process.
+The records are made by the simulator (dt 1e-5 s, 128 points per mesh, 10 % noise);
+their simulation time is reported separately and not counted.
+"""
+
+from __future__ import annotations
+
+import argparse
+import platform
+import resource
+import sys
+import time
+from pathlib import Path
+
+
+def _cpu() -> str:
+    try:
+        for line in Path("/proc/cpuinfo").read_text().splitlines():
+            if line.startswith("model name"):
+                return line.split(":", 1)[1].strip()
+    except OSError:
+        pass
+    return platform.processor() or "unknown"
+
+
+def main() -> None:
+    ap = argparse.ArgumentParser()
+    ap.add_argument("--batch", type=int, default=16)
+    ap.add_argument("--duration", type=float, default=1.0)
+    ap.add_argument("--skip-batch", action="store_true")
+    args = ap.parse_args()
+
+    import jax
+
+    jax.config.update("jax_enable_x64", True)
+    import jax.numpy as jnp
+    import numpy as np
+
+    sys.path.insert(0, str(Path(__file__).resolve().parents[1] / "tests"))
+    from test_identify import simulate_record  # the one place that makes synthetic records
+
+    from railgear_jax import Vehicle
+    from railgear_jax.identify import _features as F
+    from railgear_jax.identify import _identify as I
+    from railgear_jax.identify import identify
+
+    print(f"CPU: {_cpu()}; {jax.device_count()} JAX device(s), jax {jax.__version__}")
+    t = time.perf_counter()
+    rec, truth = simulate_record(60.0, 12.0, seed=901, duration=args.duration)
+    print(f"record simulated in {time.perf_counter() - t:.1f} s (not counted)")
+
+    t = time.perf_counter()
+    r = identify(rec)
+    t_first = time.perf_counter() - t
+    t = time.perf_counter()
+    r2 = identify(rec)
+    t_second = time.perf_counter() - t
+    print(f"one identification of a {args.duration:g} s record: {t_first:.1f} s incl. compilation, {t_second:.1f} s compiled")
+    print(f"  {r}  (truth {1e3 * truth['length']:.2f} mm)")
+
+    # one loss + Jacobian vs one forward run of the same window
+    cfg, data, _ = I._prepare(rec, Vehicle(), 1, ("length",), I.NUISANCE, None, None, None, None, 10, 2e-5, 64)
+    data = {k: jnp.asarray(v) for k, v in data.items()}
+    veh = Vehicle()
+    v = data["shaft_rate"] * veh.wheel_radius / veh.ratio
+    fm = I._model(cfg, veh)
+    theta = jnp.asarray(I._start_thetas(cfg, data, (8e-3,))[0])
+    y0, _ = jax.jit(fm.quiet_start)(I._physical(cfg, theta, data), v)
+    f = I._residual_fn(cfg, veh, dict(data, speed=v))
+    anchor = (theta, y0, jnp.zeros((y0.shape[0], theta.shape[0])))
+    fwd = jax.jit(lambda th: f(th, anchor)[0][0])
+    jac = jax.jit(lambda th: jax.jacfwd(lambda x: f(x, anchor), has_aux=True)(th))
+    rev = jax.jit(jax.grad(lambda th: jnp.sum(f(th, anchor)[0][0] ** 2)))
+
+    def timed(fn, n=3):
+        jax.block_until_ready(fn(theta))
+        best = float("inf")
+        for _ in range(n):
+            t = time.perf_counter()
+            jax.block_until_ready(fn(theta))
+            best = min(best, time.perf_counter() - t)
+        return best
+
+    tf, tj, tr = timed(fwd), timed(jac), timed(rev)
+    n = theta.shape[0]
+    print(f"one model window ({cfg.n_settle + cfg.n_window} samples, {n} parameters): forward {tf:.3f} s; "
+          f"loss + forward-mode Jacobian {tj:.3f} s ({tj / tf:.2f}x, 1 + n = {1 + n}); "
+          f"reverse-mode gradient {tr:.3f} s ({tr / tf:.2f}x)")
+
+    if not args.skip_batch:
+        rng = np.random.default_rng(5)
+        t = time.perf_counter()
+        recs = [simulate_record(float(rng.uniform(40, 70)), float(rng.uniform(4, 20)), seed=950 + i, duration=args.duration)
+                for i in range(args.batch)]
+        print(f"{args.batch} records simulated in {time.perf_counter() - t:.1f} s (not counted)")
+        t = time.perf_counter()
+        res = identify([x for x, _ in recs])
+        t_batch = time.perf_counter() - t
+        errs = [1e3 * (r.estimate["length"] - tr_["length"]) for r, (_, tr_) in zip(res, recs)]
+        cover = sum(r.interval_95["length"][0] <= tr_["length"] <= r.interval_95["length"][1] for r, (_, tr_) in zip(res, recs))
+        print(f"batch of {args.batch} records: {t_batch:.1f} s incl. compilation; length errors mm "
+              f"{np.round(errs, 2).tolist()}; intervals covering the truth {cover}/{args.batch}")
+    peak = resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024
+    print(f"peak resident memory: {peak:.0f} MB")
+
+
+if __name__ == "__main__":
+    main()

@@ -1,0 +1,213 @@
+"""Identification of the spall size from synthetic records that are not an inverse crime.
+
+Records: simulated with a finer step (1e-5 s) and stiffness table (128 points per mesh)
+than the identification (2e-5 s, 64), nuisance off the defaults (mesh damping ratio
+0.05-0.10, eccentricity 5-15 um, manufacturing error 2-8 um), a spall on a random tooth,
+a track seed the identification never sees, Gaussian noise of 10 % of each channel's RMS,
+40-70 km/h; the first 0.5 s after the quiet start are dropped (a measured record is in
+steady state). Every test that runs the identification is slow (minutes on 2 cores).
+"""
+
+import math
+import os
+
+import numpy as np
+import pytest
+
+import railgear_jax as rg
+from railgear_jax.identify import identify
+
+SETTLE_S = 0.5
+NOISE = 0.10
+
+
+def simulate_record(speed_kmh, length_mm, *, seed, duration=1.0, track=None, width_mm=4.0, depth_mm=4.0):
+    """A synthetic record (xarray.Dataset) and its truth; the simulator's API is used here only."""
+    from railgear_jax.vehicle._scenario import ConstantSpeed
+
+    rng = np.random.default_rng(seed)
+    truth = dict(
+        mesh_damping_ratio=rng.uniform(0.05, 0.10),
+        eccentricity_error=rng.uniform(5e-6, 15e-6),
+        manufacturing_error=rng.uniform(2e-6, 8e-6),
+    )
+    tooth = int(rng.integers(0, 22))
+    spall = rg.Spall(length_mm * 1e-3, width_mm * 1e-3, depth_mm * 1e-3, tooth=tooth) if length_mm > 0 else None
+    ds = rg.simulate(
+        rg.Vehicle(**truth),
+        ConstantSpeed(speed_kmh / 3.6, time=duration + SETTLE_S),  # API: duration= on the physics branch
+        spall,
+        dt=1e-5,
+        points_per_mesh=128,
+        sample_rate=10_000.0,
+        spall_wheelset=0,  # API: 1-based (spall_wheelset=1) on the physics branch
+        track=track,
+        seed=int(rng.integers(1000, 10**6)),
+    )
+    ds = ds.sel(time=slice(SETTLE_S - 1e-9, None))
+    ds = ds.assign_coords(time=("time", ds.time.values - ds.time.values[0], {"units": "s"}))
+    for c in ("gearbox_acc_z", "gearbox_acc_x"):
+        a = ds[c].values
+        ds[c].values = a + NOISE * np.sqrt(np.mean(a**2, axis=0)) * rng.standard_normal(a.shape)
+    truth.update(length=length_mm * 1e-3, tooth=tooth)
+    return ds[["gearbox_acc_z", "gearbox_acc_x", "speed"]], truth
+
+
+# ---- derivative of the loss (fast enough: one small window) -----------------------------------
+@pytest.fixture(scope="module")
+def small_problem():
+    import jax.numpy as jnp
+
+    from railgear_jax.identify import _identify as I
+
+    rec, _ = simulate_record(70.0, 10.0, seed=11, duration=0.25)
+    cfg, data, _ = I._prepare(rec, rg.Vehicle(), 1, ("length",), ("damping_ratio", "eccentricity"), None,
+                              ("gearbox_acc_z",), np.arange(2, 13), None, 1, 2e-5, 64)
+    import dataclasses
+
+    cfg = dataclasses.replace(cfg, n_window=int(cfg.n_window // 2), n_settle=2)  # 4 revolutions: cheaper
+    data = {k: jnp.asarray(v) for k, v in data.items()}
+    return cfg, data
+
+
+@pytest.mark.slow
+def test_loss_derivative_matches_central_differences(small_problem):
+    """d loss / d theta by forward mode (as the optimiser uses it) vs central differences."""
+    import jax
+    import jax.numpy as jnp
+
+    from railgear_jax.identify import _features as F
+    from railgear_jax.identify import _identify as I
+
+    cfg, data = small_problem
+    veh = rg.Vehicle()
+    v = data["shaft_rate"] * veh.wheel_radius / veh.ratio
+    fm = I._model(cfg, veh)
+    p0 = I._physical(cfg, jnp.zeros(3), data)
+    y0, _ = fm.quiet_start(p0, v)
+    orders = np.asarray(cfg.orders)
+
+    def loss(theta, s_model):
+        p = I._physical(cfg, theta, data)
+        out, angle, _ = fm(p, v, y0)
+        A, _ = F.tsa_statistics(out.T, angle, 4, orders)
+        r = F.residuals(A.reshape(-1), data["measured"], data["sigma"], s_model)
+        return jnp.sum(r * r)
+
+    theta = jnp.array([-1.2, 0.3, -0.2])
+    out, angle, _ = jax.jit(fm)(I._physical(cfg, theta, data), v, y0)
+    s_model = F.tsa_statistics(out.T, angle, 4, orders)[1].reshape(-1)  # weights held fixed
+    f = jax.jit(loss)
+    g = jax.jit(jax.jacfwd(loss))(theta, s_model)
+    h = 1e-4
+    for i in range(3):
+        e = jnp.zeros(3).at[i].set(h)
+        fd = (f(theta + e, s_model) - f(theta - e, s_model)) / (2 * h)
+        assert abs(float(g[i]) - float(fd)) <= 1e-4 * max(abs(float(fd)), 1.0), (i, float(g[i]), float(fd))
+
+
+# ---- recovery on a smooth track -----------------------------------------------------------------
+SMOOTH_CASES = ((45.0, 5.0, 21), (60.0, 12.0, 22), (70.0, 19.0, 23))
+
+
+@pytest.fixture(scope="module")
+def smooth_results():
+    recs = [simulate_record(kmh, L, seed=s) for kmh, L, s in SMOOTH_CASES]
+    res = identify([r for r, _ in recs])
+    return recs, res
+
+
+@pytest.mark.slow
+def test_length_recovered_within_half_a_millimetre_on_a_smooth_track(smooth_results):
+    recs, res = smooth_results
+    errs = []
+    for (rec, truth), r in zip(recs, res):
+        L = truth["length"]
+        errs.append(1e3 * (r.estimate["length"] - L))
+        lo, hi = r.interval_95["length"]
+        assert lo <= L <= hi, (truth, r)
+        assert r.detected and r.status == "converged", r
+    print("length errors, mm:", np.round(errs, 3))
+    assert max(abs(e) for e in errs) <= 0.5, errs
+
+
+@pytest.mark.slow
+def test_healthy_record_is_identified_healthy():
+    rec, _ = simulate_record(55.0, 0.0, seed=31)
+    r = identify(rec)
+    assert (not r.detected) or r.interval_95["length"][0] <= 1e-4, r
+
+
+# ---- coverage of the 95 % interval ----------------------------------------------------------------
+@pytest.mark.slow
+def test_interval_covers_the_truth_in_at_least_90_percent_of_50_trials():
+    """Short, fast configuration: 0.4 s records at 70 km/h, lengths 4-20 mm, one batch."""
+    n = int(os.environ.get("RAILGEAR_COVERAGE_TRIALS", "50"))
+    rng = np.random.default_rng(2027)
+    recs = [simulate_record(70.0, float(rng.uniform(4, 20)), seed=1000 + i, duration=0.4) for i in range(n)]
+    res = identify([r for r, _ in recs], iterations=8)
+    hits = [r.interval_95["length"][0] <= t["length"] <= r.interval_95["length"][1] for (_, t), r in zip(recs, res)]
+    print(f"coverage {sum(hits)}/{n}")
+    assert n >= 50 and sum(hits) >= 0.9 * n
+
+
+# ---- three sizes ---------------------------------------------------------------------------------------
+@pytest.mark.slow
+def test_length_width_depth_recovered_or_flagged_not_identifiable():
+    rec, truth = simulate_record(60.0, 12.0, seed=41, width_mm=3.0, depth_mm=2.5)
+    r = identify(rec, unknowns=("length", "width", "depth"))
+    assert r.fisher.shape[0] == len(r.fisher_names) >= 3
+    if r.status == "not_identifiable":
+        from railgear_jax.identify import CONDITION_LIMIT
+
+        assert r.condition_number > CONDITION_LIMIT
+        assert set(r.weakest) == {"length", "width", "depth"}
+        assert math.isclose(sum(v * v for v in r.weakest.values()), 1.0, rel_tol=1e-9)
+    else:
+        for n, t in (("length", 12e-3), ("width", 3e-3), ("depth", 2.5e-3)):
+            assert abs(r.estimate[n] - t) <= 1e-3, (n, r)
+
+
+# ---- FRA class 6 ----------------------------------------------------------------------------------------
+@pytest.mark.slow
+def test_fra6_five_second_record_one_housing():
+    rec, truth = simulate_record(60.0, 12.0, seed=51, duration=5.0, track="fra6")
+    r = identify(rec)
+    lo, hi = r.interval_95["length"]
+    print("FRA6 5 s error mm", 1e3 * (r.estimate["length"] - truth["length"]), r)
+    assert lo <= truth["length"] <= hi
+    assert abs(r.estimate["length"] - truth["length"]) <= 1.5e-3
+
+
+@pytest.mark.slow
+def test_fra6_one_second_record_all_four_housings():
+    rec, truth = simulate_record(60.0, 12.0, seed=52, duration=1.0, track="fra6")
+    r = identify(rec, housings="all")
+    lo, hi = r.interval_95["length"]
+    print("FRA6 1 s x4 error mm", 1e3 * (r.estimate["length"] - truth["length"]), r)
+    assert lo <= truth["length"] <= hi
+    assert abs(r.estimate["length"] - truth["length"]) <= 1.5e-3
+
+
+# ---- the command line -------------------------------------------------------------------------------
+@pytest.mark.slow
+def test_cli_writes_the_result_and_the_figure(tmp_path, smooth_results, capsys):
+    import argparse
+    import json
+
+    from railgear_jax.cli import _identify
+
+    rec, truth = smooth_results[0][1]
+    path = tmp_path / "rec.nc"
+    rec.to_netcdf(path)
+    parser = argparse.ArgumentParser(prog="railgear")
+    _identify.register(parser.add_subparsers(dest="command", required=True))
+    args = parser.parse_args(["identify", str(path), "--out", str(tmp_path / "r.json"), "--plot", str(tmp_path / "f.png")])
+    assert args.func(args) == 0
+    out = json.loads((tmp_path / "r.json").read_text())
+    for key in ("estimate_mm", "interval_95_mm", "status", "detected", "wall_s"):
+        assert key in out
+    lo, hi = out["interval_95_mm"]["length"]
+    assert lo <= 1e3 * truth["length"] <= hi
+    assert (tmp_path / "f.png").stat().st_size > 10_000
+    assert "length:" in capsys.readouterr().out
