@@ -48,7 +48,7 @@ def main() -> None:
     import numpy as np
 
     sys.path.insert(0, str(Path(__file__).resolve().parents[1] / "tests"))
-    from test_identify import simulate_record  # the one place that makes synthetic records
+    from test_identify import simulate_record, simulate_records  # the one place that makes synthetic records
 
     from railgear_jax import Vehicle
     from railgear_jax.identify import _features as F
@@ -101,8 +101,7 @@ def main() -> None:
     if not args.skip_batch:
         rng = np.random.default_rng(5)
         t = time.perf_counter()
-        recs = [simulate_record(float(rng.uniform(40, 70)), float(rng.uniform(4, 20)), seed=950 + i, duration=args.duration)
-                for i in range(args.batch)]
+        recs = simulate_records(rng.uniform(40, 70, args.batch), rng.uniform(4, 20, args.batch), seed=950, duration=args.duration)
         print(f"{args.batch} records simulated in {time.perf_counter() - t:.1f} s (not counted)")
         t = time.perf_counter()
         res = identify([x for x, _ in recs])

@@ -53,6 +53,41 @@ def simulate_record(speed_kmh, length_mm, *, seed, duration=1.0, track=None, wid
     return ds[["gearbox_acc_z", "gearbox_acc_x", "speed"]], truth
 
 
+def simulate_records(speeds_kmh, lengths_mm, *, seed, duration=1.0):
+    """A batch of synthetic records (one vmapped simulator call) and their truths."""
+    from railgear_jax.vehicle._scenario import ConstantSpeed
+
+    rng = np.random.default_rng(seed)
+    n = len(speeds_kmh)
+    truth = dict(
+        mesh_damping_ratio=rng.uniform(0.05, 0.10, n),
+        eccentricity_error=rng.uniform(5e-6, 15e-6, n),
+        manufacturing_error=rng.uniform(2e-6, 8e-6, n),
+    )
+    tooth = rng.integers(0, 22, n)
+    L = np.asarray(lengths_mm, dtype=float) * 1e-3
+    ds = rg.simulate(
+        rg.Vehicle(**{k: np.asarray(v) for k, v in truth.items()}),
+        ConstantSpeed(np.asarray(speeds_kmh, dtype=float) / 3.6, time=duration + SETTLE_S),  # API: duration=
+        rg.Spall(L, np.full(n, 4e-3), np.full(n, 4e-3), tooth=tooth),
+        dt=1e-5,
+        points_per_mesh=128,
+        sample_rate=10_000.0,
+        spall_wheelset=0,  # API: 1-based on the physics branch
+    )
+    out = []
+    for i in range(n):
+        d = ds.isel(case=i).sel(time=slice(SETTLE_S - 1e-9, None))
+        d = d.assign_coords(time=("time", d.time.values - d.time.values[0], {"units": "s"}))
+        for c in ("gearbox_acc_z", "gearbox_acc_x"):
+            a = d[c].values
+            d[c].values = a + NOISE * np.sqrt(np.mean(a**2, axis=0)) * rng.standard_normal(a.shape)
+        t = {k: float(v[i]) for k, v in truth.items()}
+        t.update(length=float(L[i]), tooth=int(tooth[i]))
+        out.append((d[["gearbox_acc_z", "gearbox_acc_x", "speed"]], t))
+    return out
+
+
 # ---- derivative of the loss (fast enough: one small window) -----------------------------------
 @pytest.fixture(scope="module")
 def small_problem():
@@ -144,7 +179,7 @@ def test_interval_covers_the_truth_in_at_least_90_percent_of_50_trials():
     """Short, fast configuration: 0.4 s records at 70 km/h, lengths 4-20 mm, one batch."""
     n = int(os.environ.get("RAILGEAR_COVERAGE_TRIALS", "50"))
     rng = np.random.default_rng(2027)
-    recs = [simulate_record(70.0, float(rng.uniform(4, 20)), seed=1000 + i, duration=0.4) for i in range(n)]
+    recs = simulate_records(np.full(n, 70.0), rng.uniform(4, 20, n), seed=1000, duration=0.4)
     res = identify([r for r, _ in recs], iterations=8)
     hits = [r.interval_95["length"][0] <= t["length"] <= r.interval_95["length"][1] for (_, t), r in zip(recs, res)]
     print(f"coverage {sum(hits)}/{n}")

@@ -286,19 +286,20 @@ def _solver(cfg: _Config):
                 H = J.T @ J
                 D = jnp.diag(jnp.diag(H)) + 1e-9 * jnp.eye(n)
                 delta = -jnp.linalg.solve(H + lam * D, g)
-                delta = jnp.clip(delta, -3.0, 3.0)  # sigmoid coordinates: bounded moves
+                delta = jnp.clip(delta, -1.0, 1.0)  # sigmoid coordinates: bounded moves
                 theta_t = theta + delta
                 r_t, J_t, anchor_t, A_t = evaluate(theta_t, anchor)
                 cost_t = jnp.sum(r_t * r_t)
-                # The model state is continued from every evaluation (accepted or not): each
-                # window settles it further, so the same theta reads a slightly different
-                # cost from one window to the next; only a clear increase is a bad step.
+                # The model state is continued from every evaluation: each window settles it
+                # further, and the model's own scatter (in the weights) shrinks with it, so
+                # costs of successive windows are not comparable: every finite step is taken
+                # (a damped Gauss-Newton step, bounded in the sigmoid coordinates).
                 finite = jnp.isfinite(cost_t) & jnp.all(jnp.isfinite(J_t)) & jnp.all(jnp.isfinite(anchor_t[1]))
-                ok = finite & (cost_t <= 1.2 * cost + 2.0)
+                ok = finite
                 pick = lambda a, b: jax.tree.map(lambda x, y: jnp.where(ok, x, y), a, b)  # noqa: E731
                 theta, cost, r, J, A = pick((theta_t, cost_t, r_t, J_t, A_t), (theta, cost, r, J, A))
                 anchor = jax.tree.map(lambda x, y: jnp.where(finite, x, y), anchor_t, anchor)
-                lam = jnp.clip(jnp.where(ok, lam / 3.0, lam * 4.0), 1e-6, 1e6)
+                lam = jnp.clip(jnp.where(ok, lam, lam * 4.0), 1e-6, 1e6)
                 return (theta, lam, cost, r, J, anchor, A), cost
 
             carry = (theta0, jnp.asarray(1e-2), cost, r, J, anchor, A)
