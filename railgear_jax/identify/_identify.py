@@ -517,9 +517,9 @@ def _summarise(cfg, data, info, out, prof_r, grid, wall_s) -> Identification:
     grid = np.asarray(grid)
     order = np.argsort(grid)
     grid, dev = grid[order], dev[order]
-    # the profile's own minimum may sit slightly below the fit's (a longer-settled state)
-    dmin = min(0.0, float(dev.min()))
-    dev = dev - dmin
+    # D(L) relative to the profile's own minimum: its points run from a longer-settled state
+    # than the fit's last window, so their losses are compared with each other only
+    dev = dev - float(dev.min())
     d0 = float(dev[0]) if grid[0] == 0.0 else float("nan")
     inside = dev <= INTERVAL_THRESHOLD
     Lhat = est["length"]
