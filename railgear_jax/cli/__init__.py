@@ -13,7 +13,7 @@ from ._common import EXIT_USAGE, Parser, report, run_command
 # Each entry is a module with `register(subparsers)`: one sub-command per owning module.
 # These modules import only argparse and the standard library at module level, so that
 # `railgear --help` and argument errors cost no JAX import of their own.
-_COMMAND_MODULES: tuple[str, ...] = ("._tvms", "._simulate", "._sweep", "._reproduce")
+_COMMAND_MODULES: tuple[str, ...] = ("._tvms", "._simulate", "._sweep", "._reproduce", "._identify")
 
 
 def build_parser() -> Parser:

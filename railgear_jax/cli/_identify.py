@@ -70,7 +70,7 @@ def _parse(args):
     if args.iterations < 1:
         raise _Refused(f"--iterations must be >= 1, got {args.iterations}")
     if args.track_class is not None:
-        from ..track._track import track_spectrum
+        from ..track import track_spectrum
 
         if args.track_class.lower() not in ("none", "smooth"):
             try:

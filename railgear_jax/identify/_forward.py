@@ -26,9 +26,11 @@ import equinox as eqx
 import jax
 import jax.numpy as jnp
 
+from .._defaults import DEFAULT_STEP
 from ..gear._spall import Spall
-from ..simulation._simulate import DEFAULT_STEP, case_tables
-from ..vehicle._dynamics import N_STATE, P_B, make_case, signals, vector_field
+from ..simulation import build_case
+from ..simulation._solvers import rk4_step
+from ..vehicle._dynamics import N_STATE, P_B, signals
 from ..vehicle._equilibrium import equilibrium
 from ..vehicle._scenario import ConstantSpeed
 from ..vehicle._vehicle import Vehicle
@@ -43,7 +45,7 @@ the eccentricity's phase relative to the spalled tooth (rad; the spall sits on t
 
 def constant_speed(speed, duration):
     """The simulator's constant-speed scenario at `speed` (m/s) lasting `duration` (s)."""
-    return ConstantSpeed(speed=speed, time=duration)
+    return ConstantSpeed(speed=speed, duration=duration)
 
 
 class ForwardModel(eqx.Module):
@@ -79,9 +81,9 @@ class ForwardModel(eqx.Module):
             (p[3], p[4], p[5], p[6]),
         )
         spall = Spall(p[0], p[1], p[2])
-        tables = case_tables(veh.gear, spall, self.spall_wheelset, self.points_per_mesh)
         scenario = constant_speed(speed, float((self.n_settle + self.n_window) * self.n_sub * self.dt))
-        return make_case(veh, tables, scenario, None)
+        # build_case numbers the drives 1..4 as the API does; this module keeps array indices
+        return build_case(veh, scenario, spall, None, spall_wheelset=self.spall_wheelset + 1, points_per_mesh=self.points_per_mesh)
 
     def quiet_start(self, p, speed):
         """(steady state y0 (165,) under the mean stiffness, creep velocities (4,) m/s)."""
@@ -90,7 +92,7 @@ class ForwardModel(eqx.Module):
 
     def _advance(self, case, y, n):
         def sample(y, _):
-            return jax.lax.fori_loop(0, self.n_sub, lambda j, y: _rk4(case, y, self.dt), y), None
+            return jax.lax.fori_loop(0, self.n_sub, lambda j, y: rk4_step(y, 0.0, self.dt, case), y), None
 
         return jax.lax.scan(sample, y, None, length=n)
 
@@ -107,7 +109,7 @@ class ForwardModel(eqx.Module):
         y, _ = self._advance(case, y_start, self.n_settle)
 
         def sample(y, _):
-            y = jax.lax.fori_loop(0, self.n_sub, lambda j, y: _rk4(case, y, self.dt), y)
+            y = jax.lax.fori_loop(0, self.n_sub, lambda j, y: rk4_step(y, 0.0, self.dt, case), y)
             sig = signals(0.0, y, case)
             out = jnp.stack([sig[name][h] for name, h in self.channels])
             angle = y[0] * ratio_r - y[3 + int(P_B[self.spall_wheelset])]
@@ -115,11 +117,3 @@ class ForwardModel(eqx.Module):
 
         y_end, (out, angle) = jax.lax.scan(sample, y, None, length=self.n_window)
         return out, angle, y_end
-
-
-def _rk4(case, y, dt):
-    k1 = vector_field(0.0, y, case)
-    k2 = vector_field(0.0, y + (dt / 2) * k1, case)
-    k3 = vector_field(0.0, y + (dt / 2) * k2, case)
-    k4 = vector_field(0.0, y + dt * k3, case)
-    return y + (dt / 6) * (k1 + 2 * k2 + 2 * k3 + k4)
