@@ -154,7 +154,7 @@ ASSUMPTIONS.update(
             "-",
             "Default track: US FRA class 6 vertical profile as the stand-in for the paper's Shanghai "
             "metro spectrum (coefficients not available). rms 1.4 mm over the 3-25 m band, the level of "
-            "well-maintained urban track (class 5: 3.5 mm); see railgear_jax._track.DEFAULT_TRACK.",
+            "well-maintained urban track (class 5: 3.5 mm); see railgear_jax.track.DEFAULT_TRACK.",
         ),
         "track_min_wavelength": Assumption(
             0.1,
@@ -175,5 +175,22 @@ ASSUMPTIONS.update(
             "forward and backward (zero phase), so the magnitude response is that of order 8.",
         ),
         "highpass_cutoff": Assumption(350.0, "Hz", "The paper's pass frequency (Sec. 4.2, Fig. 13)."),
+    }
+)
+
+# ---- identification: the weak priors of the nuisance parameters (docs/design.md sec. 8) ----
+# Their means are the vehicle's defaults above; the spreads span the plausible range of a
+# traction gearbox, so that the data decide within it.
+ASSUMPTIONS.update(
+    {
+        "prior_sd_mesh_damping_ratio": Assumption(
+            0.04, "-", "Prior spread of the mesh damping ratio in identification: 0.07 +- 0.04 covers 0.03-0.11."
+        ),
+        "prior_sd_eccentricity_error": Assumption(
+            10.0e-6, "m", "Prior spread of the eccentricity amplitude in identification: 10 +- 10 um (new to worn)."
+        ),
+        "prior_sd_manufacturing_error": Assumption(
+            5.0e-6, "m", "Prior spread of the mesh-order transmission error in identification: 5 +- 5 um (ISO grades 5-8)."
+        ),
     }
 )

@@ -31,17 +31,21 @@ import time as _time
 
 import numpy as np
 
+from .._assumptions import ASSUMPTIONS
 from ._record import RecordError, check_record, mesh_line
 
 UNKNOWNS = ("length", "width", "depth")
 NUISANCE = ("damping_ratio", "eccentricity", "manufacturing", "eccentricity_phase")
 
 PRIORS = {
-    # name: (mean, standard deviation), SI. Weak: each spans the plausible range of a
-    # traction gearbox (docs/design.md sec. 8); the data decide within it.
-    "damping_ratio": (0.07, 0.04),
-    "eccentricity": (10.0e-6, 10.0e-6),
-    "manufacturing": (5.0e-6, 5.0e-6),
+    # name: (mean, standard deviation), SI: the vehicle's defaults and the spreads of
+    # ASSUMPTIONS (weak priors; docs/design.md sec. 8).
+    name: (ASSUMPTIONS[key].value, ASSUMPTIONS["prior_sd_" + key].value)
+    for name, key in (
+        ("damping_ratio", "mesh_damping_ratio"),
+        ("eccentricity", "eccentricity_error"),
+        ("manufacturing", "manufacturing_error"),
+    )
 }
 NUISANCE_BOUNDS = {
     "damping_ratio": (0.005, 0.3),
