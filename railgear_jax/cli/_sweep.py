@@ -7,6 +7,14 @@ add to it or replace its entries, or make a whole spec without a file:
     railgear sweep --set duration_s=0.1 --grid spall_length_mm=0,4,8 --grid speed_kmh=40,60 --out results/flags
 
 Started again with the same spec and --out, a killed sweep resumes where it stopped.
+
+On many cores or machines (dask.distributed; each chunk one task, this process writes the store):
+
+    railgear sweep spec.toml --out results/big --workers 8            # a LocalCluster of 8 processes
+    railgear sweep spec.toml --out results/big --scheduler tcp://node1:8786   # an existing cluster
+
+The workers share a persistent XLA compilation cache (--jax-cache, default STORE/.jax_cache),
+so a program is compiled once. See docs/sweeps_cluster.md for SLURM.
 Exit status: 0 done (failed cases are recorded in the store, and counted on stderr),
 1 every case of the sweep was refused as invalid (the store holds no result), 2 spec or
 store error (an --out that is a file or not writable is refused before any work; a full
@@ -18,6 +26,8 @@ from __future__ import annotations
 import argparse
 import pathlib
 import sys
+
+from ._common import int_in
 
 
 def register(subparsers) -> None:
@@ -34,6 +44,14 @@ def register(subparsers) -> None:
     p.add_argument("--grid", action="append", default=[], metavar="KEY=V1,V2", help="a [grid] axis, e.g. speed_kmh=40,60 (replaces a [[case]] list)")
     p.add_argument("--max-chunks", type=int, default=None, help="stop after computing this many chunks")
     p.add_argument("--quiet", action="store_true", help="no progress on stderr")
+    where = p.add_mutually_exclusive_group()
+    where.add_argument(
+        "--workers", type=int_in(1), default=None, metavar="N", help="compute on a local Dask cluster of N single-threaded worker processes"
+    )
+    where.add_argument("--scheduler", default=None, metavar="ADDRESS", help="compute on the Dask cluster of this scheduler (e.g. tcp://node1:8786)")
+    p.add_argument(
+        "--jax-cache", type=pathlib.Path, default=None, metavar="DIR", help="the workers' shared XLA compilation cache (default STORE/.jax_cache)"
+    )
     p.set_defaults(func=run)
 
 
@@ -62,7 +80,15 @@ def run(args) -> int:
     if not args.quiet:
         print(f"railgear sweep: {spec.n_cases} cases in {spec.n_chunks} chunks of up to {spec.lanes} -> {args.out}", file=sys.stderr)
     try:
-        rep = run_sweep(spec, args.out, progress=not args.quiet, max_chunks=args.max_chunks)
+        rep = run_sweep(
+            spec,
+            args.out,
+            progress=not args.quiet,
+            max_chunks=args.max_chunks,
+            workers=args.workers,
+            scheduler=args.scheduler,
+            compilation_cache=args.jax_cache,
+        )
     except SweepStoreError as e:
         print(f"railgear sweep: store error: {e}", file=sys.stderr)
         return 2

@@ -1,8 +1,9 @@
 """Running a sweep into a store: resume, repair, interrupts, progress, the report.
 
-The chunks are computed one after another in this process by `_compute.compute_chunk`
-and entered in the store by `_record_chunk`; both are separate from the loop, so that a
-scheduler that runs chunks as tasks elsewhere can enter their results the same way.
+The chunks are computed by `_compute.compute_chunk`, one after another in this process, or
+as tasks on a dask.distributed cluster (`_dask`: a LocalCluster of worker processes, or an
+existing cluster); either way this process alone enters each result in the store
+(`_Run.record_chunk`: the chunk file, the log line, the manifest), under the store's lock.
 """
 
 from __future__ import annotations
@@ -241,37 +242,65 @@ class _Run:
             self.adopted.append(cid)
 
     # -- computing ------------------------------------------------------------------------------
-    def compute_pending(self, max_chunks: int | None) -> None:
+    def say(self, text: str) -> None:
+        _say(self.progress, text)
+
+    def compute_pending(self, max_chunks: int | None, cluster: dict | None = None) -> None:
+        """Compute the chunks the manifest lacks: here, or on a Dask cluster (`cluster`: workers,
+        scheduler, cache_dir), recording each as its result arrives."""
         spec, m = self.spec, self.m
         pending = (c for c in range(spec.n_chunks) if str(c) not in m["chunks"])  # lazily: chunks may be many
         n_done = len(m["chunks"])
-        self.st.log("run_start", n_chunks=spec.n_chunks, n_done=n_done, n_pending=spec.n_chunks - n_done, spec_hash=spec.hash)
+        self.st.log(
+            "run_start",
+            n_chunks=spec.n_chunks,
+            n_done=n_done,
+            n_pending=spec.n_chunks - n_done,
+            spec_hash=spec.hash,
+            **({"workers": cluster["workers"], "scheduler": cluster["scheduler"]} if cluster else {}),
+        )
+        self._cases_done = sum(e["n"] for e in m["chunks"].values())
+        self._t_loop = time.perf_counter()
+        self._t_first = None
+        self._told_invalid = False
+        if cluster is not None:
+            if n_done == spec.n_chunks or max_chunks == 0:
+                return  # nothing to compute: no cluster is started
+            from ._dask import run_on_cluster
+
+            run_on_cluster(self, pending, max_chunks, on_result=self.take_result, **cluster)
+            return
         ctx = ChunkContext(spec)
-        cases_done = sum(e["n"] for e in m["chunks"].values())
-        t_loop = time.perf_counter()
-        t_first = None
-        told_invalid = False
         for cid in pending:
             if max_chunks is not None and len(self.computed) >= max_chunks:
                 break
             t0 = time.perf_counter()
             ds = compute_chunk(ctx, cid)
-            wall = time.perf_counter() - t0
-            ds.attrs.update(spec_hash=spec.hash, chunk=cid, wall_s=wall, finished=now(), format=FORMAT)
-            entry = self.record_chunk(cid, ds, wall)
-            n = entry["n"]
-            self.computed.append(cid)
-            self.n_run += n
-            cases_done += n
-            if entry["n_invalid"] and not told_invalid:
-                told_invalid = True
-                _say(self.progress, f"chunk {cid}: {entry['n_invalid']} case(s) are invalid (status {int(Status.INVALID_INPUT)}); first: {entry['first_invalid']}")
-            if t_first is None:
-                t_first = time.perf_counter()  # rates after the first chunk leave out compilation
-            if self.progress:
-                self.report_progress(cases_done, t_loop, t_first)
+            self.take_result(cid, ds, time.perf_counter() - t0, None)
 
-    def record_chunk(self, cid: int, ds, wall: float) -> dict:
+    def take_result(self, cid: int, ds, wall: float, where: str | None) -> None:
+        """Enter one computed chunk (`where`: the worker that computed it, for the log)."""
+        spec = self.spec
+        if str(cid) in self.m["chunks"]:
+            # a result delivered twice (a task rerun after its worker was presumed lost) is not
+            # written again: the store holds each chunk once
+            self.st.log("chunk_duplicate_ignored", chunk=cid, worker=where)
+            return
+        ds.attrs.update(spec_hash=spec.hash, chunk=cid, wall_s=wall, finished=now(), format=FORMAT)
+        entry = self.record_chunk(cid, ds, wall, where)
+        n = entry["n"]
+        self.computed.append(cid)
+        self.n_run += n
+        self._cases_done += n
+        if entry["n_invalid"] and not self._told_invalid:
+            self._told_invalid = True
+            _say(self.progress, f"chunk {cid}: {entry['n_invalid']} case(s) are invalid (status {int(Status.INVALID_INPUT)}); first: {entry['first_invalid']}")
+        if self._t_first is None:
+            self._t_first = time.perf_counter()  # rates after the first chunk leave out compilation
+        if self.progress:
+            self.report_progress(self._cases_done, self._t_loop, self._t_first)
+
+    def record_chunk(self, cid: int, ds, wall: float, where: str | None = None) -> dict:
         """Write a computed chunk and enter it in the manifest (one critical section)."""
         st, m = self.st, self.m
         status = ds["status"].values
@@ -296,7 +325,16 @@ class _Run:
                 ) from None
             entry.update(info, wall_s=wall, finished=now())
             cases = ds["case"].values
-            st.log("chunk_done", chunk=cid, cases=[int(cases[0]), int(cases[-1])], n=info["n"], n_failed=info["n_failed"], wall_s=round(wall, 4), sha256=entry["sha256"])
+            st.log(
+                "chunk_done",
+                chunk=cid,
+                cases=[int(cases[0]), int(cases[-1])],
+                n=info["n"],
+                n_failed=info["n_failed"],
+                wall_s=round(wall, 4),
+                sha256=entry["sha256"],
+                **({"worker": where} if where else {}),
+            )
             m["chunks"][str(cid)] = entry
             self.write_manifest(m)
         return entry
@@ -404,6 +442,9 @@ def run_sweep(
     *,
     progress: bool = True,
     max_chunks: int | None = None,
+    workers: int | None = None,
+    scheduler: str | None = None,
+    compilation_cache: str | os.PathLike | None = None,
 ) -> SweepReport:
     """Run (or resume) a sweep into `store`, writing each chunk as it completes.
 
@@ -414,6 +455,15 @@ def run_sweep(
         progress: print cases done / total, rate and ETA on stderr after each chunk
             (damage found in the store is reported on stderr either way).
         max_chunks: stop after computing this many chunks (None: all).
+        workers: compute the chunks as tasks on a dask.distributed LocalCluster of this many
+            single-threaded worker processes (None: in this process, one chunk after another).
+        scheduler: the address of an existing Dask scheduler (e.g. "tcp://node1:8786", or a
+            scheduler file's address) whose workers compute the chunks; not with `workers`.
+            The workers need this package importable and the store's file system is only
+            touched by this process.
+        compilation_cache: the persistent XLA compilation cache of the workers (default:
+            $JAX_COMPILATION_CACHE_DIR, else STORE/.jax_cache), shared by every worker so a
+            program is compiled once; used with `workers` or `scheduler` only.
 
     Returns:
         A `SweepReport`. Read the results with `open_sweep(store)`.
@@ -426,6 +476,12 @@ def run_sweep(
         chunk completed so far; a restart with the same spec resumes from there.
     """
     spec = _as_spec(spec)
+    if workers is not None and scheduler is not None:
+        raise ValueError(f"run_sweep: give workers ({workers!r}) or scheduler ({scheduler!r}), not both")
+    if workers is not None and (isinstance(workers, bool) or not isinstance(workers, int) or workers < 1):
+        raise ValueError(f"run_sweep: workers must be a positive integer (worker processes), got {workers!r}")
+    if scheduler is not None and not (isinstance(scheduler, str) and scheduler):
+        raise ValueError(f"run_sweep: scheduler must be a scheduler address such as 'tcp://host:8786', got {scheduler!r}")
     st = Store(store)
     t_start = time.perf_counter()
     st.check_place()
@@ -442,8 +498,13 @@ def run_sweep(
             st.remove_temporaries()
             run.verify_listed()
             run.adopt_unlisted()
+            cluster = None
+            if workers is not None or scheduler is not None:
+                from ._dask import default_cache_dir
+
+                cluster = {"workers": workers, "scheduler": scheduler, "cache_dir": default_cache_dir(st.root, compilation_cache)}
             try:
-                run.compute_pending(max_chunks)
+                run.compute_pending(max_chunks, cluster)
             except SweepInterrupted as e:
                 st.log("interrupted", signal=e.signum, n_done=len(run.m["chunks"]))
                 _say(progress, f"interrupted (signal {e.signum}) with {len(run.m['chunks'])}/{spec.n_chunks} chunks stored; run again to resume")
