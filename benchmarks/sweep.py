@@ -2,6 +2,15 @@
 
     python benchmarks/sweep.py [--store DIR] [--chunk-size 16] [--duration 0.15] [--window 0.1]
                                [--max-chunks K] [--track fra6|none]
+    python benchmarks/sweep.py --workers [--n-lengths 8] [--chunk-size 16] [--duration 0.15]
+    python benchmarks/sweep.py --open-at-scale [--scale-cases 1000 100] [--chunk-size 64] [--store DIR]
+
+--workers: the same sweep on a Dask LocalCluster of 1 and then of 2 single-threaded worker
+processes, back to back, cases per hour of each and the ratio, plus the first chunk's time
+with a cold and with a warm compilation cache. --open-at-scale: a synthetic store of
+LENGTHS x SPEEDS cases (100,000 by default; random indicators entered by the runner's own
+writer, no simulation), the time `open_sweep` takes to open it and to read one indicator
+of every case.
 
 The sweep (a grid, 1,000 cases by default): spall length 0..18 mm (10 values) x spall
 depth 2..5 mm (4) x speed 30..70 km/h (5) x track seed 0..4 (5 samples of the track
@@ -61,6 +70,147 @@ def machine() -> dict:
     }
 
 
+def synthetic_spec(n_lengths: int, n_speeds: int, chunk_size: int) -> dict:
+    """A grid of n_lengths x n_speeds cases (the paper's four indicators, two channels)."""
+    return {
+        "sweep": {"name": "synthetic", "duration_s": 0.2, "window_s": 0.1, "chunk_size": chunk_size},
+        "fixed": {"spall_width_mm": 4, "spall_depth_mm": 4},
+        "grid": {"spall_length_mm": [round(20.0 * i / n_lengths, 6) for i in range(n_lengths)], "speed_kmh": [30.0 + i * 0.1 for i in range(n_speeds)]},
+    }
+
+
+def write_synthetic_store(store: pathlib.Path, spec_dict: dict, seed: int = 0) -> None:
+    """A complete store of `spec_dict` whose chunks hold random indicators (no simulation).
+
+    Each chunk is the dataset `compute_chunk` would return (built by the same code) and is
+    entered by the runner's own writer (`take_result`: chunk file, checksum, log, manifest),
+    so the store is laid out exactly as a real run leaves it.
+    """
+    import numpy as np
+
+    from railgear_jax.study.sweep import SweepSpec
+    from railgear_jax.study.sweep import _compute as C
+    from railgear_jax.study.sweep import _runner as R
+    from railgear_jax.study.sweep._store import Store
+
+    spec = SweepSpec.from_dict(spec_dict)
+    st = Store(store)
+    st.check_place()
+    st.acquire()
+    try:
+        with R._Interrupts() as intr:
+            run = R._Run(spec, st, intr, progress=False)
+            run.open_manifest()
+            run.compute_pending(0)  # sets up the bookkeeping; computes nothing
+            s = spec.s
+            window = int(round(s["window_s"] * s["sample_rate_hz"]))
+            rng = np.random.default_rng(seed)
+            for cid in range(spec.n_chunks):
+                cases = spec.chunk(cid)
+                res = C._ChunkResult(s, cases, window, 0, {})
+                res.ind[...] = rng.random(res.ind.shape)
+                res.status[:] = 0
+                run.take_result(cid, C._chunk_dataset(s, cid, cases, res, window, 1, 0), 0.0, "synthetic")
+    finally:
+        st.release()
+
+
+def open_at_scale(n_lengths: int = 1000, n_speeds: int = 100, chunk_size: int = 64, store: pathlib.Path | None = None) -> dict:
+    """Time `open_sweep` of a synthetic store of n_lengths x n_speeds cases, and reading one indicator."""
+    import numpy as np
+
+    from railgear_jax import open_sweep
+
+    tmp = None
+    if store is None:
+        tmp = tempfile.mkdtemp(prefix="railgear-sweep-open-")
+        store = pathlib.Path(tmp) / "store"
+    try:
+        t0 = time.perf_counter()
+        if not (store / "manifest.json").exists():
+            write_synthetic_store(store, synthetic_spec(n_lengths, n_speeds, chunk_size))
+        t_write = time.perf_counter() - t0
+        t0 = time.perf_counter()
+        ds = open_sweep(store)
+        t_open = time.perf_counter() - t0
+        t0 = time.perf_counter()
+        rms = ds["rms"].sel(channel="gearbox_acc_z", wheelset=1).values
+        t_read = time.perf_counter() - t0
+        return {
+            "n_cases": int(rms.size),
+            "chunk_size": chunk_size,
+            "n_chunk_files": len(list((store / "chunks").glob("chunk_*.nc"))),
+            "write_s": t_write,
+            "open_s (target <= 5)": t_open,
+            "read_one_indicator_s (target <= 10)": t_read,
+            "all_finite": bool(np.all(np.isfinite(rms))),
+        }
+    finally:
+        if tmp is not None:
+            shutil.rmtree(tmp, ignore_errors=True)
+
+
+def _chunk_times(store: pathlib.Path) -> tuple[list[float], list[int]]:
+    """(finish time s since the run started, cases) of each chunk_done event of the store's log."""
+    import datetime as dt
+
+    ev = [json.loads(line) for line in (store / "log.jsonl").read_text().splitlines() if line.strip()]
+    t = lambda e: dt.datetime.fromisoformat(e["time"]).timestamp()
+    start = t(next(e for e in ev if e["event"] == "run_start"))
+    done = [e for e in ev if e["event"] == "chunk_done"]
+    return [t(e) - start for e in done], [e["n"] for e in done]
+
+
+def compare_workers(args, counts=(1, 2)) -> dict:
+    """Cases per hour of the same sweep on a LocalCluster of 1 and of 2 worker processes, back to back.
+
+    A first run of one chunk (1 worker, empty compilation cache) measures the cold start; the
+    compared runs share the then warm cache, each into a fresh store. Reported per run: whole
+    run (cluster start, the workers' tracing, I/O included) and steady state (from the moment
+    every worker has finished its first chunk to the last chunk).
+    """
+    from railgear_jax import SweepSpec, run_sweep
+
+    d = {
+        "sweep": {"name": "workers", "duration_s": args.duration, "window_s": args.window, "chunk_size": args.chunk_size, "track": args.track},
+        "fixed": {"spall_width_mm": 4},
+        "grid": {"spall_length_mm": [float(x) for x in range(0, 2 * args.n_lengths, 2)], "speed_kmh": [40, 50, 60, 70]},
+    }
+    spec = SweepSpec.from_dict(d)
+    tmp = pathlib.Path(tempfile.mkdtemp(prefix="railgear-sweep-workers-"))
+    cache = tmp / "jax_cache"
+    out = {"n_cases": spec.n_cases, "n_chunks": spec.n_chunks, "chunk_size": args.chunk_size, "duration_s": args.duration, "runs": {}}
+    try:
+        for label, cache_dir in (("cold", cache), ("warm", cache)):
+            t0 = time.perf_counter()
+            rep = run_sweep(spec, tmp / f"start_{label}", workers=1, compilation_cache=cache_dir, max_chunks=1, progress=False)
+            out[f"first_chunk_s ({label} compilation cache, 1 worker)"] = _chunk_times(tmp / f"start_{label}")[0][0]
+            out[f"one_chunk_run_wall_s ({label})"] = time.perf_counter() - t0
+            assert rep.computed == [0]
+        for n in counts:
+            store = tmp / f"w{n}"
+            t0 = time.perf_counter()
+            rep = run_sweep(spec, store, workers=n, compilation_cache=cache, progress=True)
+            wall = time.perf_counter() - t0
+            times, cases = _chunk_times(store)
+            # steady state: after each worker's first chunk (its tracing and loading)
+            k = min(n, len(times) - 1)
+            t_a, t_b = times[k - 1], times[-1]
+            steady = sum(cases[k:]) / (t_b - t_a) * 3600.0 if t_b > t_a else float("nan")
+            out["runs"][n] = {
+                "wall_s": wall,
+                "cases_per_hour (whole run)": rep.cases_computed / wall * 3600.0,
+                "cases_per_hour (steady state)": steady,
+                "load_average_after": os.getloadavg(),
+            }
+        a, b = out["runs"][counts[0]], out["runs"][counts[-1]]
+        out["speedup (whole run)"] = b["cases_per_hour (whole run)"] / a["cases_per_hour (whole run)"]
+        out["speedup (steady state)"] = b["cases_per_hour (steady state)"] / a["cases_per_hour (steady state)"]
+    finally:
+        shutil.rmtree(tmp, ignore_errors=True)
+    return out
+
+
 def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
     ap.add_argument("--store", type=pathlib.Path, default=None, help="store directory (default: a fresh temporary one, removed after)")
@@ -72,11 +222,24 @@ def main() -> None:
     ap.add_argument("--dt", type=float, default=None, help="integration step, s (default: the simulator's)")
     ap.add_argument("--max-chunks", type=int, default=None, help="run only this many chunks and extrapolate")
     ap.add_argument("--json", type=pathlib.Path, default=None, help="also write the figures here")
+    ap.add_argument("--workers", action="store_true", help="instead: 2 Dask worker processes vs 1 on the same sweep, back to back")
+    ap.add_argument("--n-lengths", type=int, default=8, help="with --workers: spall lengths of the grid (x 4 speeds)")
+    ap.add_argument("--open-at-scale", action="store_true", help="instead: open_sweep of a synthetic store (no simulation)")
+    ap.add_argument("--scale-cases", type=int, nargs=2, default=(1000, 100), metavar=("LENGTHS", "SPEEDS"), help="with --open-at-scale: grid size")
     args = ap.parse_args()
 
     import jax
 
     jax.config.update("jax_enable_x64", True)
+    if args.open_at_scale or args.workers:
+        info = machine()
+        res = open_at_scale(*args.scale_cases, chunk_size=args.chunk_size, store=args.store) if args.open_at_scale else compare_workers(args)
+        res["machine"] = info
+        res["load_average_end"] = os.getloadavg()
+        print(json.dumps(res, indent=1, default=str))
+        if args.json:
+            args.json.write_text(json.dumps(res, indent=1, default=str))
+        return
     from railgear_jax import SweepSpec, open_sweep, run_sweep
     from railgear_jax import Status
 

@@ -13,6 +13,7 @@ import json
 import os
 import pathlib
 import signal
+import socket
 import subprocess
 import sys
 import time
@@ -380,10 +381,10 @@ def test_store_lock(reference, spec_file, tmp_path):
 
     store = tmp_path / "store"
     shutil.copytree(reference, store)
-    (store / ".lock").write_text(f"{os.getppid()} host time\n")  # a live process holds it
+    (store / ".lock").write_text(f"{os.getppid()} {socket.gethostname()} time\n")  # a live process holds it
     with pytest.raises(SweepStoreError, match="in use by process"):
         run_sweep(load_sweep_spec(spec_file), store, progress=False)
     dead = subprocess.run([sys.executable, "-c", "import os; print(os.getpid())"], capture_output=True, text=True).stdout
-    (store / ".lock").write_text(f"{int(dead)} host time\n")  # stale: its process is gone
+    (store / ".lock").write_text(f"{int(dead)} {socket.gethostname()} time\n")  # stale: its process is gone
     assert run_sweep(load_sweep_spec(spec_file), store, progress=False).complete
     assert not (store / ".lock").exists()

@@ -142,3 +142,58 @@ def test_workers_and_scheduler_are_checked_before_any_work(tmp_path):
     assert main(["sweep", "--set", "duration_s=0.05", "--grid", "speed_kmh=40", "--out", str(tmp_path / "c"), "--workers", "0"]) == 2
     assert main(["sweep", "--set", "duration_s=0.05", "--grid", "speed_kmh=40", "--out", str(tmp_path / "c"), "--workers", "2", "--scheduler", "tcp://x:1"]) == 2
     assert not (tmp_path / "c").exists()
+
+
+# ---- reading a large store lazily ---------------------------------------------------------------
+def _benchmark_module():
+    import importlib.util
+    import pathlib
+
+    path = pathlib.Path(__file__).resolve().parents[1] / "benchmarks" / "sweep.py"
+    spec = importlib.util.spec_from_file_location("railgear_benchmark_sweep", path)
+    mod = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(mod)
+    return mod
+
+
+@pytest.mark.parametrize("track_axis", [False, True])
+def test_open_sweep_is_lazy_and_reads_each_chunk_in_place(tmp_path, monkeypatch, track_axis):
+    """A synthetic store (random indicators written by the runner's own writer, no simulation):
+    opening reads no chunk's data; one indicator reads that variable once per chunk file;
+    the values are each file's, at its cases' places, also when the chunks hold cases out of
+    order (a track axis that varies fastest: its groups interleave)."""
+    import xarray as xr
+
+    from railgear_jax.study.sweep import SweepSpec
+    from railgear_jax.study.sweep import _open
+
+    bench = _benchmark_module()
+    d = bench.synthetic_spec(6, 10, chunk_size=20)
+    if track_axis:
+        d["grid"]["track"] = ["none", "fra6"]
+    store = tmp_path / "store"
+    bench.write_synthetic_store(store, d)
+    spec = SweepSpec.from_dict(d)
+    assert (spec.chunk(0) != tuple(range(20))) == track_axis  # the out-of-order case is exercised
+
+    reads = collections.Counter()
+    real = _open._read_variable
+
+    def counting(path, name, dtype):
+        reads[name] += 1
+        return real(path, name, dtype)
+
+    monkeypatch.setattr(_open, "_read_variable", counting)
+    ds = open_sweep(store)
+    assert sum(reads.values()) == 0  # opening verified the checksums and read no data
+    rms = ds["rms"].values
+    assert reads == {"rms": spec.n_chunks}
+    want = np.full((spec.n_cases, 2, 1), np.nan)
+    for k in range(spec.n_chunks):
+        with xr.open_dataset(store / "chunks" / f"chunk_{k:06d}.nc", engine="h5netcdf") as f:
+            want[f["case"].values] = f["rms"].values
+    assert np.all(np.isfinite(want))
+    np.testing.assert_array_equal(rms.reshape(spec.n_cases, 2, 1), want)
+    np.testing.assert_array_equal(ds["status"].values.reshape(-1), np.zeros(spec.n_cases))
+    np.testing.assert_array_equal(ds["case_index"].values.reshape(-1), np.arange(spec.n_cases))
+    assert list(np.unique(ds["message"].values)) == [""]

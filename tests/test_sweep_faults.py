@@ -12,6 +12,7 @@ import json
 import os
 import pathlib
 import shutil
+import socket
 import subprocess
 import sys
 import time
@@ -156,7 +157,7 @@ def _dead_pid() -> int:
 
 def test_stale_and_empty_locks(copy, capsys):
     lock = copy / ".lock"
-    lock.write_text(f"{_dead_pid()} host time\n")
+    lock.write_text(f"{_dead_pid()} {socket.gethostname()} time\n")
     assert run_sweep(SPEC, copy, progress=False).complete
     assert "removed a stale lock of process" in capsys.readouterr().err
     assert len(_events(copy, "stale_lock_removed")) == 1 and not lock.exists()
@@ -168,6 +169,16 @@ def test_stale_and_empty_locks(copy, capsys):
     os.utime(lock, (old, old))  # an empty lock past the grace time is stale
     assert run_sweep(SPEC, copy, progress=False).complete
     assert "removed an unreadable lock" in capsys.readouterr().err and not lock.exists()
+
+
+def test_a_lock_of_another_host_is_never_judged_stale(tmp_path):
+    """A cluster sweep's client may have run on another node: its pid means nothing here."""
+    st = _store.Store(tmp_path / "s")
+    st.root.mkdir()
+    st.lock_path.write_text(f"{_dead_pid()} another-node.cluster time\n")  # dead here, maybe alive there
+    with pytest.raises(SweepStoreError, match="in use by process .* on host another-node.cluster.*delete the lock"):
+        st.acquire()
+    assert st.lock_path.read_text().split()[1] == "another-node.cluster"
 
 
 def test_lock_is_created_with_its_pid_in_one_step(tmp_path, monkeypatch):

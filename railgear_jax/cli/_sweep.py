@@ -48,7 +48,12 @@ def register(subparsers) -> None:
     where.add_argument(
         "--workers", type=int_in(1), default=None, metavar="N", help="compute on a local Dask cluster of N single-threaded worker processes"
     )
-    where.add_argument("--scheduler", default=None, metavar="ADDRESS", help="compute on the Dask cluster of this scheduler (e.g. tcp://node1:8786)")
+    where.add_argument(
+        "--scheduler",
+        default=None,
+        metavar="ADDRESS",
+        help="compute on the Dask cluster of this scheduler: its address (tcp://node1:8786) or its scheduler file",
+    )
     p.add_argument(
         "--jax-cache", type=pathlib.Path, default=None, metavar="DIR", help="the workers' shared XLA compilation cache (default STORE/.jax_cache)"
     )

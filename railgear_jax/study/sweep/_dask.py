@@ -129,6 +129,8 @@ def run_on_cluster(run, pending, max_chunks, *, workers, scheduler, cache_dir, o
     if scheduler is None:
         cluster = local_cluster(workers)
         client = Client(cluster)
+    elif os.path.isfile(scheduler):
+        client = Client(scheduler_file=scheduler)  # the JSON file `dask scheduler --scheduler-file` writes
     else:
         client = Client(scheduler)
     try:

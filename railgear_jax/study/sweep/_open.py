@@ -1,9 +1,10 @@
-"""Reading a store: `open_sweep` assembles the labelled dataset from the verified chunk files."""
+"""Reading a store: `open_sweep` assembles the labelled dataset, lazily, from the verified chunk files."""
 
 from __future__ import annotations
 
 import json
 import os
+import pathlib
 import warnings
 
 import numpy as np
@@ -21,22 +22,17 @@ class SweepStoreWarning(UserWarning):
     """A chunk of the store is missing or damaged; its cases read as not computed."""
 
 
-def _read_chunks(st: Store, m: dict) -> tuple[list, dict[int, str]]:
-    """The verified chunk datasets (loaded) and {chunk: what is wrong} for the others."""
-    import xarray as xr
-
-    parts, damaged = [], {}
+def _verify_chunks(st: Store, m: dict) -> tuple[dict[int, pathlib.Path], dict[int, str]]:
+    """{chunk: file} of the chunks whose file matches its recorded size and sha256, and
+    {chunk: what is wrong} for the other listed ones (warned about)."""
+    good, damaged = {}, {}
     for cid in sorted(int(k) for k in m["chunks"]):
         path = st.chunk_path(cid)
         reason = st.verify(path, m["chunks"][str(cid)])
         if reason is None:
-            try:
-                with xr.open_dataset(path, engine="h5netcdf") as ds:
-                    parts.append(ds.load())
-                continue
-            except Exception as e:  # noqa: BLE001 - a file that passes its checksum but does not read
-                reason = f"unreadable: {type(e).__name__}: {e}"
-        damaged[cid] = reason
+            good[cid] = path
+        else:
+            damaged[cid] = reason
     if damaged:
         listing = ", ".join(f"{c} ({r})" for c, r in damaged.items())
         warnings.warn(
@@ -45,32 +41,78 @@ def _read_chunks(st: Store, m: dict) -> tuple[list, dict[int, str]]:
             SweepStoreWarning,
             stacklevel=3,
         )
-    return parts, damaged
+    return good, damaged
 
 
-def _case_arrays(parts: list, n: int, damaged: dict[int, str]) -> tuple[dict, dict]:
-    """Per-case variables over all n cases ({name: (dims, values, attrs)}) and the coordinates."""
+def _schema(path: pathlib.Path):
+    """The variables of one chunk file (names, dims, dtypes, attrs) and its non-case coordinates, loaded."""
+    import xarray as xr
+
+    with xr.open_dataset(path, engine="h5netcdf") as ds:
+        coords = {k: ds.coords[k].load() for k in ds.coords if k != "case"}
+        return {name: (v.dims, v.shape[1:], v.dtype, dict(v.attrs)) for name, v in ds.data_vars.items()}, coords
+
+
+def _read_variable(path: str, name: str, dtype) -> np.ndarray:
+    """One variable of one chunk file, read with h5py (the netCDF file is HDF5; no decoding is needed:
+    floats keep their NaN, integers have no fill value, strings are variable-length UTF-8)."""
+    import h5py
+
+    with h5py.File(path, "r") as f:
+        a = f[name][...]
+    if dtype == object:
+        a = np.array([x.decode() if isinstance(x, bytes) else str(x) for x in a.reshape(-1)], dtype=object).reshape(a.shape)
+    elif a.dtype != dtype:
+        raise TypeError(f"{path}: variable {name} is {a.dtype}, the store's first chunk has {dtype}")
+    return a
+
+
+def _fill_of(name: str, dtype):
+    if name == "status":
+        return int(Status.NOT_COMPUTED)
+    if name == "chunk":
+        return -1
+    if name == "message":
+        return case_message(Status.NOT_COMPUTED)
+    return np.nan
+
+
+def _lazy_case_arrays(spec: SweepSpec, good: dict[int, pathlib.Path], n: int, token: str) -> tuple[dict, dict]:
+    """Per-case variables over all n cases as dask arrays, one block per sweep chunk, read from its
+    file only when computed ({name: (dims, array, attrs)}), and the coordinates.
+
+    A chunk not stored (or damaged) is a block of fill values: NOT_COMPUTED status, NaN.
+    """
+    import dask.array as da
+    from dask.highlevelgraph import HighLevelGraph
+
     full = {}
     pending = case_message(Status.NOT_COMPUTED)
-    if not parts:
+    if not good:
         full["status"] = (("case",), np.full(n, int(Status.NOT_COMPUTED), dtype=np.int64), {"meaning": STATUS_DOC})
         full["message"] = (("case",), np.full(n, pending, dtype=object), {})
         return full, {}
-    ref = parts[0]
-    for name, var in ref.data_vars.items():
-        shape = (n,) + var.shape[1:]
-        if name == "status":
-            arr = np.full(shape, int(Status.NOT_COMPUTED), dtype=np.int64)
-        elif name == "chunk":
-            arr = np.full(shape, -1, dtype=np.int64)
-        elif name == "message":
-            arr = np.full(shape, pending, dtype=object)
-        else:
-            arr = np.full(shape, np.nan)
-        for p in parts:
-            arr[p["case"].values] = p[name].values
-        full[name] = (var.dims, arr, var.attrs)
-    coords = {k: ref.coords[k] for k in ref.coords if k != "case"}
+    schema, coords = _schema(good[min(good)])
+    order = [spec.chunk(k) for k in range(spec.n_chunks)]
+    sizes = tuple(len(c) for c in order)
+    perm = np.fromiter((i for c in order for i in c), dtype=np.int64, count=n)
+    in_order = bool(np.array_equal(perm, np.arange(n)))
+    for name, (dims, trailing, dtype, attrs) in schema.items():
+        key = f"railgear-sweep-{name}-{token}"
+        # text has a length per file: an object array of str
+        dtype = np.dtype(object) if np.dtype(dtype).kind in "OUS" else np.dtype(dtype)
+        zeros = (0,) * len(trailing)
+        dsk = {}
+        for k, size in enumerate(sizes):
+            if k in good:
+                dsk[(key, k, *zeros)] = (_read_variable, str(good[k]), name, dtype)
+            else:
+                dsk[(key, k, *zeros)] = (np.full, (size, *trailing), _fill_of(name, dtype), dtype)
+        arr = da.Array(HighLevelGraph.from_collections(key, dsk, dependencies=()), key, (sizes, *((t,) for t in trailing)), dtype=dtype)
+        if not in_order:
+            # chunks grouped by compiled program hold cases out of order: put them back in case order
+            arr = arr[np.argsort(perm)]
+        full[name] = (dims, arr, attrs)
     return full, coords
 
 
@@ -113,11 +155,17 @@ def open_sweep(store: str | os.PathLike):
     dims, signal_time, wheelset), the unfiltered window, signal_time counted back from the
     end of the record); ``case_index`` (the stable case index) and ``chunk``.
 
-    Every chunk file is checked against the size and sha256 the manifest records. Cases not
+    The variables are dask arrays with one block per sweep chunk, read from its chunk file
+    (h5py) only when its values are asked for (`.values`, `.load()`, `.compute()`), so a
+    store of many chunks opens in the time of its checksums and reading one indicator
+    reads only that variable of each file. Every chunk file is checked against the size
+    and sha256 the manifest records when the store is opened. Cases not
     computed yet, and those of a missing or damaged chunk (a `SweepStoreWarning` names
     them), have status NOT_COMPUTED (-11) and NaN values. attrs carry the spec hash, the spec
     (JSON) and whether the sweep is complete.
     """
+    from dask.base import tokenize
+
     st = Store(store)
     if not st.root.is_dir():
         raise SweepStoreError(f"{st.root} is not a sweep store (no such directory)")
@@ -126,15 +174,16 @@ def open_sweep(store: str | os.PathLike):
         raise SweepStoreError(f"{st.root} is not a sweep store (no manifest.json)")
     spec = SweepSpec.from_dict(spec_dict_from_canonical(m["spec"], max_cases=m["n_cases"]))
     n = m["n_cases"]
-    parts, damaged = _read_chunks(st, m)
-    full, coords = _case_arrays(parts, n, damaged)
-    full["message"] = (full["message"][0], np.asarray(full["message"][1], dtype=str), full["message"][2])
+    good, damaged = _verify_chunks(st, m)
+    # the arrays' dask names: the same stored bytes give the same names (and cached reads)
+    token = tokenize(str(st.root.resolve()), m["spec_hash"], sorted((k, m["chunks"][str(k)]["sha256"]) for k in good))
+    full, coords = _lazy_case_arrays(spec, good, n, token)
     full["case_index"] = (("case",), np.arange(n, dtype=np.int64), {"long_name": "stable case index"})
     ds = _label_grid(spec, full, coords) if spec.mode == "grid" else _label_list(spec, full, coords, n)
     s = spec.s
     for k, v in spec.fixed:
         ds.attrs[f"fixed.{k}"] = v
-    n_read = sum(int(p.sizes["case"]) for p in parts)
+    n_read = sum(len(spec.chunk(k)) for k in good)
     ds.attrs.update(
         format=FORMAT,
         spec_hash=m["spec_hash"],

@@ -373,7 +373,8 @@ class _Run:
 
             with self.intr.critical():
                 try:
-                    write_netcdf(st.assembled_path, open_sweep(st.root))
+                    ds = open_sweep(st.root).load()
+                    write_netcdf(st.assembled_path, ds.assign(message=ds["message"].astype(str)))
                 except OSError as e:
                     raise SweepStoreError(f"cannot write {st.assembled_path} ({e.strerror or e}); every chunk is stored: run again to assemble") from None
                 digest, size = file_digest(st.assembled_path)
@@ -457,8 +458,8 @@ def run_sweep(
         max_chunks: stop after computing this many chunks (None: all).
         workers: compute the chunks as tasks on a dask.distributed LocalCluster of this many
             single-threaded worker processes (None: in this process, one chunk after another).
-        scheduler: the address of an existing Dask scheduler (e.g. "tcp://node1:8786", or a
-            scheduler file's address) whose workers compute the chunks; not with `workers`.
+        scheduler: the address of an existing Dask scheduler (e.g. "tcp://node1:8786"), or
+            the path of its scheduler file, whose workers compute the chunks; not with `workers`.
             The workers need this package importable and the store's file system is only
             touched by this process.
         compilation_cache: the persistent XLA compilation cache of the workers (default:

@@ -234,6 +234,14 @@ class Store:
             pid = int(content.split()[0])
         except (ValueError, IndexError):
             pid = None
+        host = content.split()[1] if pid is not None and len(content.split()) > 1 else None
+        if host is not None and host != socket.gethostname():
+            # a sweep's client may run on any node of a cluster: a process on another host
+            # cannot be seen from here, so its lock is never judged stale
+            raise SweepStoreError(
+                f"{self.root} is in use by process {pid} on host {host} (lock {self.lock_path}); from {socket.gethostname()} "
+                "it cannot be checked: if that sweep has stopped, delete the lock and run again"
+            )
         if pid is None and age < LOCK_GRACE_S:
             raise SweepStoreError(
                 f"{self.root} has an unreadable lock {self.lock_path} ({content!r}, {age:.1f} s old): another process may be "
