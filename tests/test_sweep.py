@@ -228,10 +228,10 @@ def test_store_values_equal_a_direct_simulation(reference, spec_file):
     for ch in ("gearbox_acc_z", "gearbox_acc_x"):
         w = sim[ch].isel(case=0).sel(wheelset=1).values[-500:]
         got = ds.sel(channel=ch, wheelset=1)
-        np.testing.assert_allclose(got["rms"].item(), np.sqrt(np.mean(w**2)), rtol=1e-12)
-        np.testing.assert_allclose(got["variance"].item(), np.var(w), rtol=1e-10)
-        np.testing.assert_allclose(got["kurtosis"].item(), scipy.stats.kurtosis(w, fisher=False), rtol=1e-10)
-        np.testing.assert_allclose(got["crest_factor"].item(), np.max(np.abs(w)) / np.sqrt(np.mean(w**2)), rtol=1e-12)
+        np.testing.assert_allclose(got["rms"].values.item(), np.sqrt(np.mean(w**2)), rtol=1e-12)
+        np.testing.assert_allclose(got["variance"].values.item(), np.var(w), rtol=1e-10)
+        np.testing.assert_allclose(got["kurtosis"].values.item(), scipy.stats.kurtosis(w, fisher=False), rtol=1e-10)
+        np.testing.assert_allclose(got["crest_factor"].values.item(), np.max(np.abs(w)) / np.sqrt(np.mean(w**2)), rtol=1e-12)
     np.testing.assert_allclose(ds["gearbox_acc_z"].sel(wheelset=1).values, sim["gearbox_acc_z"].isel(case=0).sel(wheelset=1).values[-500:][1::2], rtol=1e-12)
 
 
