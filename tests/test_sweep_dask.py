@@ -144,6 +144,21 @@ def test_workers_and_scheduler_are_checked_before_any_work(tmp_path):
     assert not (tmp_path / "c").exists()
 
 
+def test_an_unreachable_scheduler_is_a_clear_error(tmp_path, capsys):
+    import dask
+
+    from railgear_jax.cli import main
+    from railgear_jax.study.sweep import SweepClusterError
+
+    with dask.config.set({"distributed.comm.timeouts.connect": "1s"}):
+        with pytest.raises(SweepClusterError, match="scheduler 'tcp://127.0.0.1:9'.*cannot connect"):
+            run_sweep(SPEC, tmp_path / "s", scheduler="tcp://127.0.0.1:9", progress=False)
+        assert not (tmp_path / "s" / ".lock").exists() and (tmp_path / "s" / "manifest.json").exists()
+        argv = ["sweep", "--set", "duration_s=0.05", "--grid", "speed_kmh=40", "--out", str(tmp_path / "c"), "--scheduler", "tcp://127.0.0.1:9"]
+        assert main(argv) == 2
+    assert "cluster error: scheduler 'tcp://127.0.0.1:9'" in capsys.readouterr().err
+
+
 # ---- reading a large store lazily ---------------------------------------------------------------
 def _benchmark_module():
     import importlib.util

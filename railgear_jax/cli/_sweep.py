@@ -62,6 +62,7 @@ def register(subparsers) -> None:
 
 def run(args) -> int:
     from ..study.sweep import (
+        SweepClusterError,
         SweepInterrupted,
         SweepSpec,
         SweepSpecError,
@@ -96,6 +97,9 @@ def run(args) -> int:
         )
     except SweepStoreError as e:
         print(f"railgear sweep: store error: {e}", file=sys.stderr)
+        return 2
+    except SweepClusterError as e:
+        print(f"railgear sweep: cluster error: {e}", file=sys.stderr)
         return 2
     except SweepInterrupted as e:
         return 128 + e.signum

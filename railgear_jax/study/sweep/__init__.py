@@ -103,11 +103,13 @@ from ._spec import SweepSpecError as SweepSpecError
 from ._specfile import load_sweep_spec as load_sweep_spec
 from ._specfile import merge_spec as merge_spec
 from ._specfile import spec_from_flags as spec_from_flags
+from ._store import SweepClusterError as SweepClusterError
 from ._store import SweepStoreError as SweepStoreError
 
 __all__ = [
     "DEFAULT_MAX_CASES",
     "ChunkContext",
+    "SweepClusterError",
     "SweepInterrupted",
     "SweepReport",
     "SweepSpec",

@@ -23,7 +23,10 @@ import time
 
 from distributed import WorkerPlugin
 
-__all__ = ["SINGLE_THREAD_XLA_FLAGS", "WorkerSetup", "chunk_task", "local_cluster", "single_thread_env"]
+from ._store import SweepClusterError
+
+__all__ = ["SINGLE_THREAD_XLA_FLAGS", "SweepClusterError", "WorkerSetup", "chunk_task", "local_cluster", "single_thread_env"]
+
 
 #: XLA flags that keep one worker process on one thread (one Eigen pool, no intra-op split),
 #: so N single-threaded workers use N cores without oversubscribing them.
@@ -129,10 +132,17 @@ def run_on_cluster(run, pending, max_chunks, *, workers, scheduler, cache_dir, o
     if scheduler is None:
         cluster = local_cluster(workers)
         client = Client(cluster)
-    elif os.path.isfile(scheduler):
-        client = Client(scheduler_file=scheduler)  # the JSON file `dask scheduler --scheduler-file` writes
     else:
-        client = Client(scheduler)
+        try:
+            if os.path.isfile(scheduler):
+                client = Client(scheduler_file=scheduler)  # the JSON file `dask scheduler --scheduler-file` writes
+            else:
+                client = Client(scheduler)
+        except (OSError, TimeoutError, ValueError) as e:
+            raise SweepClusterError(
+                f"scheduler {scheduler!r}: cannot connect ({type(e).__name__}: {e}); give a running scheduler's address "
+                "(tcp://host:8786) or its scheduler file"
+            ) from None
     try:
         client.register_plugin(WorkerSetup(jax.config.jax_enable_x64, cache_dir), name=WorkerSetup.name)
         spec_f = client.scatter(run.spec, broadcast=True)
@@ -164,7 +174,7 @@ def run_on_cluster(run, pending, max_chunks, *, workers, scheduler, cache_dir, o
             try:
                 cid, ds, wall, host = fut.result()
             except KilledWorker as e:
-                raise RuntimeError(
+                raise SweepClusterError(
                     f"{fut.key} was lost with its worker {dask.config.get('distributed.scheduler.allowed-failures') + 1} times "
                     f"(the last on {e.last_worker.address if getattr(e, 'last_worker', None) else '?'}); the chunks done so far "
                     "are stored: run again to resume"

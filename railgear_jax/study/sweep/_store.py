@@ -22,7 +22,7 @@ from collections.abc import Callable
 
 from ._spec import FORMAT
 
-__all__ = ["Store", "SweepStoreError", "atomic_write", "file_digest"]
+__all__ = ["Store", "SweepClusterError", "SweepStoreError", "atomic_write", "file_digest"]
 
 #: Bytes read at a time when a file's checksum is taken.
 _DIGEST_BLOCK = 1 << 20
@@ -33,6 +33,11 @@ LOCK_GRACE_S = 10.0
 
 class SweepStoreError(RuntimeError):
     """The store cannot be used: it holds another sweep, is locked, damaged or not writable."""
+
+
+class SweepClusterError(RuntimeError):
+    """The cluster cannot compute the sweep: its scheduler is unreachable, or a chunk's task
+    was lost with its worker too many times. The chunks done so far are stored."""
 
 
 def now() -> str:
