@@ -179,8 +179,7 @@ def test_open_sweep_is_lazy_and_reads_each_chunk_in_place(tmp_path, monkeypatch,
     order (a track axis that varies fastest: its groups interleave)."""
     import xarray as xr
 
-    from railgear_jax.study.sweep import SweepSpec
-    from railgear_jax.study.sweep import _open
+    from railgear_jax.study.sweep import SweepSpec, _open
 
     bench = _benchmark_module()
     d = bench.synthetic_spec(6, 10, chunk_size=20)

@@ -79,7 +79,19 @@ every stored chunk against its checksum, recomputes a missing or damaged one (sa
 stderr and in the log), adopts a chunk file written but not yet entered in the manifest,
 and skips the rest; a different spec on the same store is refused. `open_sweep` assembles the labelled dataset: one dimension per swept
 parameter for a grid (in the spec's order and units, with the SI value as a second
-coordinate), a ``case`` dimension for a list.
+coordinate), a ``case`` dimension for a list; its variables are dask arrays with one block
+per chunk file, read only when asked for, so a store of many chunks opens in the time of
+its checksums.
+
+On many cores or machines, `run_sweep(..., workers=N)` (``railgear sweep --workers N``)
+computes the chunks as tasks on a dask.distributed LocalCluster of N single-threaded
+worker processes, and `run_sweep(..., scheduler=ADDRESS)` (``--scheduler``) on an existing
+cluster (e.g. started on SLURM: docs/sweeps_cluster.md); see `_dask`. The workers only
+compute; this process writes every chunk and the manifest, so the store, its lock, resume,
+adoption and repair are the same as for a run in one process, and the stored values are
+the same bit for bit. A chunk whose worker dies is computed again on another worker and
+stored once. The workers share a persistent XLA compilation cache (default
+STORE/.jax_cache), so a program is compiled once for all of them.
 
 Status per case (variable ``status``, with ``message``): a `railgear_jax.Status` code
 (`railgear_jax._status.STATUS_MEANING`): the simulator's, or NONFINITE (-1) for a case
