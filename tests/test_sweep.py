@@ -13,6 +13,7 @@ import json
 import os
 import pathlib
 import signal
+import socket
 import subprocess
 import sys
 import time
@@ -227,10 +228,10 @@ def test_store_values_equal_a_direct_simulation(reference, spec_file):
     for ch in ("gearbox_acc_z", "gearbox_acc_x"):
         w = sim[ch].isel(case=0).sel(wheelset=1).values[-500:]
         got = ds.sel(channel=ch, wheelset=1)
-        np.testing.assert_allclose(got["rms"].item(), np.sqrt(np.mean(w**2)), rtol=1e-12)
-        np.testing.assert_allclose(got["variance"].item(), np.var(w), rtol=1e-10)
-        np.testing.assert_allclose(got["kurtosis"].item(), scipy.stats.kurtosis(w, fisher=False), rtol=1e-10)
-        np.testing.assert_allclose(got["crest_factor"].item(), np.max(np.abs(w)) / np.sqrt(np.mean(w**2)), rtol=1e-12)
+        np.testing.assert_allclose(got["rms"].values.item(), np.sqrt(np.mean(w**2)), rtol=1e-12)
+        np.testing.assert_allclose(got["variance"].values.item(), np.var(w), rtol=1e-10)
+        np.testing.assert_allclose(got["kurtosis"].values.item(), scipy.stats.kurtosis(w, fisher=False), rtol=1e-10)
+        np.testing.assert_allclose(got["crest_factor"].values.item(), np.max(np.abs(w)) / np.sqrt(np.mean(w**2)), rtol=1e-12)
     np.testing.assert_allclose(ds["gearbox_acc_z"].sel(wheelset=1).values, sim["gearbox_acc_z"].isel(case=0).sel(wheelset=1).values[-500:][1::2], rtol=1e-12)
 
 
@@ -380,10 +381,10 @@ def test_store_lock(reference, spec_file, tmp_path):
 
     store = tmp_path / "store"
     shutil.copytree(reference, store)
-    (store / ".lock").write_text(f"{os.getppid()} host time\n")  # a live process holds it
+    (store / ".lock").write_text(f"{os.getppid()} {socket.gethostname()} time\n")  # a live process holds it
     with pytest.raises(SweepStoreError, match="in use by process"):
         run_sweep(load_sweep_spec(spec_file), store, progress=False)
     dead = subprocess.run([sys.executable, "-c", "import os; print(os.getpid())"], capture_output=True, text=True).stdout
-    (store / ".lock").write_text(f"{int(dead)} host time\n")  # stale: its process is gone
+    (store / ".lock").write_text(f"{int(dead)} {socket.gethostname()} time\n")  # stale: its process is gone
     assert run_sweep(load_sweep_spec(spec_file), store, progress=False).complete
     assert not (store / ".lock").exists()

@@ -22,7 +22,7 @@ from collections.abc import Callable
 
 from ._spec import FORMAT
 
-__all__ = ["Store", "SweepStoreError", "atomic_write", "file_digest"]
+__all__ = ["Store", "SweepClusterError", "SweepStoreError", "atomic_write", "file_digest"]
 
 #: Bytes read at a time when a file's checksum is taken.
 _DIGEST_BLOCK = 1 << 20
@@ -33,6 +33,11 @@ LOCK_GRACE_S = 10.0
 
 class SweepStoreError(RuntimeError):
     """The store cannot be used: it holds another sweep, is locked, damaged or not writable."""
+
+
+class SweepClusterError(RuntimeError):
+    """The cluster cannot compute the sweep: its scheduler is unreachable, or a chunk's task
+    was lost with its worker too many times. The chunks done so far are stored."""
 
 
 def now() -> str:
@@ -234,6 +239,14 @@ class Store:
             pid = int(content.split()[0])
         except (ValueError, IndexError):
             pid = None
+        host = content.split()[1] if pid is not None and len(content.split()) > 1 else None
+        if host is not None and host != socket.gethostname():
+            # a sweep's client may run on any node of a cluster: a process on another host
+            # cannot be seen from here, so its lock is never judged stale
+            raise SweepStoreError(
+                f"{self.root} is in use by process {pid} on host {host} (lock {self.lock_path}); from {socket.gethostname()} "
+                "it cannot be checked: if that sweep has stopped, delete the lock and run again"
+            )
         if pid is None and age < LOCK_GRACE_S:
             raise SweepStoreError(
                 f"{self.root} has an unreadable lock {self.lock_path} ({content!r}, {age:.1f} s old): another process may be "
