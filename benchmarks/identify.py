@@ -51,9 +51,9 @@ def main() -> None:
     from test_identify import simulate_record, simulate_records  # the one place that makes synthetic records
 
     from railgear_jax import Vehicle
-    from railgear_jax.identify import _features as F
-    from railgear_jax.identify import _identify as I
-    from railgear_jax.identify import identify
+    from railgear_jax.identification import _features as F
+    from railgear_jax.identification import _identify as I
+    from railgear_jax.identification import identify
 
     print(f"CPU: {_cpu()}; {jax.device_count()} JAX device(s), jax {jax.__version__}")
     t = time.perf_counter()

@@ -126,13 +126,14 @@ from .study.sweep._store import SweepStoreError as SweepStoreError
 from .study.sweep._runner import SweepInterrupted as SweepInterrupted
 from .study.sweep._runner import SweepReport as SweepReport
 from .study.sweep._open import SweepStoreWarning as SweepStoreWarning
+from .study.sweep._store import SweepClusterError as SweepClusterError
 
 # ---- identification ------------------------------------------------------------------------
-from .identify._identify import identify as identify
-from .identify._identify import Identification as Identification
-from .identify._identify import loss_landscape as loss_landscape
-from .identify._identify import parameter_bounds as parameter_bounds
-from .identify._record import record_from_arrays as record_from_arrays
-from .identify._record import read_record_csv as read_record_csv
-from .identify._record import check_record as check_record
-from .identify._record import RecordError as RecordError
+from .identification._identify import identify as identify
+from .identification._identify import Identification as Identification
+from .identification._identify import loss_landscape as loss_landscape
+from .identification._identify import parameter_bounds as parameter_bounds
+from .identification._record import record_from_arrays as record_from_arrays
+from .identification._record import read_record_csv as read_record_csv
+from .identification._record import check_record as check_record
+from .identification._record import RecordError as RecordError

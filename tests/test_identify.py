@@ -15,7 +15,7 @@ import numpy as np
 import pytest
 
 import railgear_jax as rg
-from railgear_jax.identify import identify
+from railgear_jax.identification import identify
 
 SETTLE_S = 0.5
 NOISE = 0.10
@@ -93,7 +93,7 @@ def simulate_records(speeds_kmh, lengths_mm, *, seed, duration=1.0):
 def small_problem():
     import jax.numpy as jnp
 
-    from railgear_jax.identify import _identify as I
+    from railgear_jax.identification import _identify as I
 
     rec, _ = simulate_record(70.0, 10.0, seed=11, duration=0.25)
     cfg, data, _ = I._prepare(rec, rg.Vehicle(), 1, ("length",), ("damping_ratio", "eccentricity"), None,
@@ -111,8 +111,8 @@ def test_loss_derivative_matches_central_differences(small_problem):
     import jax
     import jax.numpy as jnp
 
-    from railgear_jax.identify import _features as F
-    from railgear_jax.identify import _identify as I
+    from railgear_jax.identification import _features as F
+    from railgear_jax.identification import _identify as I
 
     cfg, data = small_problem
     veh = rg.Vehicle()
@@ -195,7 +195,7 @@ def test_length_width_depth_recovered_or_flagged_not_identifiable():
     r = identify(rec, unknowns=("length", "width", "depth"))
     assert r.fisher.shape[0] == len(r.fisher_names) >= 3
     if r.status == "not_identifiable":
-        from railgear_jax.identify import CONDITION_LIMIT
+        from railgear_jax.identification import CONDITION_LIMIT
 
         assert r.condition_number > CONDITION_LIMIT
         assert set(r.weakest) == {"length", "width", "depth"}

@@ -12,9 +12,9 @@ import numpy as np
 import pytest
 
 import railgear_jax as rg
-from railgear_jax.identify import RecordError, check_record, read_record_csv, record_from_arrays
-from railgear_jax.identify import _features as F
-from railgear_jax.identify._record import mesh_line
+from railgear_jax.identification import RecordError, check_record, read_record_csv, record_from_arrays
+from railgear_jax.identification import _features as F
+from railgear_jax.identification._record import mesh_line
 
 VEH = rg.Vehicle()
 V = 60.0 / 3.6
@@ -178,7 +178,7 @@ def _cli(argv):
 
 
 def test_cli_bad_records_exit_2_before_compiling(tmp_path, capsys, monkeypatch):
-    import railgear_jax.identify._identify as I
+    import railgear_jax.identification._identify as I
 
     def boom(*a, **k):
         raise AssertionError("compiled for a bad record")

@@ -41,7 +41,7 @@ def _writable(path: str, what: str) -> None:
 
 
 def _load(path: str):
-    from ..identify._record import RecordError, read_record_csv
+    from ..identification._record import RecordError, read_record_csv
 
     if not os.path.isfile(path):
         raise _Refused(f"record {path!r} does not exist")
@@ -58,7 +58,7 @@ def _load(path: str):
 
 def _parse(args):
     unknowns = tuple(u.strip() for u in args.unknowns.split(",") if u.strip())
-    from ..identify._identify import UNKNOWNS
+    from ..identification._identify import UNKNOWNS
 
     bad = [u for u in unknowns if u not in UNKNOWNS]
     if bad or "length" not in unknowns:
@@ -81,7 +81,7 @@ def _parse(args):
 
 
 def main(args: argparse.Namespace) -> int:
-    from ..identify._record import RecordError, check_record
+    from ..identification._record import RecordError, check_record
 
     try:
         unknowns = _parse(args)
@@ -96,7 +96,7 @@ def main(args: argparse.Namespace) -> int:
     except (_Refused, RecordError, ValueError) as e:
         print(f"railgear identify: {e}", file=sys.stderr)
         return 2
-    from ..identify._identify import identify
+    from ..identification._identify import identify
 
     try:
         res = identify(record, vehicle, wheelset=args.wheelset, unknowns=unknowns, housings=args.housings,

@@ -1,6 +1,6 @@
 """The forward model of the identification: physical parameters -> housing accelerations.
 
-Every use of the simulator's internals by `railgear_jax.identify` is in this module, so
+Every use of the simulator's internals by `railgear_jax.identification` is in this module, so
 that one place follows the simulator's API. The functions are pure and traceable (no
 Python validation inside: `identify` validates once, before compiling), built for
 `jax.jit`, `jax.jacfwd` and `jax.vmap`:
