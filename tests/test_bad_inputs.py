@@ -275,10 +275,7 @@ API_XFAIL = [
     A(lambda: rg.ButterworthFilter(4, 350.0, NAN), ValueError, ("sample_rate_hz",), id="filter-rate-nan-unnamed",),
     A(lambda: rg.Windows.from_seconds(NAN, 0.1), ValueError, ("sample_rate_hz",), id="windows-rate-nan-unnamed",),
     A(lambda: rg.rms("abc"), TypeError, ("x",), id="indicator-string-unnamed",),
-    A(_vi(track="cobblestones"), ValueError, ("known: ['china",), id="track-message-lists-none-once",
-      marks=pytest.mark.xfail(strict=True, reason="simulation/_validate.py _check_track: the unknown-track message is "
-                              "['none', *sorted(TRACK_SPECTRA)] and TRACK_SPECTRA holds 'none': it lists 'none' twice "
-                              "(list sorted(TRACK_SPECTRA) alone)")),
+    A(_vi(track="cobblestones"), ValueError, ("known: ['china",), id="track-message-lists-none-once",),
 ]
 
 
@@ -570,12 +567,8 @@ def test_sweep_spec_refused(d, names):
 
 
 SPEC_XFAIL = [
-    A({"sweep": {**_B, "points_per_mesh": 1}, "grid": _G}, ("points_per_mesh",), id="points-per-mesh-1-accepted",
-      marks=pytest.mark.xfail(strict=True, reason="study/sweep/_spec.py: [sweep] points_per_mesh = 1 passes the spec "
-                              "(only chunk validation refuses it, every case status -10); check it with the other settings")),
-    A({"sweep": _B, "grid": {**_G, "track": ["bogus"]}}, ("allowed: ['china",), id="track-message-lists-none-once",
-      marks=pytest.mark.xfail(strict=True, reason="study/sweep/_spec.py: the unknown-track message lists 'none' twice "
-                              "(['none', *sorted(TRACK_SPECTRA)], and TRACK_SPECTRA holds 'none')")),
+    A({"sweep": {**_B, "points_per_mesh": 1}, "grid": _G}, ("points_per_mesh",), id="points-per-mesh-1-accepted",),
+    A({"sweep": _B, "grid": {**_G, "track": ["bogus"]}}, ("allowed: ['china",), id="track-message-lists-none-once",),
 ]
 
 

@@ -163,7 +163,7 @@ def _check_track(track, vehicle, scenario) -> None:
         return
     if isinstance(track, str):
         if track.lower() not in _TRACK_WORDS and track not in TRACK_SPECTRA:
-            raise ValueError(f"track: unknown spectrum {track!r}; known: {['none', *sorted(TRACK_SPECTRA)]}")
+            raise ValueError(f"track: unknown spectrum {track!r}; known: {sorted({'none', *TRACK_SPECTRA})}")
         return
     if not isinstance(track, TrackProfile):
         raise TypeError(

@@ -18,6 +18,8 @@ from typing import Any
 
 import numpy as np
 
+from ..._defaults import MIN_POINTS_PER_MESH
+
 __all__ = ["DEFAULT_MAX_CASES", "FORMAT", "MIN_WINDOW_SAMPLES", "SweepSpec", "SweepSpecError"]
 
 #: Store and spec format; part of the spec hash, so a store of another format is refused.
@@ -232,7 +234,7 @@ def _check_str(key: str, pname: str, v: Any, where: str) -> str:
     if pname == "track":
         from ...track import TRACK_SPECTRA
 
-        names = ["none", *sorted(TRACK_SPECTRA)]
+        names = sorted({"none", *TRACK_SPECTRA})
         if v.lower() not in names:
             raise SweepSpecError(f"{where}: track {v!r} is unknown; allowed: {names}")
         return v.lower()
@@ -297,6 +299,8 @@ def _check_setting(key: str, v: Any) -> Any:
     if kind == "int":
         if not isinstance(v, int):
             raise SweepSpecError(f"{where} must be an integer, got {v!r}")
+        if key == "points_per_mesh" and v < MIN_POINTS_PER_MESH:
+            raise SweepSpecError(f"{where} must be >= {MIN_POINTS_PER_MESH} (the table must resolve the contact switches), got {v}")
         return v
     v = float(v)
     if not (math.isfinite(v) and v > 0):
