@@ -439,12 +439,8 @@ def test_cli_refuses_in_one_line(argv, name, tmp_path, capsys):
 
 
 CLI_XFAIL = [
-    A(_sweep("--grid", "speed_kmh=40", out="OUT/file.txt"), "--out", id="sweep-out-is-a-file",
-      marks=pytest.mark.xfail(strict=True, reason="cli/_sweep.py checks --out only inside run_sweep: the refusal prints "
-                              "the 'N cases in M chunks' progress line first (two lines on stderr), after importing jax")),
-    A(_sweep("--grid", "speed_kmh=40", out="/proc/x"), "--out", id="sweep-out-in-proc",
-      marks=pytest.mark.xfail(strict=True, reason="cli/_sweep.py: --out /proc/x is refused by run_sweep after the progress "
-                              "line (two lines on stderr), not by a check before the spec is built")),
+    A(_sweep("--grid", "speed_kmh=40", out="OUT/file.txt"), "--out", id="sweep-out-is-a-file",),
+    A(_sweep("--grid", "speed_kmh=40", out="/proc/x"), "--out", id="sweep-out-in-proc",),
 ]
 
 
@@ -460,9 +456,7 @@ PROCESS_CASES = [
     A(["simulate", "--speed-kmh", "60", "--out", "/nonexistent/dir/x.nc"], id="simulate-out-missing-directory"),
     A(["simulate", "--speed-kmh", "60", "--spall-length-mm", "-5", "--out", "x.nc"], id="simulate-length-negative"),
     A(["reproduce", "--out", "/etc/hostname"], id="reproduce-out-is-a-file"),
-    A(["sweep", "--set", "duration_s=0.02", "--grid", "speed_kmh=40", "--out", "/etc/hostname"], id="sweep-out-is-a-file",
-      marks=pytest.mark.xfail(strict=True, reason="cli/_sweep.py: the --out check runs in run_sweep, after the sweep "
-                              "package (and jax) is imported: about 10 s instead of < 1 s")),
+    A(["sweep", "--set", "duration_s=0.02", "--grid", "speed_kmh=40", "--out", "/etc/hostname"], id="sweep-out-is-a-file",),
 ]
 
 _PROBE = textwrap.dedent(

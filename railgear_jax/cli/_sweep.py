@@ -27,7 +27,7 @@ import argparse
 import pathlib
 import sys
 
-from ._common import int_in
+from ._common import check_input_file, check_output_dir, int_in
 
 
 def register(subparsers) -> None:
@@ -57,7 +57,14 @@ def register(subparsers) -> None:
     p.add_argument(
         "--jax-cache", type=pathlib.Path, default=None, metavar="DIR", help="the workers' shared XLA compilation cache (default STORE/.jax_cache)"
     )
-    p.set_defaults(func=run)
+    p.set_defaults(func=run, check=check_arguments)
+
+
+def check_arguments(args) -> None:
+    """The spec file and the store path, before the sweep package (and JAX) is imported."""
+    if args.spec is not None:
+        check_input_file(args.spec, "SPEC")
+    check_output_dir(args.out, "--out")
 
 
 def run(args) -> int:
