@@ -59,3 +59,14 @@ SOLVERS = ("scan", "diffrax")
 DEFAULT_SOLVER = "scan"
 """The default integrator: the lax.scan RK4 (the same method as the diffrax path, "diffrax",
 and faster on a CPU; benchmarks/simulate.py)."""
+
+DEFAULT_VEHICLE_MAX_STABLE_STEP = 8.538e-5
+"""s: RK4's stability limit for `Vehicle()` with the default table, `max_stable_step(Vehicle())`
+(8.538089e-5 s; a test keeps the two equal). The command line always simulates `Vehicle()`:
+it refuses a larger step with this number before JAX is imported."""
+
+
+def effective_step(sample_rate: float, dt: float) -> tuple[int, float]:
+    """(n_sub, dt_used): steps per output sample and the step rounded so samples fall on steps."""
+    n_sub = max(int(round(1.0 / (sample_rate * dt))), 1)
+    return n_sub, 1.0 / (sample_rate * n_sub)

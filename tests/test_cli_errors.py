@@ -179,3 +179,30 @@ def test_refusals_as_a_real_process(argv, name, tmp_path):
     assert len(lines) == 1 and name in lines[0] and "Traceback" not in p.stderr, p.stderr
     assert not (tmp_path / "x.nc").exists()
     assert wall < 30.0  # interpreter and package import only: no compilation
+
+
+def test_the_cli_step_limit_is_the_default_vehicles():
+    """The command line's jax-free step refusal uses the limit `max_stable_step(Vehicle())` computes."""
+    import railgear_jax as rg
+    from railgear_jax._defaults import DEFAULT_VEHICLE_MAX_STABLE_STEP
+
+    assert DEFAULT_VEHICLE_MAX_STABLE_STEP == pytest.approx(rg.max_stable_step(rg.Vehicle()), rel=1e-3)
+    assert DEFAULT_VEHICLE_MAX_STABLE_STEP <= rg.max_stable_step(rg.Vehicle())
+
+
+def test_an_unstable_cli_step_is_refused_without_jax(tmp_path):
+    import subprocess
+    import sys
+    import time
+
+    probe = "import sys; from railgear_jax.cli import main; rc = main(sys.argv[1:]); print(rc, 'jax' in sys.modules)"
+    t0 = time.perf_counter()
+    out = subprocess.run(
+        [sys.executable, "-c", probe, "simulate", "--speed-kmh", "60", "--duration", "0.1", "--dt", "1.5e-4",
+         "--sample-rate", "3333.3333333333", "--out", str(tmp_path / "x.nc")],
+        capture_output=True, text=True, timeout=60,
+    )
+    assert out.stdout.split() == ["2", "False"]
+    err = [ln for ln in out.stderr.splitlines() if ln.strip()]
+    assert len(err) == 1 and "--dt-s" in err[0] and "stability limit" in err[0]
+    assert time.perf_counter() - t0 < 5.0 and not (tmp_path / "x.nc").exists()

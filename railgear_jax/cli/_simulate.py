@@ -9,7 +9,15 @@ from __future__ import annotations
 
 import argparse
 
-from .._defaults import DEFAULT_SAMPLE_RATE, DEFAULT_SOLVER, DEFAULT_SPALL_SIZE, DEFAULT_STEP, SOLVERS
+from .._defaults import (
+    DEFAULT_SAMPLE_RATE,
+    DEFAULT_SOLVER,
+    DEFAULT_SPALL_SIZE,
+    DEFAULT_STEP,
+    DEFAULT_VEHICLE_MAX_STABLE_STEP,
+    SOLVERS,
+    effective_step,
+)
 
 from ._common import (
     PLOT_SUFFIXES,
@@ -81,6 +89,14 @@ def check_arguments(args: argparse.Namespace) -> None:
         for flag, given in (("--spall-tooth", args.spall_tooth != 0), ("--spall-on", args.spall_on != "pinion")):
             if given:
                 raise CliError(flag, "describes a spall: give --spall-length-mm too")
+    if args.dt_s is not None:
+        _, dt_used = effective_step(args.sample_rate_hz, args.dt_s)
+        if dt_used > DEFAULT_VEHICLE_MAX_STABLE_STEP:
+            raise CliError(
+                "--dt-s",
+                f"{dt_used:.4g} s (after rounding to the output rate) exceeds RK4's stability limit "
+                f"{DEFAULT_VEHICLE_MAX_STABLE_STEP:.4g} s for the vehicle; use --dt-s <= {DEFAULT_VEHICLE_MAX_STABLE_STEP:.3g}",
+            )
     check_output_file(args.out, "--out")
     if args.plot is not None:
         check_output_file(args.plot, "--plot", PLOT_SUFFIXES)

@@ -17,6 +17,7 @@ from ..vehicle._scenario import AbstractScenario
 from ..vehicle._vehicle import GRAVITY, N_BODIES, Vehicle, mesh_frequency
 from ._batching import batch_info, check_batch_rank
 from .._defaults import DEFAULT_POINTS_PER_MESH, MIN_POINTS_PER_MESH, RK4_STABILITY_LIMIT
+from .._defaults import effective_step as effective_step
 
 TRACK_MARGIN = 8.0
 """m: track beyond the outermost wheelset at each end, for the wheels' longitudinal
@@ -96,10 +97,6 @@ def check_solver(solver) -> str:
     return solver
 
 
-def effective_step(sample_rate: float, dt: float) -> tuple[int, float]:
-    """(n_sub, dt_used): steps per output sample and the step rounded so samples fall on steps."""
-    n_sub = max(int(round(1.0 / (sample_rate * dt))), 1)
-    return n_sub, 1.0 / (sample_rate * n_sub)
 
 
 # ---- the stability limit of the step ----------------------------------------------------------
