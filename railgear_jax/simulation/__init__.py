@@ -14,6 +14,10 @@ from ._simulate import prepare as prepare
 from ._simulate import run as run
 from ._simulate import simulate as simulate
 from ._solvers import RK4 as RK4
+from ._solvers import DEFAULT_INTEGRATOR as DEFAULT_INTEGRATOR
+from ._solvers import Integrator as Integrator
+from ._solvers import RK4Substeps as RK4Substeps
+from ._solvers import default_adjoint as default_adjoint
 from ._solvers import integrate as integrate
 from ._validate import highest_natural_frequency as highest_natural_frequency
 from ._validate import max_stable_step as max_stable_step

@@ -11,10 +11,15 @@ and labels):
 
 Solver: classical RK4 at a constant step (default `DEFAULT_STEP` = 2e-5 s; the step is
 refused above RK4's stability limit for the model, `max_stable_step`, 8.9e-5 s for
-`Vehicle()`). The default `solver="scan"` is a hand-written lax.scan RK4 (on the 2-core CPU
-1.6x faster than diffrax for one case and 3-4x faster per case under vmap,
-benchmarks/simulate.py); `solver="diffrax"` is the reference path (`_solvers`). Statuses are
-`railgear_jax.Status` codes (docs/design.md sec. 7).
+`Vehicle()`), through diffrax by default (`Integrator.DIFFRAX`: one diffrax step of
+`RK4Substeps` per output sample), or the hand-written lax.scan (`Integrator.SCAN`, the same
+arithmetic to round-off; `_solvers`). Statuses are `railgear_jax.Status` codes
+(docs/design.md sec. 7).
+
+Precision: `dtype=jnp.float64` (default) or `jnp.float32`; the state is a perturbation about
+the rolling motion, so float32 keeps the spall's signature (tests/test_simulation_float32.py).
+In float32 the case and its steady state are built in float64 when the process has it
+enabled, then rounded.
 
 Batches: any leaf of the vehicle, the scenario or the spall(s) given with a leading axis of
 length B (instead of a scalar), or a batch of track profiles, makes a batch of B cases that
@@ -39,10 +44,10 @@ from ..vehicle._dynamics import N_STATE, Case, make_case
 from ..vehicle._scenario import AbstractScenario, ConstantSpeed, TractionRun, running_resistance
 from ..vehicle._vehicle import Vehicle
 from ._batching import Axes, as_array, axes, batch_info, case_axes
-from .._defaults import DEFAULT_POINTS_PER_MESH, DEFAULT_SAMPLE_RATE, DEFAULT_SOLVER, DEFAULT_STEP, EQUILIBRIUM_TOLERANCE
+from .._defaults import DEFAULT_POINTS_PER_MESH, DEFAULT_SAMPLE_RATE, DEFAULT_STEP, EQUILIBRIUM_TOLERANCE
 from ._signals import SIGNALS
-from ._solvers import RK4, chunk_runner, equilibrium_fn, initial_signals_fn
-from ._validate import check_seed, check_solver, effective_step, make_track, track_extent, validate_inputs
+from ._solvers import DEFAULT_INTEGRATOR, RK4, cast_floats, chunk_runner, equilibrium_fn, initial_signals_fn
+from ._validate import check_dtype, check_seed, check_solver, effective_step, make_track, track_extent, validate_inputs
 
 
 # ---- tables and cases ----------------------------------------------------------------------
@@ -71,13 +76,15 @@ def build_case(
     *,
     spall_wheelset: int = 1,
     points_per_mesh: int = DEFAULT_POINTS_PER_MESH,
+    dtype=None,
 ) -> Case:
     """One Case from its inputs: pure and traceable (no validation; jit, vmap, grad apply).
 
-    `profile` is a TrackProfile or None (smooth); `spall_wheelset` is 1..4 (static).
+    `profile` is a TrackProfile or None (smooth); `spall_wheelset` is 1..4 (static);
+    `dtype` (jnp.float32 or jnp.float64; None: as computed) rounds the case's arrays.
     """
     tables = case_tables(vehicle.gear, spalls, spall_wheelset, points_per_mesh)
-    return make_case(vehicle, tables, scenario, profile)
+    return cast_floats(make_case(vehicle, tables, scenario, profile), dtype)
 
 
 def max_speed_bound(vehicle: Vehicle, scenario: AbstractScenario) -> float:
@@ -111,9 +118,17 @@ def prepare(
     spall_wheelset: int = 1,
     points_per_mesh: int = DEFAULT_POINTS_PER_MESH,
     seed: int = 0,
+    dtype=jnp.float64,
 ) -> Prepared:
-    """Validate, build the case(s) (batched if any input is) and solve their steady state."""
-    require_x64("railgear_jax.prepare")
+    """Validate, build the case(s) (batched if any input is) and solve their steady state.
+
+    `dtype`: jnp.float64 (default; requires float64 enabled) or jnp.float32: the case's arrays
+    and the state are rounded to it after the steady state is solved (in float64 when the
+    process has it enabled).
+    """
+    dtype = check_dtype(dtype)
+    if dtype == np.float64:
+        require_x64("railgear_jax.prepare")
     seed = check_seed(seed)
     validate_inputs(
         vehicle, scenario, spalls, sample_rate=sample_rate, dt=dt, track=track,
@@ -142,7 +157,8 @@ def prepare(
         case = eqx.filter_vmap(build, in_axes=in_axes, out_axes=c_axes)(vehicle, scenario, spalls, profile)
         layout = Axes(c_axes)
     eq = equilibrium_fn(layout)(case)
-    return Prepared(case=case, y0=eq.y0, creep=eq.creep, residual=eq.residual, batch=B, axes=layout, n_sub=n_sub, dt=dt, n_samples=n_samples)
+    case, y0 = cast_floats((case, eq.y0), dtype)
+    return Prepared(case=case, y0=y0, creep=eq.creep, residual=eq.residual, batch=B, axes=layout, n_sub=n_sub, dt=dt, n_samples=n_samples)
 
 
 def _progress(c, n_chunks, chunk, n_total, fs, start):
@@ -157,15 +173,16 @@ def _progress(c, n_chunks, chunk, n_total, fs, start):
     )
 
 
-def run(prepared: Prepared, *, solver: str = DEFAULT_SOLVER, chunk_time: float = 1.0, progress: bool | None = None):
+def run(prepared: Prepared, *, solver=DEFAULT_INTEGRATOR, chunk_time: float = 1.0, progress: bool | None = None, adjoint=None):
     """Integrate a prepared case: (times (N+1,), signals dict of arrays, status). Differentiable.
 
     The run is split into equal chunks of at most `chunk_time` simulated seconds (one
     compiled program per configuration), with progress on stderr when `progress` (default:
     runs longer than 2 s of simulated time). A case's status is the first non-OK status of
-    its chunks (`railgear_jax.Status`).
+    its chunks (`railgear_jax.Status`). `solver`: an `Integrator` or its name; `adjoint`:
+    see `integrate` (e.g. `diffrax.ForwardMode()` under jax.jvp / jax.jacfwd).
     """
-    check_solver(solver)
+    solver = check_solver(solver)
     if isinstance(chunk_time, bool) or not isinstance(chunk_time, (int, float)) or not (chunk_time > 0 and math.isfinite(chunk_time)):
         raise ValueError(f"chunk_time must be a finite number of seconds > 0, got {chunk_time!r}")
     p = prepared
@@ -175,15 +192,17 @@ def run(prepared: Prepared, *, solver: str = DEFAULT_SOLVER, chunk_time: float =
     n_chunks = max(int(math.ceil(n_total / per_chunk)), 1)
     chunk = int(math.ceil(n_total / n_chunks))
     batched = p.batch is not None
-    runner = chunk_runner(chunk, p.n_sub, p.dt, solver, p.axes)
+    runner = chunk_runner(chunk, p.n_sub, p.dt, solver, p.axes, adjoint)
     if progress is None:
         progress = n_total / fs > 2.0
     pieces = [initial_signals_fn(p.axes)(p.y0, p.case)]
     y = p.y0
     status = jnp.zeros((p.batch,) if batched else (), jnp.int32)
+    # chunk start times in the state's dtype: a float64 scalar would promote a float32 run
+    t_start = lambda c: jnp.asarray(c * chunk * p.n_sub * p.dt, dtype=p.y0.dtype)  # noqa: E731
     start = _time.perf_counter()
     for c in range(n_chunks):
-        y, sig, st = runner(y, c * chunk * p.n_sub * p.dt, p.case)
+        y, sig, st = runner(y, t_start(c), p.case)
         status = jnp.where(status != 0, status, st)
         pieces.append(sig)
         if progress:
@@ -232,9 +251,10 @@ def simulate(
     dt: float = DEFAULT_STEP,
     spall_wheelset: int = 1,
     points_per_mesh: int = DEFAULT_POINTS_PER_MESH,
-    solver: str = DEFAULT_SOLVER,
+    solver=DEFAULT_INTEGRATOR,
     chunk_time: float = 1.0,
     progress: bool | None = None,
+    dtype=jnp.float64,
 ):
     """Simulate the vehicle and return an xarray.Dataset of named signals.
 
@@ -251,10 +271,13 @@ def simulate(
             stability limit for the vehicle, `max_stable_step`).
         spall_wheelset: the spalled gearbox, 1..4 from the front (the paper's numbering).
         points_per_mesh: stiffness table points per mesh period (>= 8).
-        solver: "scan" (default: hand-written lax.scan RK4) or "diffrax" (the same RK4
-            tableau through diffrax.diffeqsolve).
+        solver: `Integrator.DIFFRAX` (default: RK4 through diffrax.diffeqsolve, one
+            diffrax step per output sample) or `Integrator.SCAN` (the same RK4 as a
+            hand-written lax.scan), or their names "diffrax", "scan".
         chunk_time: simulated seconds per compiled chunk (progress granularity).
         progress: print progress on stderr (default: runs longer than 2 s).
+        dtype: jnp.float64 (default) or jnp.float32 (state and case arrays; see the module
+            docstring for its accuracy).
 
     Leaves of vehicle/scenario/spalls given with a leading axis of length B make a batch of
     B cases (dimension "case").
@@ -264,13 +287,15 @@ def simulate(
         variables of `SIGNALS` (units in attrs), `status` (per case, `railgear_jax.Status`
         codes, 0 = success) and `creep_at_start`.
     """
-    require_x64("railgear_jax.simulate")
+    dtype = check_dtype(dtype)
+    if dtype == np.float64:
+        require_x64("railgear_jax.simulate")
     vehicle = Vehicle() if vehicle is None else vehicle
     scenario = TractionRun() if scenario is None else scenario
-    check_solver(solver)
+    solver = check_solver(solver)
     prep = prepare(
         vehicle, scenario, spalls, track=track, sample_rate=sample_rate, dt=dt,
-        spall_wheelset=spall_wheelset, points_per_mesh=points_per_mesh, seed=seed,
+        spall_wheelset=spall_wheelset, points_per_mesh=points_per_mesh, seed=seed, dtype=dtype,
     )
     times, sig, status = run(prep, solver=solver, chunk_time=chunk_time, progress=progress)
     no_steady = (status == Status.OK) & ~(prep.residual < EQUILIBRIUM_TOLERANCE)
@@ -280,7 +305,8 @@ def simulate(
         duration_s=scenario.duration,
         sample_rate_hz=1.0 / (prep.n_sub * prep.dt),
         dt_s=prep.dt,
-        solver=solver,
+        solver=solver.value,
+        dtype=dtype.name,
         initial_speed_kmh=float(np.max(np.asarray(scenario.initial_speed))) * 3.6,
         spall_wheelset=int(spall_wheelset),
         track=str(track) if (track is None or isinstance(track, str)) else type(track).__name__,
@@ -312,5 +338,5 @@ def natural_frequencies(vehicle: Vehicle | None = None, scenario: AbstractScenar
 
 __all__ = [
     "simulate", "prepare", "run", "natural_frequencies", "build_case", "case_tables", "max_speed_bound",
-    "Prepared", "RK4", "SIGNALS", "N_STATE", "DEFAULT_STEP", "running_resistance",
+    "Prepared", "RK4", "SIGNALS", "cast_floats", "N_STATE", "DEFAULT_STEP", "running_resistance",
 ]

@@ -1,5 +1,15 @@
-"""Time integration of a Case: classical RK4 at a constant step, by a hand-written lax.scan
-(the default) or through diffrax (the reference), chunk by chunk (docs/design.md sec. 4).
+"""Time integration of a Case: classical RK4 at a constant step, through diffrax (the
+default) or a hand-written lax.scan (the independent check), chunk by chunk
+(docs/design.md sec. 4).
+
+The diffrax path takes one diffrax step per output sample: `RK4Substeps` advances n_sub
+classical RK4 steps of dt inside one `AbstractSolver.step`, so diffrax's per-step
+bookkeeping (step-size controller, save buffers, event and termination checks) is paid
+once per sample, not once per RK4 step. The named signals are saved at every diffrax step
+(`SubSaveAt(steps=True, fn=...)`), under `ConstantStepSize` and `throw=False`. Gradients:
+reverse mode through `diffrax.RecursiveCheckpointAdjoint` (memory O(checkpoints) states,
+default ~sqrt(n) of them), forward mode through `diffrax.ForwardMode` (memory independent of
+the window; `jax.jvp`/`jax.jacfwd`).
 
 Both paths return, per chunk, the state at its end, the named signals at each output sample
 and a status (`railgear_jax.Status`): SOLVER_FAILED (diffrax's failure codes, >= 1),
@@ -9,7 +19,9 @@ NONFINITE, or DIVERGED when the state leaves its physical bound at any output sa
 
 from __future__ import annotations
 
+import enum
 import functools
+import math
 
 import diffrax
 import equinox as eqx
@@ -23,6 +35,33 @@ from ..vehicle._equilibrium import equilibrium
 from .._defaults import SOLVERS as SOLVERS
 from .._defaults import DIVERGENCE_DISPLACEMENT, DIVERGENCE_MESH_RATE, DIVERGENCE_ROTATION
 
+
+class Integrator(enum.Enum):
+    """How `simulate` integrates: the same classical RK4 at the same step either way.
+
+    DIFFRAX: `RK4Substeps` through `diffrax.diffeqsolve` (default; reverse-mode gradients in
+    bounded memory by checkpointing, forward mode by `diffrax.ForwardMode`).
+    SCAN: a hand-written `lax.scan` of the RK4 step (an independent implementation the tests
+    compare against; its reverse-mode memory grows with the window).
+    """
+
+    DIFFRAX = "diffrax"
+    SCAN = "scan"
+
+
+DEFAULT_INTEGRATOR = Integrator.DIFFRAX
+
+
+def as_integrator(solver) -> Integrator:
+    """An `Integrator` from itself or its name ("diffrax", "scan"); else ValueError naming `solver`."""
+    if isinstance(solver, Integrator):
+        return solver
+    if isinstance(solver, str):
+        for member in Integrator:
+            if member.value == solver:
+                return member
+    allowed = [m.value for m in Integrator]
+    raise ValueError(f"solver must be one of {allowed} or a railgear_jax Integrator, got {solver!r}")
 
 
 class RK4(diffrax.AbstractERK):
@@ -38,6 +77,65 @@ class RK4(diffrax.AbstractERK):
 
     def order(self, terms):
         return 4
+
+
+def cast_floats(tree, dtype):
+    """`tree` with every floating-point array leaf in `dtype` (None: unchanged); integer and
+    static leaves as they are."""
+    if dtype is None:
+        return tree
+
+    def cast(a):
+        if isinstance(a, (jax.Array, np.ndarray)) and jnp.issubdtype(a.dtype, jnp.floating):
+            return a.astype(dtype)
+        return a
+
+    return jax.tree.map(cast, tree)
+
+
+def rk4(f, t, y, dt):
+    """One classical RK4 step of y' = f(t, y) from (t, y), step dt."""
+    k1 = f(t, y)
+    k2 = f(t + dt / 2, y + (dt / 2) * k1)
+    k3 = f(t + dt / 2, y + (dt / 2) * k2)
+    k4 = f(t + dt, y + dt * k3)
+    return y + (dt / 6) * (k1 + 2 * k2 + 2 * k3 + k4)
+
+
+def rk4_step(y, t, dt, case: Case):
+    """One classical RK4 step of the vehicle ODE from (t, y), step dt (s)."""
+    return rk4(lambda t, y: vector_field(t, y, case), t, y, dt)
+
+
+class RK4Substeps(diffrax.AbstractSolver):
+    """A diffrax solver whose step from t0 to t1 is `n_sub` classical RK4 steps of
+    (t1 - t0) / n_sub (no error estimate: use with `ConstantStepSize`).
+
+    One diffrax step per output sample keeps diffrax's per-step work (controller, saving,
+    event checks) off the inner loop; the RK4 steps themselves run in a `fori_loop`.
+    Dense output is linear between the step's ends (`LocalLinearInterpolation`).
+    """
+
+    n_sub: int = eqx.field(static=True, default=1)
+    unroll: int = eqx.field(static=True, default=1)
+
+    term_structure = diffrax.AbstractTerm
+    interpolation_cls = diffrax.LocalLinearInterpolation
+
+    def order(self, terms):
+        return 4
+
+    def init(self, terms, t0, t1, y0, args):
+        return None
+
+    def step(self, terms, t0, t1, y0, args, solver_state, made_jump):
+        h = (t1 - t0) / self.n_sub
+        f = lambda t, y: terms.vf(t, y, args)  # noqa: E731
+        y1 = jax.lax.fori_loop(0, self.n_sub, lambda j, y: rk4(f, t0 + j * h, y, h), y0, unroll=self.unroll)
+        return y1, None, dict(y0=y0, y1=y1), None, diffrax.RESULTS.successful
+
+    def func(self, terms, t0, y0, args):
+        return terms.vf(t0, y0, args)
 
 
 def diverged(y, y_ref, case: Case) -> jax.Array:
@@ -65,83 +163,108 @@ def _combine(status, y, bad):
     return jnp.where((status == 0) & bad, jnp.int32(Status.DIVERGED), status).astype(jnp.int32)
 
 
-def rk4_step(y, t, dt, case: Case):
-    """One classical RK4 step of the vehicle ODE from (t, y), step dt (s)."""
-    k1 = vector_field(t, y, case)
-    k2 = vector_field(t + dt / 2, y + (dt / 2) * k1, case)
-    k3 = vector_field(t + dt / 2, y + (dt / 2) * k2, case)
-    k4 = vector_field(t + dt, y + dt * k3, case)
-    return y + (dt / 6) * (k1 + 2 * k2 + 2 * k3 + k4)
+def _unbounded(y, y_ref, case):
+    return diverged(y, y_ref, case) | ~jnp.all(jnp.isfinite(y))
 
 
-def _scan_chunk(y0, t0, case, n_samples, n_sub, dt):
+def _scan_chunk(y0, t0, case, n_samples, n_sub, dt, adjoint):
     def sample(carry, k):
         y, bad = carry
         ts = t0 + (k * n_sub) * dt
         y = jax.lax.fori_loop(0, n_sub, lambda j, y: rk4_step(y, ts + j * dt, dt, case), y)
-        bad = bad | diverged(y, y0, case) | ~jnp.all(jnp.isfinite(y))
+        bad = bad | _unbounded(y, y0, case)
         return (y, bad), signals(ts + n_sub * dt, y, case)
 
     (y1, bad), sig = jax.lax.scan(sample, (y0, jnp.zeros((), bool)), jnp.arange(n_samples))
     return y1, sig, _combine(jnp.zeros((), jnp.int32), y1, bad)
 
 
-def _diffrax_chunk(y0, t0, case, n_samples, n_sub, dt):
-    # One diffeqsolve per output sample inside a lax.scan: measured 2x faster per step than
-    # SaveAt(steps=n_sub, fn=...) on this CPU (that path writes every step's save slot under
-    # a cond). max_steps allows one extra clipped step at a sample.
-    term, rk = diffrax.ODETerm(vector_field), RK4()
-
-    def sample(carry, k):
-        y, bad, code = carry
-        ta = t0 + (k * n_sub) * dt
-        tb = t0 + ((k + 1) * n_sub) * dt
-        sol = diffrax.diffeqsolve(
-            term,
-            rk,
-            ta,
-            tb,
-            (tb - ta) / n_sub,
-            y,
-            args=case,
-            saveat=diffrax.SaveAt(t1=True),
-            stepsize_controller=diffrax.ConstantStepSize(),
-            max_steps=n_sub + 1,
-            throw=False,
-        )
-        y1 = sol.ys[-1]
-        failed = sol.result != diffrax.RESULTS.successful
-        code = jnp.where((code == 0) & failed, jnp.int32(Status.SOLVER_FAILED), code)
-        bad = bad | diverged(y1, y0, case) | ~jnp.all(jnp.isfinite(y1))
-        return (y1, bad, code), signals(tb, y1, case)
-
-    init = (y0, jnp.zeros((), bool), jnp.zeros((), jnp.int32))
-    (y1, bad, code), sig = jax.lax.scan(sample, init, jnp.arange(n_samples))
-    return y1, sig, _combine(code, y1, bad)
+def default_checkpoints(n_samples: int) -> int:
+    """Checkpoints of the reverse-mode adjoint for a window of n_samples diffrax steps:
+    ceil(sqrt(n)), so that memory is O(sqrt n) states and each step is recomputed at most
+    about twice on the way back (treeverse with c checkpoints covers binom(c + 2, 2) steps
+    with two sweeps)."""
+    return max(int(math.ceil(math.sqrt(n_samples))), 2)
 
 
-def integrate(case: Case, y0, *, n_samples: int, n_sub: int, dt: float, t0=0.0, solver: str = "scan"):
+def default_adjoint(n_samples: int) -> diffrax.AbstractAdjoint:
+    """`RecursiveCheckpointAdjoint` with `default_checkpoints(n_samples)`."""
+    return diffrax.RecursiveCheckpointAdjoint(checkpoints=default_checkpoints(n_samples))
+
+
+def _field(t, y, args):
+    return vector_field(t, y, args[0])
+
+
+def _saved(t, y, args):
+    case, y_ref = args
+    return signals(t, y, case), _unbounded(y, y_ref, case)
+
+
+_UNROLL = 1
+
+
+def _diffrax_chunk(y0, t0, case, n_samples, n_sub, dt, adjoint):
+    t0 = jnp.asarray(t0, dtype=y0.dtype)
+    t1 = t0 + (n_samples * n_sub) * dt
+    saveat = diffrax.SaveAt(subs=(diffrax.SubSaveAt(t1=True), diffrax.SubSaveAt(steps=True, fn=_saved)))
+    sol = diffrax.diffeqsolve(
+        diffrax.ODETerm(_field),
+        RK4Substeps(n_sub=n_sub, unroll=_UNROLL),
+        t0,
+        t1,
+        (t1 - t0) / n_samples,
+        y0,
+        args=(case, y0),
+        saveat=saveat,
+        stepsize_controller=diffrax.ConstantStepSize(),
+        adjoint=default_adjoint(n_samples) if adjoint is None else adjoint,
+        max_steps=n_samples,
+        throw=False,
+    )
+    y_end, (sig, bad) = sol.ys
+    y1 = y_end[-1]
+    code = jnp.where(sol.result == diffrax.RESULTS.successful, jnp.int32(0), jnp.int32(Status.SOLVER_FAILED))
+    return y1, sig, _combine(code, y1, jnp.any(bad))
+
+
+_CHUNKS = {Integrator.DIFFRAX: _diffrax_chunk, Integrator.SCAN: _scan_chunk}
+
+
+def integrate(
+    case: Case, y0, *, n_samples: int, n_sub: int, dt: float, t0=0.0, solver=DEFAULT_INTEGRATOR, adjoint=None,
+    dtype=None,
+):
     """RK4 of one case from (t0, y0): (signals {name: (n_samples, 4) or (n_samples,)}, y1, status).
 
-    n_samples outputs, each after n_sub steps of dt (s). Pure: jit, vmap, grad and jvp apply.
-    `solver` "scan" (default) or "diffrax" (same method through diffrax.diffeqsolve).
+    n_samples outputs, each after n_sub steps of dt (s), in y0's dtype. Pure: jit, vmap,
+    grad and jvp apply.
+
+    Args:
+        solver: an `Integrator` or its name: DIFFRAX (default, `RK4Substeps` through
+            diffrax) or SCAN (hand-written lax.scan, same arithmetic to round-off).
+        adjoint: DIFFRAX only: a `diffrax.AbstractAdjoint`; None gives
+            `default_adjoint(n_samples)` (reverse mode, O(sqrt n) memory). Use
+            `diffrax.ForwardMode()` under `jax.jvp`/`jax.jacfwd`.
+        dtype: None (y0's dtype) or jnp.float32 / jnp.float64: case and y0 rounded to it.
     """
-    chunk = _scan_chunk if solver == "scan" else _diffrax_chunk
-    y1, sig, status = chunk(y0, t0, case, n_samples, n_sub, dt)
+    case, y0 = cast_floats((case, jnp.asarray(y0)), dtype)
+    chunk = _CHUNKS[as_integrator(solver)]
+    y1, sig, status = chunk(y0, t0, case, n_samples, n_sub, dt, adjoint)
     return sig, y1, status
 
 
 @functools.lru_cache(maxsize=None)
-def chunk_runner(n_samples: int, n_sub: int, dt: float, solver: str, batched):
+def chunk_runner(n_samples: int, n_sub: int, dt: float, solver, batched, adjoint=None):
     """A jitted (y0, t0, case) -> (y1, signals, status) for one chunk of n_samples outputs.
 
     `batched`: False (one case), True (every Case leaf batched) or a `_batching.Axes`.
+    `adjoint`: see `integrate` (hashable: diffrax adjoints are).
     """
-    if solver not in SOLVERS:
-        raise ValueError(f"solver must be one of {SOLVERS}, got {solver!r}")
+    solver = as_integrator(solver)
 
     def run_one(y0, t0, case):
-        sig, y1, status = integrate(case, y0, n_samples=n_samples, n_sub=n_sub, dt=dt, t0=t0, solver=solver)
+        sig, y1, status = integrate(case, y0, n_samples=n_samples, n_sub=n_sub, dt=dt, t0=t0, solver=solver, adjoint=adjoint)
         return y1, sig, status
 
     if batched is False:
@@ -164,7 +287,7 @@ def initial_signals_fn(batched):
     """Jitted (vmapped) signals at t = 0 for the batch layout `batched`."""
 
     def f(y, case):
-        return signals(0.0, y, case)
+        return signals(jnp.zeros((), y.dtype), y, case)
 
     if batched is False:
         return eqx.filter_jit(f)
@@ -172,4 +295,8 @@ def initial_signals_fn(batched):
     return eqx.filter_jit(eqx.filter_vmap(f, in_axes=(0, axes)))
 
 
-__all__ = ["RK4", "SOLVERS", "integrate", "rk4_step", "diverged", "chunk_runner", "equilibrium_fn", "initial_signals_fn", "N_STATE"]
+__all__ = [
+    "RK4", "RK4Substeps", "Integrator", "DEFAULT_INTEGRATOR", "as_integrator", "SOLVERS", "integrate", "rk4",
+    "rk4_step", "diverged", "chunk_runner", "equilibrium_fn", "initial_signals_fn", "default_adjoint",
+    "default_checkpoints", "cast_floats", "N_STATE",
+]

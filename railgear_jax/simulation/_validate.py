@@ -88,12 +88,27 @@ def check_seed(seed) -> int:
     return check_int("seed", seed, 0, 2**32 - 1)
 
 
-def check_solver(solver) -> str:
-    from ._solvers import SOLVERS
+def check_solver(solver):
+    """An `Integrator` from itself or its name ("diffrax", "scan"); else ValueError naming `solver`."""
+    from ._solvers import as_integrator
 
-    if solver not in SOLVERS:
-        raise ValueError(f"solver must be one of {SOLVERS}, got {solver!r}")
-    return solver
+    return as_integrator(solver)
+
+
+DTYPES = ("float32", "float64")
+"""The floating-point types a simulation computes in."""
+
+
+def check_dtype(dtype):
+    """jnp.float32 or jnp.float64 (also given as a numpy dtype or its name) -> numpy dtype; else
+    ValueError naming `dtype`."""
+    try:
+        d = np.dtype(dtype)
+    except TypeError:
+        d = None
+    if d is None or d.name not in DTYPES:
+        raise ValueError(f"dtype must be jnp.float32 or jnp.float64, got {dtype!r}")
+    return d
 
 
 def effective_step(sample_rate: float, dt: float) -> tuple[int, float]:
@@ -260,6 +275,8 @@ __all__ = [
     "max_stable_step",
     "check_seed",
     "check_solver",
+    "check_dtype",
+    "DTYPES",
     "effective_step",
     "TRACK_MARGIN",
     "TRACK_RUN_OUT",

@@ -145,10 +145,15 @@ def _evaluate(t, y, case: Case):
     s, v, xi = y[0], y[1], y[2]
     q, qd = y[IQ], y[IQD]
     f_nl, sig = evaluate_forces(Kinematics(t, s, v, xi, q, qd, case))
+    # Some force laws hold float64 constants; the state's dtype is the computation's (a
+    # float32 run keeps float32 matrices and state).
+    f_nl = f_nl.astype(y.dtype)
+    sig = {k: jnp.asarray(val).astype(y.dtype) for k, val in sig.items()}
     # the reference motion follows the centre of mass: net external longitudinal force / M
     s_dd = (f_nl @ st.longitudinal) / jnp.sum(st.mass.reshape(N_BODIES, 3)[:, 0])
     acc = st.gravity - st.A @ y[3:] + f_nl @ st.scatter - st.reference * s_dd
-    dy = jnp.concatenate([jnp.stack([v, s_dd, case.scenario.target_speed(t) - v]), qd, acc])
+    head = jnp.stack([v, s_dd, jnp.asarray(case.scenario.target_speed(t) - v, dtype=y.dtype)])
+    dy = jnp.concatenate([head, qd, acc])
     aux = dict(
         gearbox_acc_x=acc[GB_X] + s_dd,
         gearbox_acc_z=acc[GB_Z],

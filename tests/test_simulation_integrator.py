@@ -1,0 +1,46 @@
+"""The default integrator (RK4Substeps through diffrax) against the hand-written lax.scan RK4:
+the same method at the same step, so the same numbers to round-off; and the solver option at
+the API edge."""
+
+import jax
+import jax.numpy as jnp
+import numpy as np
+import pytest
+
+from railgear_jax import ConstantSpeed, Vehicle
+from railgear_jax.gear._spall import Spall
+from railgear_jax.simulation import DEFAULT_INTEGRATOR, Integrator, prepare, run, simulate
+
+VEH = Vehicle()
+
+
+@pytest.fixture(scope="module")
+def batch():
+    """Two cases (healthy, 16 mm spall) at 60 km/h on FRA class 6 track, 0.05 s."""
+    spall = Spall(length=jnp.array([0.0, 16e-3]), width=4e-3, depth=4e-3)
+    return prepare(VEH, ConstantSpeed(speed=60 / 3.6, duration=0.05), spall, track="fra6", seed=3)
+
+
+def test_default_is_diffrax():
+    assert DEFAULT_INTEGRATOR is Integrator.DIFFRAX
+
+
+def test_diffrax_equals_scan_to_round_off(batch):
+    """Every signal at every sample of both cases; diffrax's step times t0 + k (t1 - t0) / N
+    differ from the scan's t0 + k n_sub dt by round-off only."""
+    _, a, sa = run(batch, solver=Integrator.DIFFRAX, progress=False)
+    _, b, sb = run(batch, solver=Integrator.SCAN, progress=False)
+    assert list(np.asarray(sa)) == [0, 0] and list(np.asarray(sb)) == [0, 0]
+    for name in a:
+        x, y = np.asarray(a[name]), np.asarray(b[name])
+        scale = np.max(np.abs(y)) + 1e-300
+        # 60 ms of a lightly damped 81-DOF system: round-off grows to ~1e-11 relative (measured)
+        assert np.max(np.abs(x - y)) <= 1e-9 * scale, name
+
+
+def test_solver_names_accepted_and_unknown_refused(batch):
+    _, a, _ = run(batch, solver="diffrax", progress=False)
+    _, b, _ = run(batch, solver=Integrator.DIFFRAX, progress=False)
+    assert np.array_equal(np.asarray(a["dte"]), np.asarray(b["dte"]))
+    with pytest.raises(ValueError, match="solver must be one of .*'rk45'"):
+        simulate(VEH, ConstantSpeed(speed=10.0, duration=0.01), solver="rk45")
