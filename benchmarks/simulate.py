@@ -1,138 +1,114 @@
-"""Throughput of the vehicle simulation: simulated seconds x cases per wall second.
+"""Throughput of the vehicle simulation: simulated seconds x cases per wall second, against
+the code this branch started from, in one run on this machine.
 
-    python benchmarks/simulate.py [--devices 2] [--sim-time 1.0] [--batch-time 0.2] [--full]
+    python benchmarks/simulate.py [--baseline COMMIT] [--batches 1,4,16,64,256]
+                                  [--sim-time 0.1] [--batch-time 0.02] [--repeat 3]
 
-Measures, f64 at the default step (DEFAULT_STEP, output 10 kHz), on this machine:
-  * one case (diffrax RK4 and the hand-written lax.scan RK4), compile time separately;
-  * vmapped batches of 16 and 64 cases (spall lengths), compile time separately;
-  * the baseline: scipy.integrate.solve_ivp (RK45, default tolerances) calling the same
-    jitted vector field, and the ratio;
-  * where the time goes: the cost of one vector-field evaluation (4 per RK4 step) against
-    the whole step (solver overhead = the rest);
-  * with --full: one case of the paper's full 25 s traction run.
-With --devices N the batch is sharded over N host CPU devices
-(--xla_force_host_platform_device_count, set before jax is imported).
+Measures, at the default step (DEFAULT_STEP) and output rate, constant 60 km/h, spall
+lengths 4..20 mm across a batch:
+  * the XLA f64 GEMM peak of this machine (1024 x 1024 matmul, best of --repeat);
+  * per configuration (integrator, dtype, batch B = 1 is one case, unbatched), best of
+    --repeat after a first (compiling) call, the configurations interleaved because the
+    machine is shared: throughput (sim-s x cases / wall-s), microseconds per RK4 step, and
+    the fraction of the GEMM peak, counting 4 evaluations of 2 * 81 * (162 + F) flops per
+    step (the dense linear mat-vec plus the F nonlinear force rows);
+  * "base": the default integrator of COMMIT (the package extracted with `git archive` and
+    imported as railgear_jax_base in this process), the same inputs.
 """
 
 from __future__ import annotations
 
 import argparse
 import os
+import subprocess
 import sys
+import tempfile
 import time
+
+ROOT = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
+
+
+def extract_baseline(commit: str) -> str:
+    d = tempfile.mkdtemp(prefix="railgear_base_")
+    archive = subprocess.run(["git", "-C", ROOT, "archive", commit, "railgear_jax"], check=True, capture_output=True).stdout
+    subprocess.run(["tar", "-x", "-C", d], input=archive, check=True)
+    os.rename(os.path.join(d, "railgear_jax"), os.path.join(d, "railgear_jax_base"))
+    return d
 
 
 def main() -> None:
     ap = argparse.ArgumentParser()
-    ap.add_argument("--devices", type=int, default=1)
-    ap.add_argument("--sim-time", type=float, default=1.0, help="simulated seconds of the one-case run")
-    ap.add_argument("--batch-time", type=float, default=0.2, help="simulated seconds of the batch runs")
-    ap.add_argument("--batches", default="16,64")
-    ap.add_argument("--full", action="store_true", help="also run the paper's 25 s traction run")
+    ap.add_argument("--baseline", default="9d9c387", help="commit whose default integrator is the baseline")
+    ap.add_argument("--batches", default="1,4,16,64,256")
+    ap.add_argument("--sim-time", type=float, default=0.1, help="simulated seconds, one case")
+    ap.add_argument("--batch-time", type=float, default=0.02, help="simulated seconds, batches")
+    ap.add_argument("--repeat", type=int, default=3)
+    ap.add_argument("--extra", default="scan,f32", help="also: scan (new lax.scan), f32 (new default in float32)")
     args = ap.parse_args()
-    if args.devices > 1:
-        os.environ["XLA_FLAGS"] = os.environ.get("XLA_FLAGS", "") + f" --xla_force_host_platform_device_count={args.devices}"
+    sys.path.insert(0, extract_baseline(args.baseline))
 
     import jax
     import jax.numpy as jnp
-    import numpy as np
-    import scipy.integrate
 
     jax.config.update("jax_enable_x64", True)
-    from railgear_jax import ConstantSpeed, TractionRun, Vehicle
-    from railgear_jax.vehicle._dynamics import vector_field
-    from railgear_jax.simulation import DEFAULT_STEP, prepare, run
-    from railgear_jax.gear._spall import Spall
+    import railgear_jax_base as base_pkg  # noqa: F401
+    from railgear_jax_base.simulation import prepare as base_prepare
+    from railgear_jax_base.simulation import run as base_run
+    from railgear_jax_base import ConstantSpeed as BaseConstantSpeed, Vehicle as BaseVehicle
+    from railgear_jax_base.gear._spall import Spall as BaseSpall
 
-    veh = Vehicle()
-    v = 60 / 3.6
-    out = {}
+    from railgear_jax import ConstantSpeed, Vehicle
+    from railgear_jax.gear._spall import Spall
+    from railgear_jax.simulation import Integrator, prepare, run
+    from railgear_jax.vehicle._forces import NONLINEAR_FORCES
+
+    cpu = next((l.split(":", 1)[1].strip() for l in open("/proc/cpuinfo") if l.startswith("model name")), "?")
+    print(f"# simulate benchmark: {cpu}, {os.cpu_count()} cores, jax {jax.__version__}, baseline {args.baseline}", flush=True)
+    F = sum(int(f.rows(Vehicle()).shape[0]) for f in NONLINEAR_FORCES)
+    flops_step = 4 * 2 * 81 * (162 + F)
 
     def timed(f):
         t = time.perf_counter()
-        r = f()
-        jax.block_until_ready(r)
-        return r, time.perf_counter() - t
+        jax.block_until_ready(f())
+        return time.perf_counter() - t
 
-    print(f"devices: {jax.devices()}", file=sys.stderr)
-    # ---- one case -------------------------------------------------------------------------
-    sc = ConstantSpeed(speed=v, duration=args.sim_time)
-    spall = Spall(length=16e-3, width=4e-3, depth=4e-3)
-    p = prepare(veh, sc, spall)
-    for solver in ("diffrax", "scan"):
-        _, t_first = timed(lambda: run(p, solver=solver, progress=False))
-        _, t_run = timed(lambda: run(p, solver=solver, progress=False))
-        out[f"one_case_{solver}"] = dict(
-            compile_s=t_first - t_run, wall_s=t_run, throughput=args.sim_time / t_run,
-            est_25s_run_wall_s=25.0 * t_run / args.sim_time, us_per_step=t_run / (args.sim_time / p.dt) * 1e6,
-        )
-        print(solver, out[f"one_case_{solver}"], file=sys.stderr)
+    x = jnp.ones((1024, 1024))
+    mm = jax.jit(lambda a: a @ a)
+    timed(lambda: mm(x))
+    peak = max(2 * 1024**3 / timed(lambda: mm(x)) for _ in range(args.repeat)) / 1e9
+    print(f"f64 GEMM peak (1024^2): {peak:.1f} GFLOP/s", flush=True)
 
-    # ---- where the time goes: vector field alone -------------------------------------------
-    n_eval = 40_000
-
-    @jax.jit
-    def fields(y0, case):
-        def body(y, _):
-            dy = vector_field(0.0, y, case)
-            return y + 1e-12 * dy, None
-
-        return jax.lax.scan(body, y0, None, length=n_eval)[0]
-
-    timed(lambda: fields(p.y0, p.case))
-    _, t_f = timed(lambda: fields(p.y0, p.case))
-    us_eval = t_f / n_eval * 1e6
-    out["vector_field_us_per_eval"] = us_eval
-    for solver in ("diffrax", "scan"):
-        step = out[f"one_case_{solver}"]["us_per_step"]
-        out[f"one_case_{solver}"]["vector_field_fraction"] = 4 * us_eval / step
-    print("vector field", us_eval, "us/eval", file=sys.stderr)
-
-    # ---- batches ------------------------------------------------------------------------------
-    sc_b = ConstantSpeed(speed=v, duration=args.batch_time)
-    for B in [int(b) for b in args.batches.split(",")]:
-        lengths = jnp.linspace(0.0, 20e-3, B)
-        pb = prepare(veh, sc_b, Spall(length=lengths, width=4e-3, depth=4e-3))
-        if args.devices > 1:
-            from jax.sharding import Mesh, NamedSharding, PartitionSpec
-
-            mesh = Mesh(np.array(jax.devices()[: args.devices]), ("case",))
-            shard = NamedSharding(mesh, PartitionSpec("case"))
-            # shard the batched leaves (leading axis B; B is not 4 or 81 here), replicate the rest
-            pb = jax.tree.map(
-                lambda a: jax.device_put(a, shard) if isinstance(a, jax.Array) and a.ndim > 0 and a.shape[0] == B else a, pb
-            )
-        for solver in ("diffrax", "scan"):
-            _, t_first = timed(lambda: run(pb, solver=solver, progress=False))
-            (_, _, status), t_run = timed(lambda: run(pb, solver=solver, progress=False))
-            out[f"batch{B}_{solver}"] = dict(
-                compile_s=t_first - t_run, wall_s=t_run, throughput=B * args.batch_time / t_run,
-                failed=int(np.sum(np.asarray(status) != 0)),
-            )
-            print(B, solver, out[f"batch{B}_{solver}"], file=sys.stderr)
-
-    # ---- scipy baseline -------------------------------------------------------------------------
-    t_ivp = 0.02
-    f = jax.jit(lambda t, y: vector_field(t, y, p.case))
-    f(0.0, p.y0)
-    t = time.perf_counter()
-    sol = scipy.integrate.solve_ivp(lambda t, y: np.asarray(f(t, y)), (0.0, t_ivp), np.asarray(p.y0), method="RK45")
-    wall = time.perf_counter() - t
-    out["scipy_rk45"] = dict(wall_s=wall, sim_s=t_ivp, throughput=t_ivp / wall, nfev=int(sol.nfev), status=int(sol.status))
-    best = max(out[k]["throughput"] for k in out if k.startswith("batch"))
-    out["ratio_one_case_vs_scipy"] = out["one_case_diffrax"]["throughput"] / out["scipy_rk45"]["throughput"]
-    out["ratio_best_batch_vs_scipy"] = best / out["scipy_rk45"]["throughput"]
-    print("scipy", out["scipy_rk45"], file=sys.stderr)
-
-    if args.full:
-        pf = prepare(veh, TractionRun(), None)
-        (_, sig, status), t_first = timed(lambda: run(pf, progress=True))
-        out["paper_run_25s"] = dict(wall_s_incl_compile=t_first, status=int(status), final_speed_kmh=float(sig["speed"][-1]) * 3.6)
-
-    print()
-    print(f"# railgear_jax simulate benchmark ({args.devices} host device(s), f64, dt = {DEFAULT_STEP:g} s)")
-    for k, val in out.items():
-        print(f"{k}: {val}")
+    v = 60 / 3.6
+    configs = {}
+    batches = [int(b) for b in args.batches.split(",")]
+    extra = set(args.extra.split(",")) if args.extra else set()
+    for B in batches:
+        T = args.sim_time if B == 1 else args.batch_time
+        L = 16e-3 if B == 1 else jnp.linspace(4e-3, 20e-3, B)
+        pb = base_prepare(BaseVehicle(), BaseConstantSpeed(speed=v, duration=T), BaseSpall(length=L, width=4e-3, depth=4e-3))
+        configs[("base", B)] = (T, pb, lambda p=pb: base_run(p, progress=False))
+        pn = prepare(Vehicle(), ConstantSpeed(speed=v, duration=T), Spall(length=L, width=4e-3, depth=4e-3))
+        configs[("diffrax", B)] = (T, pn, lambda p=pn: run(p, solver=Integrator.DIFFRAX, progress=False))
+        if "scan" in extra and B in (1, 64):
+            configs[("scan", B)] = (T, pn, lambda p=pn: run(p, solver=Integrator.SCAN, progress=False))
+        if "f32" in extra and B in (1, 64, 256):
+            p32 = prepare(Vehicle(), ConstantSpeed(speed=v, duration=T), Spall(length=L, width=4e-3, depth=4e-3), dtype=jnp.float32)
+            configs[("diffrax_f32", B)] = (T, p32, lambda p=p32: run(p, progress=False))
+    compile_s = {}
+    for k, (T, p, f) in configs.items():
+        compile_s[k] = timed(f)
+    best = {k: float("inf") for k in configs}
+    for _ in range(args.repeat):
+        for k, (T, p, f) in configs.items():
+            best[k] = min(best[k], timed(f))
+    print(f"{'config':>12} {'B':>4} {'sim-s*cases/s':>14} {'us/step':>9} {'GEMM peak %':>11} {'vs base':>8} {'first call s':>12}")
+    for (name, B), t in best.items():
+        T, p, _ = configs[(name, B)]
+        steps = T / p.dt
+        thr = B * T / t
+        base_thr = B * T / best[("base", B)]
+        frac = 100 * flops_step * B * steps / t / 1e9 / peak
+        print(f"{name:>12} {B:>4} {thr:14.3f} {t / steps * 1e6:9.2f} {frac:11.1f} {thr / base_thr:8.2f} {compile_s[(name, B)]:12.1f}", flush=True)
 
 
 if __name__ == "__main__":

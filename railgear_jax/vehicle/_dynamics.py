@@ -16,8 +16,9 @@ are exact and stay small (internal deformations, slip angles).
 Linear elements enter through assembled matrices (K, C from `ElementSet.assemble`, mass
 inverse folded in); the nonlinear ones (gear mesh, Hertz contact, adhesion, motor torque,
 resistance) through one scatter matrix built from the table
-`railgear_jax.vehicle._forces.NONLINEAR_FORCES`. One evaluation is two small mat-vecs plus
-a few dozen element-wise operations on arrays of 4.
+`railgear_jax.vehicle._forces.NONLINEAR_FORCES`. One evaluation is one (81, 162 + F)
+mat-vec for the accelerations, the (4, 81) mesh mat-vecs and a few dozen element-wise
+operations on arrays of 4.
 """
 
 from __future__ import annotations
@@ -45,6 +46,9 @@ class Structure(eqx.Module):
 
     Attributes:
         A: (81, 162) M^-1 [K C] of the linear elements.
+        AS: (81, 162 + F) [A, -scatter^T]: the accelerations' linear and nonlinear parts in
+            one matrix product (batched over cases with a shared vehicle it is a GEMM).
+        total_mass: M, the sum of the body masses (kg, the x coordinates' masses).
         gravity: (81,) M^-1 (gravity loads), m/s^2.
         scatter: (F, 81) M^-1 times the generalised-force rows of the nonlinear forces
             (`railgear_jax.vehicle._forces.NONLINEAR_FORCES`, in table order).
@@ -56,6 +60,8 @@ class Structure(eqx.Module):
     """
 
     A: Float[Array, "81 162"]
+    AS: Float[Array, "81 G"]
+    total_mass: Float[Array, ""]
     gravity: Float[Array, " 81"]
     scatter: Float[Array, "F 81"]
     longitudinal: Float[Array, " F"]
@@ -87,6 +93,8 @@ def build_structure(vehicle: Vehicle) -> Structure:
     ref = jnp.where(jnp.arange(N_DOF) % 3 == 0, 1.0, 0.0) + vehicle.rolling_rates
     return Structure(
         A=A,
+        AS=jnp.concatenate([A, -S.T], axis=1),
+        total_mass=jnp.sum(m.reshape(N_BODIES, 3)[:, 0]),
         gravity=grav,
         scatter=S,
         longitudinal=rows @ x_mask,
@@ -150,8 +158,9 @@ def _evaluate(t, y, case: Case):
     f_nl = f_nl.astype(y.dtype)
     sig = {k: jnp.asarray(val).astype(y.dtype) for k, val in sig.items()}
     # the reference motion follows the centre of mass: net external longitudinal force / M
-    s_dd = (f_nl @ st.longitudinal) / jnp.sum(st.mass.reshape(N_BODIES, 3)[:, 0])
-    acc = st.gravity - st.A @ y[3:] + f_nl @ st.scatter - st.reference * s_dd
+    s_dd = (f_nl @ st.longitudinal) / st.total_mass
+    # gravity - A [q, qd] + scatter^T f as one product
+    acc = st.gravity - st.AS @ jnp.concatenate([y[3:], f_nl]) - st.reference * s_dd
     head = jnp.stack([v, s_dd, jnp.asarray(case.scenario.target_speed(t) - v, dtype=y.dtype)])
     dy = jnp.concatenate([head, qd, acc])
     aux = dict(
