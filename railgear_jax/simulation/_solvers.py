@@ -93,13 +93,28 @@ def cast_floats(tree, dtype):
     return jax.tree.map(cast, tree)
 
 
-def rk4(f, t, y, dt):
-    """One classical RK4 step of y' = f(t, y) from (t, y), step dt."""
+def rk4_increment(f, t, y, dt):
+    """The increment y(t + dt) - y(t) of one classical RK4 step of y' = f(t, y)."""
     k1 = f(t, y)
     k2 = f(t + dt / 2, y + (dt / 2) * k1)
     k3 = f(t + dt / 2, y + (dt / 2) * k2)
     k4 = f(t + dt, y + dt * k3)
-    return y + (dt / 6) * (k1 + 2 * k2 + 2 * k3 + k4)
+    return (dt / 6) * (k1 + 2 * k2 + 2 * k3 + k4)
+
+
+def rk4(f, t, y, dt):
+    """One classical RK4 step of y' = f(t, y) from (t, y), step dt."""
+    return y + rk4_increment(f, t, y, dt)
+
+
+def compensated_rk4(f, t, y, carry, dt):
+    """One RK4 step with Kahan-compensated accumulation: (y1, carry1), carry the rounding
+    error of y so far. In float32 the distance s (m) grows by v dt ~ 3e-4 m per step against
+    its own resolution of ~1e-7 s; rounding the same way for many steps makes it drift, and the
+    mesh phase with it; the compensation keeps the sum at round-off."""
+    inc = rk4_increment(f, t, y, dt) - carry
+    y1 = y + inc
+    return y1, (y1 - y) - inc
 
 
 def rk4_step(y, t, dt, case: Case):
@@ -118,6 +133,7 @@ class RK4Substeps(diffrax.AbstractSolver):
 
     n_sub: int = eqx.field(static=True, default=1)
     unroll: int = eqx.field(static=True, default=1)
+    compensated: bool = eqx.field(static=True, default=False)
 
     term_structure = diffrax.AbstractTerm
     interpolation_cls = diffrax.LocalLinearInterpolation
@@ -126,13 +142,19 @@ class RK4Substeps(diffrax.AbstractSolver):
         return 4
 
     def init(self, terms, t0, t1, y0, args):
-        return None
+        # the compensated sum's carried rounding error (see `compensated_rk4`)
+        return jnp.zeros_like(y0) if self.compensated else None
 
     def step(self, terms, t0, t1, y0, args, solver_state, made_jump):
         h = (t1 - t0) / self.n_sub
         f = lambda t, y: terms.vf(t, y, args)  # noqa: E731
-        y1 = jax.lax.fori_loop(0, self.n_sub, lambda j, y: rk4(f, t0 + j * h, y, h), y0, unroll=self.unroll)
-        return y1, None, dict(y0=y0, y1=y1), None, diffrax.RESULTS.successful
+        if self.compensated:
+            body = lambda j, yc: compensated_rk4(f, t0 + j * h, yc[0], yc[1], h)  # noqa: E731
+            y1, carry = jax.lax.fori_loop(0, self.n_sub, body, (y0, solver_state), unroll=self.unroll)
+        else:
+            y1 = jax.lax.fori_loop(0, self.n_sub, lambda j, y: rk4(f, t0 + j * h, y, h), y0, unroll=self.unroll)
+            carry = None
+        return y1, None, dict(y0=y0, y1=y1), carry, diffrax.RESULTS.successful
 
     def func(self, terms, t0, y0, args):
         return terms.vf(t0, y0, args)
@@ -210,7 +232,8 @@ def _diffrax_chunk(y0, t0, case, n_samples, n_sub, dt, adjoint):
     saveat = diffrax.SaveAt(subs=(diffrax.SubSaveAt(t1=True), diffrax.SubSaveAt(steps=True, fn=_saved)))
     sol = diffrax.diffeqsolve(
         diffrax.ODETerm(_field),
-        RK4Substeps(n_sub=n_sub, unroll=_UNROLL),
+        # float32: compensated accumulation (the distance s would drift otherwise)
+        RK4Substeps(n_sub=n_sub, unroll=_UNROLL, compensated=bool(y0.dtype == jnp.float32)),
         t0,
         t1,
         (t1 - t0) / n_samples,
