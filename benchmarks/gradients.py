@@ -10,8 +10,9 @@ Reports, in one run on this machine:
     forward-mode Jacobian (jax.jacfwd, diffrax.ForwardMode), best of --repeat, and their ratio
     to the forward run (compile time excluded);
   * a batch of --batch cases (spall lengths 4..20 mm, vmapped): the peak resident memory
-    (resource.getrusage maxrss) of a fresh process per configuration, so each number is that
-    configuration's own peak, including JAX and the compiled program.
+    (VmHWM, /proc/self/status) of a fresh process per configuration, so each number is that
+    configuration's own peak, including JAX and the compiled program (getrusage's maxrss
+    would carry the parent's peak across fork and exec).
 """
 
 from __future__ import annotations
@@ -19,7 +20,6 @@ from __future__ import annotations
 import argparse
 import json
 import os
-import resource
 import subprocess
 import sys
 import time
@@ -72,7 +72,9 @@ def child(config: str, window: float, batch: int) -> None:
     t = time.perf_counter()
     out = jax.block_until_ready(g(xs))
     wall = time.perf_counter() - t
-    rss_gb = resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024**2
+    # VmHWM: this process's own peak (ru_maxrss would include the parent's peak, kept across exec)
+    hwm_kb = next(int(l.split()[1]) for l in open("/proc/self/status") if l.startswith("VmHWM:"))
+    rss_gb = hwm_kb / 1024**2
     print(json.dumps(dict(config=config, batch=batch, window_s=window, maxrss_gb=rss_gb, wall_incl_compile_s=wall,
                           finite=bool(jnp.all(jnp.isfinite(out))))))
 
@@ -84,6 +86,7 @@ def main() -> None:
     ap.add_argument("--repeat", type=int, default=2)
     ap.add_argument("--child", default=None, help=argparse.SUPPRESS)
     ap.add_argument("--skip-memory", action="store_true")
+    ap.add_argument("--memory-only", action="store_true")
     args = ap.parse_args()
     if args.child:
         child(args.child, args.window, args.batch)
@@ -92,6 +95,13 @@ def main() -> None:
 
     cpu = next((l.split(":", 1)[1].strip() for l in open("/proc/cpuinfo") if l.startswith("model name")), platform.processor())
     print(f"# gradients benchmark: {cpu}, {os.cpu_count()} cores, window {args.window} s", flush=True)
+    if not args.memory_only:
+        timings(args)
+    if not args.skip_memory:
+        memory(args)
+
+
+def timings(args) -> None:
     jax, jnp, indicator = setup(args.window)
     x0 = jnp.array([16e-3, 4e-3, 4e-3])
     fs = {k: jax.jit(v) for k, v in functions(jax, indicator).items()}
@@ -109,9 +119,10 @@ def main() -> None:
     for k, v in best.items():
         print(f"one case {k}: {v:.2f} s, {v / best['forward']:.2f}x forward", flush=True)
     print("gradient:", {k: [float(u) for u in fs[k](x0)] for k in ("reverse_checkpointed", "forward_mode_jacfwd")}, flush=True)
-    if args.skip_memory:
-        return
-    for k in fs:
+
+
+def memory(args) -> None:
+    for k in ("forward", "reverse_checkpointed", "forward_mode_jacfwd"):
         r = subprocess.run(
             [sys.executable, __file__, "--child", k, "--window", str(args.window), "--batch", str(args.batch)],
             capture_output=True, text=True, env=os.environ,
