@@ -89,6 +89,10 @@ from .simulation._simulate import prepare as prepare
 from .simulation._simulate import run as run
 from .simulation._simulate import natural_frequencies as natural_frequencies
 from .simulation._solvers import RK4 as RK4
+from .simulation._solvers import RK4Substeps as RK4Substeps
+from .simulation._solvers import Integrator as Integrator
+from .simulation._solvers import DEFAULT_INTEGRATOR as DEFAULT_INTEGRATOR
+from .simulation._solvers import default_adjoint as default_adjoint
 from .simulation._signals import SIGNALS as SIGNALS
 from .vehicle._dynamics import vector_field as vector_field
 from .vehicle._dynamics import signals as signals

@@ -53,12 +53,13 @@ DIVERGENCE_MESH_RATE = 5.0
 dt = 1.5e-4 s, past RK4's stability limit. A step just past the limit (1e-4 s) stays below
 every state bound (the teeth separate and cap the growth): `validate_inputs` refuses it."""
 
-SOLVERS = ("scan", "diffrax")
-"""The integrators `simulate(solver=...)` accepts."""
+SOLVERS = ("diffrax", "scan")
+"""The integrators `simulate(solver=...)` accepts, by name (`railgear_jax.Integrator`)."""
 
-DEFAULT_SOLVER = "scan"
-"""The default integrator: the lax.scan RK4 (the same method as the diffrax path, "diffrax",
-and faster on a CPU; benchmarks/simulate.py)."""
+DEFAULT_SOLVER = "diffrax"
+"""The default integrator: classical RK4 through diffrax (`RK4Substeps`, one diffrax step per
+output sample; reverse-mode gradients in bounded memory by checkpointing). "scan" is the same
+method as a hand-written lax.scan, equal to round-off and as fast for batches."""
 
 DEFAULT_VEHICLE_MAX_STABLE_STEP = 8.538e-5
 """s: RK4's stability limit for `Vehicle()` with the default table, `max_stable_step(Vehicle())`

@@ -169,7 +169,7 @@ def test_solve_ivp_agrees_smooth_mesh():
     g = jax.jit(jax.vmap(lambda t, y: signals(t, y, p.case)["gearbox_acc_z"]))
     b = np.asarray(g(jnp.asarray(sol.t), jnp.asarray(sol.y.T)))
     assert np.max(np.abs(a - b)) / np.max(np.abs(b)) < 1e-5
-    # and the default (scan) path is the same method (diffrax may add a clipped step at a
+    # and the scan path is the same method (diffrax may add a clipped step at a
     # sample, hence not bit-identical: 3e-7 measured)
     _, sig_scan, _ = run(p, solver="scan")
     assert np.max(np.abs(np.asarray(sig_scan["gearbox_acc_z"]) - a)) / np.max(np.abs(a)) < 1e-5

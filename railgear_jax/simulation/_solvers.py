@@ -32,6 +32,7 @@ import numpy as np
 from .._status import Status
 from ..vehicle._dynamics import IQ, IQD, N_STATE, Case, signals, vector_field
 from ..vehicle._equilibrium import equilibrium
+from .._defaults import DEFAULT_SOLVER
 from .._defaults import SOLVERS as SOLVERS
 from .._defaults import DIVERGENCE_DISPLACEMENT, DIVERGENCE_MESH_RATE, DIVERGENCE_ROTATION
 
@@ -49,7 +50,8 @@ class Integrator(enum.Enum):
     SCAN = "scan"
 
 
-DEFAULT_INTEGRATOR = Integrator.DIFFRAX
+assert {i.value for i in Integrator} == set(SOLVERS), "Integrator and _defaults.SOLVERS name the same integrators"
+DEFAULT_INTEGRATOR = Integrator(DEFAULT_SOLVER)
 
 
 def as_integrator(solver) -> Integrator:

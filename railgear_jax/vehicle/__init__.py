@@ -10,7 +10,6 @@ from ._scenario import DEFAULT_START_SPEED as DEFAULT_START_SPEED
 from ._scenario import SCENARIOS as SCENARIOS
 from ._scenario import AbstractScenario as AbstractScenario
 from ._scenario import ConstantSpeed as ConstantSpeed
-from ._scenario import Scenario as Scenario
 from ._scenario import TractionRun as TractionRun
 from ._vehicle import BODY_GROUPS as BODY_GROUPS
 from ._vehicle import LINEAR_ELEMENTS as LINEAR_ELEMENTS

@@ -31,7 +31,7 @@ from jaxtyping import Array, Float
 from ._forces import GB_X, GB_Z, W_Z, Kinematics, evaluate_forces, force_rows, mesh_rows
 from ._forces import M_B as M_B, P_B as P_B, R_B as R_B, W_B as W_B, W_X as W_X
 from ._mesh import mesh_energy
-from ._scenario import Scenario
+from ._scenario import AbstractScenario
 from ..gear._table import MeshStiffnessTable
 from ._vehicle import GRAVITY, N_BODIES, N_DOF, Vehicle
 from ._wheel_rail import hertz_energy
@@ -117,7 +117,7 @@ class Case(eqx.Module):
         structure: `build_structure(vehicle)`.
         tables: one MeshStiffnessTable with values (4, n): wheelset i's K_m(theta_p).
         mesh_damping: c_m, N s/m.
-        scenario: the Scenario.
+        scenario: the scenario (an AbstractScenario).
         track: an object with .elevation(s) (m), or None for a smooth track.
         load: the scenario's extra resistance on the car body, N.
     """
@@ -126,12 +126,12 @@ class Case(eqx.Module):
     structure: Structure
     tables: MeshStiffnessTable
     mesh_damping: Float[Array, ""]
-    scenario: Scenario
+    scenario: AbstractScenario
     track: object
     load: Float[Array, ""]
 
 
-def make_case(vehicle: Vehicle, tables: MeshStiffnessTable, scenario: Scenario, track=None) -> Case:
+def make_case(vehicle: Vehicle, tables: MeshStiffnessTable, scenario: AbstractScenario, track=None) -> Case:
     """Assemble a Case (pure; vmap it over batched inputs)."""
     structure = build_structure(vehicle)
     k_mean = jnp.mean(tables.values)

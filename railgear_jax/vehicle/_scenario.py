@@ -143,10 +143,6 @@ class AbstractScenario(eqx.Module):
         return {**cls.settings_defaults, **settings}
 
 
-#: The base class under its earlier name (isinstance checks, annotations).
-Scenario = AbstractScenario
-
-
 def traction_speed_bound(vehicle, v0: float, duration: float) -> float:
     """Upper bound of the speed after `duration` s of full traction from v0, m/s.
 
@@ -306,4 +302,4 @@ class ConstantSpeed(AbstractScenario):
             )
 
 
-__all__ = ["AbstractScenario", "Scenario", "SCENARIOS", "TractionRun", "ConstantSpeed", "DEFAULT_START_SPEED", "running_resistance"]
+__all__ = ["AbstractScenario", "SCENARIOS", "TractionRun", "ConstantSpeed", "DEFAULT_START_SPEED", "running_resistance"]
