@@ -75,7 +75,7 @@ def test_one_case_json_for_a_gear_tooth(tmp_path, tooth):
         (["--spall-length-mm", "5"], "--json"),
         (["--spall-length-mm", "nan"], "length"),
         (["--spall-length-mm", "5", "--points-per-mesh", "1"], "points-per-mesh"),
-        (["--spall-length-mm", "5", "--tooth", "133", "--on", "gear"], "does not exist"),
+        (["--spall-length-mm", "5", "--tooth", "133", "--on", "gear"], "--tooth"),
     ],
 )
 def test_bad_cli_input_is_a_clear_message(tmp_path, capsys, argv, match):
