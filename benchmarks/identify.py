@@ -51,7 +51,6 @@ def main() -> None:
     from test_identify import simulate_record, simulate_records  # the one place that makes synthetic records
 
     from railgear_jax import Vehicle
-    from railgear_jax.identification import _features as F
     from railgear_jax.identification import _identify as I
     from railgear_jax.identification import identify
 

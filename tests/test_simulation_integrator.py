@@ -2,7 +2,6 @@
 the same method at the same step, so the same numbers to round-off; and the solver option at
 the API edge."""
 
-import jax
 import jax.numpy as jnp
 import numpy as np
 import pytest

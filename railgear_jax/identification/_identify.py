@@ -478,7 +478,6 @@ def _sigmoid(x):
 
 def _summarise(cfg, data, info, out, prof_r, grid, wall_s) -> Identification:
     """Estimates, covariance, intervals, status and detection from the compiled results (numpy)."""
-    from ._forward import PARAMETERS
 
     costs = np.asarray(out["cost"])
     ok = np.isfinite(costs)

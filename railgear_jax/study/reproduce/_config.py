@@ -9,11 +9,11 @@ import dataclasses
 import hashlib
 import json
 import pathlib
-from collections.abc import Mapping
 from typing import Any
 
 from ...track import DEFAULT_TRACK
 from ...vehicle import DEFAULT_START_SPEED
+from .._toml import flatten_table
 
 #: The two track conditions of every spall length, in the order of the batch.
 TRACKS: tuple[str, ...] = ("smooth", "irregular")
@@ -160,14 +160,6 @@ def tvms_fingerprint(vehicle) -> str:
 # ---- vehicle spec files ----------------------------------------------------------------------
 
 
-def _flatten(table: Mapping[str, Any], prefix: str = "") -> dict[str, Any]:
-    out = {}
-    for k, v in table.items():
-        if isinstance(v, Mapping):
-            out.update(_flatten(v, f"{prefix}{k}."))
-        else:
-            out[f"{prefix}{k}"] = v
-    return out
 
 
 def load_vehicle_spec(path) -> dict[str, Any]:
@@ -191,7 +183,7 @@ def load_vehicle_spec(path) -> dict[str, Any]:
         raise ValueError(f"vehicle spec {str(path)!r} is not valid TOML: {e}") from None
     except OSError as e:
         raise ValueError(f"vehicle spec {str(path)!r} cannot be read: {e.strerror}") from None
-    spec = _flatten(table)
+    spec = flatten_table(table)
     if not spec:
         raise ValueError(f"vehicle spec {str(path)!r} sets no parameter")
     return spec

@@ -303,14 +303,7 @@ class _Run:
     def record_chunk(self, cid: int, ds, wall: float, where: str | None = None) -> dict:
         """Write a computed chunk and enter it in the manifest (one critical section)."""
         st, m = self.st, self.m
-        status = ds["status"].values
-        invalid = status == Status.INVALID_INPUT
-        info = {
-            "n": int(status.size),
-            "n_failed": int(np.sum(status != Status.OK)),
-            "n_invalid": int(np.sum(invalid)),
-            "first_invalid": str(ds["message"].values[np.argmax(invalid)]) if invalid.any() else "",
-        }
+        info = _chunk_summary(ds)
         with self.intr.critical():
             try:
                 entry = st.write_chunk(cid, ds)
@@ -403,18 +396,23 @@ class _Run:
         )
 
 
+def _chunk_summary(ds) -> dict:
+    """A chunk's manifest counts: cases, failed, invalid, the first invalid case's message."""
+    status = ds["status"].values
+    invalid = status == Status.INVALID_INPUT
+    return {
+        "n": int(status.size),
+        "n_failed": int(np.sum(status != Status.OK)),
+        "n_invalid": int(np.sum(invalid)),
+        "first_invalid": str(ds["message"].values[np.argmax(invalid)]) if invalid.any() else "",
+    }
+
+
 def _entry_of_file(path: pathlib.Path) -> dict:
     import xarray as xr
 
     with xr.open_dataset(path, engine="h5netcdf") as ds:
-        status = ds["status"].values
-        invalid = status == Status.INVALID_INPUT
-        info = {
-            "n": int(status.size),
-            "n_failed": int(np.sum(status != Status.OK)),
-            "n_invalid": int(np.sum(invalid)),
-            "first_invalid": str(ds["message"].values[np.argmax(invalid)]) if invalid.any() else "",
-        }
+        info = _chunk_summary(ds)
     digest, size = file_digest(path)
     return {"file": path.name, "size": size, "sha256": digest, **info}
 

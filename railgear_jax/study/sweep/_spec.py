@@ -19,6 +19,7 @@ from typing import Any
 import numpy as np
 
 from ..._defaults import MIN_POINTS_PER_MESH
+from .._toml import flatten_table
 
 __all__ = ["DEFAULT_MAX_CASES", "FORMAT", "MIN_WINDOW_SAMPLES", "SweepSpec", "SweepSpecError"]
 
@@ -262,15 +263,6 @@ def _check_value(key: str, pname: str, v: Any, where: str) -> Any:
     return v
 
 
-def _flatten(table: Mapping, prefix: str = "") -> dict[str, Any]:
-    # TOML turns an unquoted `vehicle.kzp = 1` into {"vehicle": {"kzp": 1}}: accept both.
-    out = {}
-    for k, v in table.items():
-        if isinstance(v, Mapping):
-            out.update(_flatten(v, f"{prefix}{k}."))
-        else:
-            out[f"{prefix}{k}"] = v
-    return out
 
 
 # ---- settings -----------------------------------------------------------------------------------
@@ -311,7 +303,7 @@ def _check_setting(key: str, v: Any) -> Any:
 def _read_settings(d: Mapping) -> tuple[dict, dict]:
     """([sweep] settings with defaults, parameters given in [sweep] as fixed values)."""
     settings, fixed_in_sweep = {}, {}
-    for k, v in _flatten(d.get("sweep", {})).items():
+    for k, v in flatten_table(d.get("sweep", {})).items():
         if k in _SETTINGS:
             settings[k] = _check_setting(k, v)
         elif _is_param_key(k):
@@ -395,7 +387,7 @@ class _Claims:
 
 def _read_fixed(d: Mapping, fixed_in_sweep: dict, claim: _Claims) -> dict:
     items = list(fixed_in_sweep.items())
-    for k, v in _flatten(d.get("fixed", {})).items():
+    for k, v in flatten_table(d.get("fixed", {})).items():
         if k in fixed_in_sweep:
             raise SweepSpecError(f"{k!r} is in both [sweep] and [fixed]")
         items.append((k, v))
@@ -409,7 +401,7 @@ def _read_fixed(d: Mapping, fixed_in_sweep: dict, claim: _Claims) -> dict:
 
 
 def _read_grid(table: Mapping, fixed: dict, claim: _Claims) -> list:
-    grid = _flatten(table)
+    grid = flatten_table(table)
     if not grid:
         raise SweepSpecError("[grid] is empty: give at least one key = [values]")
     axes = []
@@ -435,7 +427,7 @@ def _read_cases(cases: Any, fixed: dict, claim: _Claims, max_cases: int) -> list
         raise SweepSpecError(f"[[case]] lists {len(cases)} cases, above [sweep] max_cases = {max_cases}; raise max_cases to run it")
     keys0, out = None, []
     for i, c in enumerate(cases):
-        c = _flatten(c)
+        c = flatten_table(c)
         if not c:
             raise SweepSpecError(f"[[case]] {i} is empty")
         if keys0 is None:
