@@ -222,7 +222,7 @@ def test_store_values_equal_a_direct_simulation(reference, spec_file):
     veh = eqx.tree_at(lambda v: v.kb, Vehicle(), two(1e8))
     spall = Spall(two(16e-3), two(4e-3), two(4e-3), None, jnp.zeros(2, dtype=int))
     solver = load_sweep_spec(spec_file).s["solver"]
-    assert solver == "scan"  # the sweep's default, the simulator's fast path
+    assert solver == rg.DEFAULT_SOLVER  # the sweep runs the simulator's default integrator
     sim = simulate(veh, SCENARIOS["constant"].from_settings(two(60 / 3.6), {"duration": 0.05}), spall, track=None, solver=solver, progress=False)
     ds = open_sweep(reference).sel(spall_length_mm=16, speed_kmh=60).isel({"vehicle.kb": 0})
     for ch in ("gearbox_acc_z", "gearbox_acc_x"):

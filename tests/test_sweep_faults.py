@@ -262,7 +262,7 @@ def test_output_path_is_checked_before_any_work(tmp_path, capsys):
         t0 = time.perf_counter()
         assert main([*argv, "--out", str(out)]) == 2
         err = capsys.readouterr().err.strip().splitlines()
-        assert len(err) == 1 and "store error" in err[0] and str(out) in err[0], err
+        assert len(err) == 1 and "--out" in err[0] and str(out) in err[0], err
         assert time.perf_counter() - t0 < 5.0  # refused, not computed
     assert target.read_text() == "x"
 

@@ -183,7 +183,13 @@ def check_output_dir(path, flag: str) -> pathlib.Path:
         ancestor = ancestor.parent
     if not ancestor.is_dir():
         raise CliError(flag, f"cannot create {str(p)!r}: {str(ancestor)!r} is not a directory")
-    _probe_write(ancestor, flag)
+    if ancestor != p:
+        try:
+            _probe_write(ancestor, flag)
+        except CliError as e:
+            raise CliError(flag, f"cannot create {str(p)!r}: {str(e)[len(flag) + 2 :]}") from None
+    else:
+        _probe_write(ancestor, flag)
     return p
 
 
