@@ -56,6 +56,9 @@ every state bound (the teeth separate and cap the growth): `validate_inputs` ref
 SOLVERS = ("diffrax", "scan")
 """The integrators `simulate(solver=...)` accepts, by name (`railgear_jax.Integrator`)."""
 
+DTYPES = ("float64", "float32")
+"""The floating-point precisions of a simulation, by name (`simulate(dtype=...)`)."""
+
 DEFAULT_SOLVER = "diffrax"
 """The default integrator: classical RK4 through diffrax (`RK4Substeps`, one diffrax step per
 output sample; reverse-mode gradients in bounded memory by checkpointing). "scan" is the same

@@ -388,3 +388,20 @@ def test_store_lock(reference, spec_file, tmp_path):
     (store / ".lock").write_text(f"{int(dead)} {socket.gethostname()} time\n")  # stale: its process is gone
     assert run_sweep(load_sweep_spec(spec_file), store, progress=False).complete
     assert not (store / ".lock").exists()
+
+
+def test_dtype_setting_is_checked():
+    assert SweepSpec.from_dict(_base(dtype="float32") | {"grid": {"spall_length_mm": [4.0], "speed_kmh": [40.0]}}).s["dtype"] == "float32"
+    with pytest.raises(SweepSpecError, match="dtype must be one of"):
+        SweepSpec.from_dict(_base(dtype="float16") | {"grid": {"spall_length_mm": [4.0], "speed_kmh": [40.0]}})
+
+
+@pytest.mark.slow
+def test_float32_sweep_indicators_within_one_percent_of_float64(tmp_path):
+    """The sweep passes its dtype to the simulator: float32 indicators stay within 1 % of float64."""
+    grid = {"grid": {"spall_length_mm": [0.0, 16.0], "speed_kmh": [60.0]}}
+    a = open_sweep(run_sweep(_base() | grid, tmp_path / "f64", progress=False).store)
+    b = open_sweep(run_sweep(_base(dtype="float32") | grid, tmp_path / "f32", progress=False).store)
+    assert np.all(b["status"].values == 0)
+    for name in ("rms", "kurtosis", "crest_factor", "variance"):
+        np.testing.assert_allclose(b[name].values, a[name].values, rtol=1e-2)

@@ -15,6 +15,7 @@ from .._defaults import (
     DEFAULT_SPALL_SIZE,
     DEFAULT_STEP,
     DEFAULT_VEHICLE_MAX_STABLE_STEP,
+    DTYPES,
     SOLVERS,
     effective_step,
 )
@@ -69,6 +70,7 @@ def register(subparsers) -> None:
     p.add_argument("--sample-rate-hz", "--sample-rate", dest="sample_rate_hz", type=positive_float, default=DEFAULT_SAMPLE_RATE, help=f"output rate, Hz (default {DEFAULT_SAMPLE_RATE:g})")
     p.add_argument("--dt-s", "--dt", dest="dt_s", type=positive_float, default=None, help=f"integration step, s (default {DEFAULT_STEP:g})")
     p.add_argument("--solver", choices=SOLVERS, default=DEFAULT_SOLVER)
+    p.add_argument("--dtype", choices=DTYPES, default=DTYPES[0], help=f"floating-point precision (default {DTYPES[0]})")
     p.add_argument("--plot", default=None, metavar="IMAGE", help=f"also write a quick-look plot ({', '.join(PLOT_SUFFIXES)})")
     p.add_argument("--out", required=True, help="output netCDF file")
     p.set_defaults(func=main, check=check_arguments)
@@ -180,6 +182,7 @@ def main(args: argparse.Namespace) -> int:
         dt=dt,
         spall_wheelset=args.spall_wheelset,
         solver=args.solver,
+        dtype=args.dtype,
         progress=True,
     )
     ds.attrs["spall_mm"] = "none" if spall is None else f"{args.spall_length_mm} x {args.spall_width_mm} x {args.spall_depth_mm}"

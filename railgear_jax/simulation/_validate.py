@@ -17,6 +17,7 @@ from ..vehicle._scenario import AbstractScenario
 from ..vehicle._vehicle import GRAVITY, N_BODIES, Vehicle, mesh_frequency
 from ._batching import batch_info, check_batch_rank
 from .._defaults import DEFAULT_POINTS_PER_MESH, MIN_POINTS_PER_MESH, RK4_STABILITY_LIMIT
+from .._defaults import DTYPES as DTYPES
 from .._defaults import effective_step as effective_step
 
 TRACK_MARGIN = 8.0
@@ -96,7 +97,6 @@ def check_solver(solver):
     return as_integrator(solver)
 
 
-DTYPES = ("float32", "float64")
 """The floating-point types a simulation computes in."""
 
 

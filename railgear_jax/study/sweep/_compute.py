@@ -162,6 +162,7 @@ def simulate_batch(s: Mapping, cols, static, swept, extent) -> tuple[dict[str, n
         spall_wheelset=s["spall_wheelset"],
         points_per_mesh=s["points_per_mesh"],
         solver=s["solver"],
+        dtype=s["dtype"],
         progress=False,
     )
     names = set(s["channels"]) | set(s["signals"])

@@ -18,7 +18,7 @@ from typing import Any
 
 import numpy as np
 
-from ..._defaults import MIN_POINTS_PER_MESH
+from ..._defaults import DTYPES, MIN_POINTS_PER_MESH, SOLVERS
 from .._toml import flatten_table
 
 __all__ = ["DEFAULT_MAX_CASES", "FORMAT", "MIN_WINDOW_SAMPLES", "SweepSpec", "SweepSpecError"]
@@ -108,7 +108,8 @@ _SETTINGS: dict[str, tuple[Any, str, str]] = {
     "sample_rate_hz": (_SIMULATOR, "float", "output rate of the simulator, Hz"),
     "dt_s": (_SIMULATOR, "float", "integration step, s"),
     "chunk_size": (8, "int", "cases per vmapped simulate call"),
-    "solver": (_SIMULATOR, "str", "'scan' (lax.scan RK4) or 'diffrax' (the same RK4 through diffrax)"),
+    "solver": (_SIMULATOR, "str", "'diffrax' (default) or 'scan' (the same RK4 as a lax.scan)"),
+    "dtype": ("float64", "str", "floating-point precision of the simulation: 'float64' or 'float32'"),
     "spall_wheelset": (1, "int", "gearbox (1..4) that carries the spall"),
     "points_per_mesh": (_SIMULATOR, "int", "TVMS table samples per mesh period"),
     "channels": (("gearbox_acc_z", "gearbox_acc_x"), "strlist", "signals whose indicators are computed"),
@@ -124,7 +125,6 @@ _SETTINGS: dict[str, tuple[Any, str, str]] = {
 }
 _UNHASHED = ("name", "description", "max_cases")
 _SECTIONS = ("sweep", "fixed", "grid", "case")
-_SOLVERS = ("scan", "diffrax")
 _N_WHEELSETS = 4
 
 #: Spec settings -> the scenario settings they give (`AbstractScenario.from_settings` keys, SI).
@@ -348,8 +348,10 @@ def _check_settings(s: dict) -> None:
         raise SweepSpecError(f"[sweep] chunk_size must be >= 1, got {s['chunk_size']}")
     if s["max_cases"] < 1:
         raise SweepSpecError(f"[sweep] max_cases must be >= 1, got {s['max_cases']}")
-    if s["solver"] not in _SOLVERS:
-        raise SweepSpecError(f"[sweep] solver must be one of {list(_SOLVERS)}, got {s['solver']!r}")
+    if s["solver"] not in SOLVERS:
+        raise SweepSpecError(f"[sweep] solver must be one of {list(SOLVERS)}, got {s['solver']!r}")
+    if s["dtype"] not in DTYPES:
+        raise SweepSpecError(f"[sweep] dtype must be one of {list(DTYPES)}, got {s['dtype']!r}")
     if not 1 <= s["spall_wheelset"] <= _N_WHEELSETS:
         raise SweepSpecError(f"[sweep] spall_wheelset must be 1..{_N_WHEELSETS}, got {s['spall_wheelset']}")
     _check_signal_settings(s)
