@@ -165,13 +165,12 @@ def _checked_spall(args):
 
 
 def main(args: argparse.Namespace) -> int:
-    from ..simulation import simulate, validate_inputs
+    from ..simulation import simulate
     from ..vehicle._vehicle import Vehicle
 
     _check_track(args.track)
     vehicle, scenario, spall = Vehicle(), _scenario(args), _checked_spall(args)
     dt = DEFAULT_STEP if args.dt_s is None else args.dt_s
-    validate_inputs(vehicle, scenario, spall, sample_rate=args.sample_rate_hz, dt=dt, spall_wheelset=args.spall_wheelset)
     ds = simulate(
         vehicle,
         scenario,
