@@ -46,8 +46,11 @@ class Structure(eqx.Module):
 
     Attributes:
         A: (81, 162) M^-1 [K C] of the linear elements.
-        AS: (81, 162 + F) [A, -scatter^T]: the accelerations' linear and nonlinear parts in
-            one matrix product (batched over cases with a shared vehicle it is a GEMM).
+        AS: (82, 162 + F): with x = [q, q_dot, f] and l = [0, longitudinal / M], the rows
+            [A, -scatter^T] + chi l^T and l^T, so that one matrix product gives both the
+            reference acceleration s'' = l x (last row) and gravity - AS[:81] x = q''. Batched
+            over cases with a shared vehicle it is a GEMM; as one product it also keeps XLA
+            from evaluating the force laws once per consumer.
         total_mass: M, the sum of the body masses (kg, the x coordinates' masses).
         gravity: (81,) M^-1 (gravity loads), m/s^2.
         scatter: (F, 81) M^-1 times the generalised-force rows of the nonlinear forces
@@ -60,7 +63,7 @@ class Structure(eqx.Module):
     """
 
     A: Float[Array, "81 162"]
-    AS: Float[Array, "81 G"]
+    AS: Float[Array, "82 G"]
     total_mass: Float[Array, ""]
     gravity: Float[Array, " 81"]
     scatter: Float[Array, "F 81"]
@@ -91,13 +94,17 @@ def build_structure(vehicle: Vehicle) -> Structure:
     x_mask = jnp.where(jnp.arange(N_DOF) % 3 == 0, 1.0, 0.0)
     S = rows * minv[None, :]
     ref = jnp.where(jnp.arange(N_DOF) % 3 == 0, 1.0, 0.0) + vehicle.rolling_rates
+    total_mass = jnp.sum(m.reshape(N_BODIES, 3)[:, 0])
+    longitudinal = rows @ x_mask
+    l_row = jnp.concatenate([jnp.zeros(2 * N_DOF), longitudinal / total_mass])
+    AS = jnp.concatenate([A, -S.T], axis=1) + ref[:, None] * l_row[None, :]
     return Structure(
         A=A,
-        AS=jnp.concatenate([A, -S.T], axis=1),
-        total_mass=jnp.sum(m.reshape(N_BODIES, 3)[:, 0]),
+        AS=jnp.concatenate([AS, l_row[None, :]], axis=0),
+        total_mass=total_mass,
         gravity=grav,
         scatter=S,
-        longitudinal=rows @ x_mask,
+        longitudinal=longitudinal,
         reference=ref,
         mesh_rows=mesh_rows(vehicle),
         K=K,
@@ -157,10 +164,11 @@ def _evaluate(t, y, case: Case):
     # float32 run keeps float32 matrices and state).
     f_nl = f_nl.astype(y.dtype)
     sig = {k: jnp.asarray(val).astype(y.dtype) for k, val in sig.items()}
-    # the reference motion follows the centre of mass: net external longitudinal force / M
-    s_dd = (f_nl @ st.longitudinal) / st.total_mass
-    # gravity - A [q, qd] + scatter^T f as one product
-    acc = st.gravity - st.AS @ jnp.concatenate([y[3:], f_nl]) - st.reference * s_dd
+    # one product for q'' and s'' (the reference motion follows the centre of mass: net
+    # external longitudinal force / M)
+    out = st.AS @ jnp.concatenate([y[3:], f_nl])
+    s_dd = out[N_DOF]
+    acc = st.gravity - out[:N_DOF]
     head = jnp.stack([v, s_dd, jnp.asarray(case.scenario.target_speed(t) - v, dtype=y.dtype)])
     dy = jnp.concatenate([head, qd, acc])
     aux = dict(
