@@ -43,3 +43,32 @@ def test_solver_names_accepted_and_unknown_refused(batch):
     assert np.array_equal(np.asarray(a["dte"]), np.asarray(b["dte"]))
     with pytest.raises(ValueError, match="solver must be one of .*'rk45'"):
         simulate(VEH, ConstantSpeed(speed=10.0, duration=0.01), solver="rk45")
+
+
+def _dtypes(jaxpr):
+    """Every dtype a jaxpr (and the jaxprs inside its equations) computes."""
+    out = set()
+    for eqn in jaxpr.eqns:
+        out.update(str(v.aval.dtype) for v in eqn.outvars if hasattr(v.aval, "dtype"))
+        for p in eqn.params.values():
+            for sub in p if isinstance(p, (tuple, list)) else (p,):
+                inner = getattr(sub, "jaxpr", sub)
+                if hasattr(inner, "eqns"):
+                    out |= _dtypes(inner)
+    return out
+
+
+@pytest.mark.parametrize("track", [None, "fra6"])
+def test_float32_vector_field_computes_in_float32_only(track):
+    """A float32 case evaluates its vector field without one float64 value (a float64
+    constant would promote its whole expression and cost the float32 speed-up)."""
+    import jax
+
+    from railgear_jax.vehicle._dynamics import vector_field
+
+    p = prepare(VEH, ConstantSpeed(speed=60 / 3.6, duration=0.01), Spall(16e-3, 4e-3, 4e-3), track=track,
+                seed=1, dtype=jnp.float32)
+    assert p.y0.dtype == jnp.float32
+    jaxpr = jax.make_jaxpr(vector_field)(jnp.float32(0.0), p.y0, p.case)
+    floats = {d for d in _dtypes(jaxpr.jaxpr) if d.startswith("float")}
+    assert floats == {"float32"}, floats

@@ -122,7 +122,7 @@ def _mesh_law(k: Kinematics, done):
 def _normal_law(k: Kinematics, done):
     veh, track = k.case.vehicle, k.case.track
     positions = k.s + veh.wheelset_positions + k.q[W_X]
-    z0 = jnp.zeros(4) if track is None else track.elevation(positions)
+    z0 = jnp.zeros_like(positions) if track is None else track.elevation(positions)
     return hertz_force(k.q[W_Z] - z0, veh.hertz_constant), {}
 
 

@@ -274,7 +274,7 @@ class ConstantSpeed(AbstractScenario):
         if self.motor_torque is None:
             omega = self.speed * vehicle.ratio / vehicle.wheel_radius
             return motor_curve(omega, vehicle.motor_max_torque, vehicle.motor_max_power)
-        return jnp.asarray(self.motor_torque, dtype=float)
+        return jnp.asarray(self.motor_torque)
 
     def load_force(self, vehicle):
         traction = 4.0 * self.feedforward_torque(vehicle) * vehicle.ratio / vehicle.wheel_radius

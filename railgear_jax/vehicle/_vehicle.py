@@ -258,12 +258,15 @@ class Vehicle(eqx.Module):
     @property
     def half_wheelbase(self) -> Float[Array, ""]:
         """Axle to bogie centre, m: l_epkb - l_epka (= l_ipkb + l_ipka = 1.1 m by Table 1)."""
-        return jnp.asarray(self.l_epkb - self.l_epka, dtype=float)
+        return jnp.asarray(self.l_epkb - self.l_epka)
 
     @property
     def wheelset_positions(self) -> Float[Array, " 4"]:
         """Longitudinal positions of the wheelsets from the car centre, m (front first)."""
-        return BOGIE_SIDE[WHEELSET_BOGIE] * self.l_skc + WHEELSET_SIDE * self.half_wheelbase
+        # the sign tables in the lengths' dtype: numpy float64 would promote a float32 vehicle
+        dtype = jnp.result_type(self.l_skc)
+        bogie, side = jnp.asarray(BOGIE_SIDE[WHEELSET_BOGIE], dtype), jnp.asarray(WHEELSET_SIDE, dtype)
+        return bogie * self.l_skc + side * self.half_wheelbase
 
     @property
     def drive_horizontal(self) -> Float[Array, ""]:
