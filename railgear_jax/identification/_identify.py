@@ -249,15 +249,24 @@ def _residual_fn(cfg, vehicle, data, n_settle=None):
 
 
 def _speed_and_cold_state(cfg, vehicle, data, theta0):
+    import jax
     import jax.numpy as jnp
 
     fm = _model(cfg, vehicle)
     p0 = _physical(cfg, theta0, data)
     # the record gives the shaft speed; the vehicle runs slower by the wheels' creep
     v_shaft = data["shaft_rate"] * vehicle.wheel_radius / vehicle.ratio
-    _, creep = fm.quiet_start(p0, v_shaft)
-    v = v_shaft - creep[cfg.spall_wheelset]
-    y0, _ = fm.quiet_start(p0, v)
+    # two quiet starts, at the shaft's speed (for the creep) and at the vehicle speed it
+    # gives, as a two-step scan: one compiled copy of the equilibrium solve
+
+    def settle(carry, _):
+        v, _, _ = carry
+        y, creep = fm.quiet_start(p0, v)
+        return (v_shaft - creep[cfg.spall_wheelset], y, v), None
+
+    y_shape = jax.eval_shape(fm.quiet_start, p0, v_shaft)[0]
+    carry = (v_shaft, jnp.zeros(y_shape.shape, y_shape.dtype), v_shaft)
+    (_, y0, v), _ = jax.lax.scan(settle, carry, None, length=2)
     y = fm.run(p0, v, y0, cfg.n_cold)
     return v, jnp.asarray(y)
 
@@ -280,39 +289,41 @@ def _solver(cfg: _Config):
             return r, jr, (theta, y_end, jy), A
 
         def one_start(theta0):
+            # One scan holds the only copy of `evaluate` in the program (each copy of the
+            # forward-mode model is compiled anew): step 0 evaluates the start, steps
+            # 1..iterations take damped Gauss-Newton steps, and the last two re-evaluate
+            # the estimate, settling the continued state for its residual and Jacobian.
             anchor0 = (theta0, y_cold, jnp.zeros((y_cold.shape[0], n)))
-            r, J, anchor, A = evaluate(theta0, anchor0)
-            cost = jnp.sum(r * r)
+            r0, J0, _, A0 = jax.tree.map(
+                lambda x: jnp.zeros(x.shape, x.dtype), jax.eval_shape(evaluate, theta0, anchor0)
+            )
 
-            def step(carry, _):
-                theta, lam, cost, r, J, anchor, A = carry
+            def step(carry, k):
+                theta, lam, r, J, anchor, A = carry
                 g = J.T @ r
                 H = J.T @ J
                 D = jnp.diag(jnp.diag(H)) + 1e-9 * jnp.eye(n)
                 delta = -jnp.linalg.solve(H + lam * D, g)
                 delta = jnp.clip(delta, -1.0, 1.0)  # sigmoid coordinates: bounded moves
-                theta_t = theta + delta
+                moves = (k >= 1) & (k <= cfg.iterations)
+                theta_t = theta + jnp.where(moves, delta, 0.0)
                 r_t, J_t, anchor_t, A_t = evaluate(theta_t, anchor)
                 cost_t = jnp.sum(r_t * r_t)
                 # The model state is continued from every evaluation: each window settles it
                 # further, and the model's own scatter (in the weights) shrinks with it, so
                 # costs of successive windows are not comparable: every finite step is taken
                 # (a damped Gauss-Newton step, bounded in the sigmoid coordinates).
-                finite = jnp.isfinite(cost_t) & jnp.all(jnp.isfinite(J_t)) & jnp.all(jnp.isfinite(anchor_t[1]))
-                ok = finite
+                ok = jnp.isfinite(cost_t) & jnp.all(jnp.isfinite(J_t)) & jnp.all(jnp.isfinite(anchor_t[1]))
+                ok = ok | (k == 0)
                 pick = lambda a, b: jax.tree.map(lambda x, y: jnp.where(ok, x, y), a, b)  # noqa: E731
-                theta, cost, r, J, A = pick((theta_t, cost_t, r_t, J_t, A_t), (theta, cost, r, J, A))
-                anchor = jax.tree.map(lambda x, y: jnp.where(finite, x, y), anchor_t, anchor)
+                theta, r, J, anchor, A = pick((theta_t, r_t, J_t, anchor_t, A_t), (theta, r, J, anchor, A))
                 lam = jnp.clip(jnp.where(ok, lam, lam * 4.0), 1e-6, 1e6)
-                return (theta, lam, cost, r, J, anchor, A), cost
+                return (theta, lam, r, J, anchor, A), cost_t
 
-            carry = (theta0, jnp.asarray(1e-2), cost, r, J, anchor, A)
-            carry, history = jax.lax.scan(step, carry, None, length=cfg.iterations)
-            theta, _, cost, r, J, anchor, A = carry
-            # two more windows at the estimate: residual and Jacobian of the settled state
-            r, J, anchor, A = evaluate(theta, anchor)
-            r, J, anchor, A = evaluate(theta, anchor)
-            return dict(theta=theta, cost=jnp.sum(r * r), r=r, J=J, A=A, history=history,
+            carry = (theta0, jnp.asarray(1e-2), r0, J0, anchor0, A0)
+            carry, costs = jax.lax.scan(step, carry, jnp.arange(cfg.iterations + 3))
+            theta, _, r, J, anchor, A = carry
+            return dict(theta=theta, cost=jnp.sum(r * r), r=r, J=J, A=A, history=costs[1 : cfg.iterations + 1],
                         y_a=anchor[1], T_a=anchor[2], theta_a=anchor[0])
 
         out = jax.vmap(one_start)(starts)
