@@ -5,7 +5,7 @@
 Measures (f64, the identification's defaults: step 2e-5 s, 64 points per mesh, 8-revolution
 model windows, 10 Levenberg-Marquardt iterations, 2 starts):
   * one identification of a 1 s record at 60 km/h, wall time including compilation, and a
-    second call (compiled);
+    second call (compiled); the same with the model in float32 (`dtype=jnp.float32`);
   * a batch of `--batch` records (lengths 4-20 mm, 40-70 km/h) as one vmapped program;
   * the cost of one loss + forward-mode Jacobian evaluation against one forward run of
     the same window (same run, same machine), and the same for a reverse-mode gradient;
@@ -67,6 +67,14 @@ def main() -> None:
     t_second = time.perf_counter() - t
     print(f"one identification of a {args.duration:g} s record: {t_first:.1f} s incl. compilation, {t_second:.1f} s compiled")
     print(f"  {r}  (truth {1e3 * truth['length']:.2f} mm)")
+    t = time.perf_counter()
+    r32 = identify(rec, dtype=jnp.float32)
+    t32_first = time.perf_counter() - t
+    t = time.perf_counter()
+    identify(rec, dtype=jnp.float32)
+    t32 = time.perf_counter() - t
+    print(f"the same in float32: {t32_first:.1f} s incl. compilation, {t32:.1f} s compiled "
+          f"({t_second / t32:.2f}x faster than float64 compiled)\n  {r32}")
 
     # one loss + Jacobian vs one forward run of the same window
     cfg, data, _ = I._prepare(rec, Vehicle(), 1, ("length",), I.NUISANCE, None, None, None, None, 10, 2e-5, 64)

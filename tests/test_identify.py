@@ -250,3 +250,19 @@ def test_cli_writes_the_result_and_the_figure(tmp_path, smooth_results, capsys):
     assert lo <= 1e3 * truth["length"] <= hi
     assert (tmp_path / "f.png").stat().st_size > 10_000
     assert "length:" in capsys.readouterr().out
+
+
+# ---- precision ------------------------------------------------------------------------------------------
+@pytest.mark.slow
+def test_float32_model_gives_the_float64_estimate():
+    """The model in float32 (2x cheaper per evaluation): the same estimate to 0.5 mm, and an
+    interval that still holds the truth."""
+    import jax.numpy as jnp
+
+    rec, truth = simulate_record(60.0, 12.0, seed=901)
+    r64, r32 = identify(rec), identify(rec, dtype=jnp.float32)
+    assert abs(r32.estimate["length"] - r64.estimate["length"]) <= 0.5e-3, (r64, r32)
+    lo, hi = r32.interval_95["length"]
+    assert lo <= truth["length"] <= hi, r32
+    with pytest.raises(ValueError, match="dtype"):
+        identify(rec, dtype=jnp.int32)

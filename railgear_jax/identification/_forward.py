@@ -29,8 +29,8 @@ import jax.numpy as jnp
 from .._defaults import DEFAULT_STEP
 from ..gear._spall import Spall
 from ..simulation import build_case
-from ..simulation._solvers import rk4_step
-from ..vehicle._dynamics import N_STATE, P_B, signals
+from ..simulation._solvers import cast_floats, compensated_rk4, rk4_step
+from ..vehicle._dynamics import N_STATE, P_B, signals, vector_field
 from ..vehicle._equilibrium import equilibrium
 from ..vehicle._scenario import ConstantSpeed
 from ..vehicle._vehicle import Vehicle
@@ -83,37 +83,47 @@ class ForwardModel(eqx.Module):
         spall = Spall(p[0], p[1], p[2])
         scenario = constant_speed(speed, float((self.n_settle + self.n_window) * self.n_sub * self.dt))
         # build_case numbers the drives 1..4 as the API does; this module keeps array indices
-        return build_case(veh, scenario, spall, None, spall_wheelset=self.spall_wheelset + 1, points_per_mesh=self.points_per_mesh)
+        case = build_case(veh, scenario, spall, None, spall_wheelset=self.spall_wheelset + 1, points_per_mesh=self.points_per_mesh)
+        # float32 parameters: the whole case in float32 (some geometry constants are float64)
+        return cast_floats(case, jnp.result_type(p))
 
     def quiet_start(self, p, speed):
         """(steady state y0 (165,) under the mean stiffness, creep velocities (4,) m/s)."""
         eq = equilibrium(self.case(p, speed))
         return eq.y0, eq.creep
 
-    def _advance(self, case, y, n):
-        def sample(y, _):
-            return jax.lax.fori_loop(0, self.n_sub, lambda j, y: rk4_step(y, 0.0, self.dt, case), y), None
+    def _substeps(self, case, yc):
+        """n_sub RK4 steps from (y, carry). float32 accumulates with compensation (see
+        `compensated_rk4`: the distance would drift, and the mesh phase with it); float64
+        plainly, the carry unused."""
+        y, carry = yc
+        if y.dtype == jnp.float32:
+            f = lambda t, y: vector_field(t, y, case)  # noqa: E731
+            return jax.lax.fori_loop(0, self.n_sub, lambda j, yc: compensated_rk4(f, 0.0, yc[0], yc[1], self.dt), yc)
+        return jax.lax.fori_loop(0, self.n_sub, lambda j, y: rk4_step(y, 0.0, self.dt, case), y), carry
 
-        return jax.lax.scan(sample, y, None, length=n)
+    def _advance(self, case, y, n):
+        yc, _ = jax.lax.scan(lambda yc, _: (self._substeps(case, yc), None), (y, jnp.zeros_like(y)), None, length=n)
+        return yc[0]
 
     def run(self, p, speed, y_start, n_samples: int):
         """The state after n_samples output samples from y_start (no output kept)."""
-        case = self.case(p, speed)
-        y, _ = self._advance(case, y_start, n_samples)
-        return y
+        return self._advance(self.case(p, speed), y_start, n_samples)
 
     def __call__(self, p, speed, y_start):
-        """(signals (n_window, C) m/s^2, pinion angle (n_window,) rad, end state (165,))."""
+        """(signals (n_window, C) m/s^2, pinion angle (n_window,) rad, end state (165,)), in
+        the dtype of y_start and p."""
         case = self.case(p, speed)
         ratio_r = case.vehicle.ratio / case.vehicle.wheel_radius
-        y, _ = self._advance(case, y_start, self.n_settle)
+        y = self._advance(case, y_start, self.n_settle)
 
-        def sample(y, _):
-            y = jax.lax.fori_loop(0, self.n_sub, lambda j, y: rk4_step(y, 0.0, self.dt, case), y)
+        def sample(yc, _):
+            yc = self._substeps(case, yc)
+            y = yc[0]
             sig = signals(0.0, y, case)
             out = jnp.stack([sig[name][h] for name, h in self.channels])
             angle = y[0] * ratio_r - y[3 + int(P_B[self.spall_wheelset])]
-            return y, (out, angle)
+            return yc, (out, angle)
 
-        y_end, (out, angle) = jax.lax.scan(sample, y, None, length=self.n_window)
+        (y_end, _), (out, angle) = jax.lax.scan(sample, (y, jnp.zeros_like(y)), None, length=self.n_window)
         return out, angle, y_end

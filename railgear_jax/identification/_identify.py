@@ -190,6 +190,7 @@ class _Config:
     n_profile_settle: int
     n_cold: int
     iterations: int
+    dtype: str = "float64"  # the model's precision; the fit's linear algebra is float64
 
     @property
     def index(self):
@@ -249,6 +250,7 @@ def _residual_fn(cfg, vehicle, data, n_settle=None):
 
 
 def _speed_and_cold_state(cfg, vehicle, data, theta0):
+    """(vehicle speed, model state after the cold run from the quiet start), in cfg.dtype."""
     import jax
     import jax.numpy as jnp
 
@@ -267,8 +269,17 @@ def _speed_and_cold_state(cfg, vehicle, data, theta0):
     y_shape = jax.eval_shape(fm.quiet_start, p0, v_shaft)[0]
     carry = (v_shaft, jnp.zeros(y_shape.shape, y_shape.dtype), v_shaft)
     (_, y0, v), _ = jax.lax.scan(settle, carry, None, length=2)
-    y = fm.run(p0, v, y0, cfg.n_cold)
+    # the equilibrium in the inputs' float64, the run from it in the model's precision
+    vehicle, p0, v, y0 = _in_model_dtype(cfg, (vehicle, p0, v, y0))
+    y = _model(cfg, vehicle).run(p0, v, y0, cfg.n_cold)
     return v, jnp.asarray(y)
+
+
+def _in_model_dtype(cfg, tree):
+    """`tree`'s float arrays in the model's precision `cfg.dtype`."""
+    from ..simulation._solvers import cast_floats
+
+    return cast_floats(tree, np.dtype(cfg.dtype))
 
 
 @functools.lru_cache(maxsize=None)
@@ -280,6 +291,7 @@ def _solver(cfg: _Config):
 
     def solve(vehicle, data, starts):
         v, y_cold = _speed_and_cold_state(cfg, vehicle, data, starts[0])
+        vehicle, data, starts = _in_model_dtype(cfg, (vehicle, data, starts))
         data = dict(data, speed=v)
         f = _residual_fn(cfg, vehicle, data)
         n = len(cfg.free)
@@ -293,20 +305,22 @@ def _solver(cfg: _Config):
             # forward-mode model is compiled anew): step 0 evaluates the start, steps
             # 1..iterations take damped Gauss-Newton steps, and the last two re-evaluate
             # the estimate, settling the continued state for its residual and Jacobian.
-            anchor0 = (theta0, y_cold, jnp.zeros((y_cold.shape[0], n)))
+            anchor0 = (theta0, y_cold, jnp.zeros((y_cold.shape[0], n), y_cold.dtype))
             r0, J0, _, A0 = jax.tree.map(
                 lambda x: jnp.zeros(x.shape, x.dtype), jax.eval_shape(evaluate, theta0, anchor0)
             )
 
             def step(carry, k):
                 theta, lam, r, J, anchor, A = carry
-                g = J.T @ r
-                H = J.T @ J
+                # the normal equations in float64 whatever the model's precision
+                J64, r64 = J.astype(jnp.float64), r.astype(jnp.float64)
+                g = J64.T @ r64
+                H = J64.T @ J64
                 D = jnp.diag(jnp.diag(H)) + 1e-9 * jnp.eye(n)
                 delta = -jnp.linalg.solve(H + lam * D, g)
                 delta = jnp.clip(delta, -1.0, 1.0)  # sigmoid coordinates: bounded moves
                 moves = (k >= 1) & (k <= cfg.iterations)
-                theta_t = theta + jnp.where(moves, delta, 0.0)
+                theta_t = theta + jnp.where(moves, delta, 0.0).astype(theta.dtype)
                 r_t, J_t, anchor_t, A_t = evaluate(theta_t, anchor)
                 cost_t = jnp.sum(r_t * r_t)
                 # The model state is continued from every evaluation: each window settles it
@@ -320,7 +334,7 @@ def _solver(cfg: _Config):
                 lam = jnp.clip(jnp.where(ok, lam, lam * 4.0), 1e-6, 1e6)
                 return (theta, lam, r, J, anchor, A), cost_t
 
-            carry = (theta0, jnp.asarray(1e-2), r0, J0, anchor0, A0)
+            carry = (theta0, jnp.asarray(1e-2, jnp.float64), r0, J0, anchor0, A0)
             carry, costs = jax.lax.scan(step, carry, jnp.arange(cfg.iterations + 3))
             theta, _, r, J, anchor, A = carry
             return dict(theta=theta, cost=jnp.sum(r * r), r=r, J=J, A=A, history=costs[1 : cfg.iterations + 1],
@@ -341,6 +355,7 @@ def _profiler(cfg: _Config):
     import jax.numpy as jnp
 
     def profile(vehicle, data, best, grid):
+        vehicle, data, best, grid = _in_model_dtype(cfg, (vehicle, data, best, grid))
         f = _residual_fn(cfg, vehicle, dict(data, speed=best["speed"]), n_settle=cfg.n_profile_settle)
         lo, hi = data["lo"][0], data["hi"][0]
         anchor = (best["theta_a"], best["y_a"], best["T_a"])
@@ -614,6 +629,7 @@ def identify(
     profile_points: int = 13,
     dt: float = 2.0e-5,
     points_per_mesh: int = 64,
+    dtype=None,
 ):
     """Identify the spall on drive `wheelset` from a gearbox-housing vibration record.
 
@@ -635,6 +651,9 @@ def identify(
         iterations: Levenberg-Marquardt iterations (each: one forward-mode Jacobian).
         profile_points: points of the length's profile likelihood (0 included).
         dt, points_per_mesh: the model's step (s) and stiffness table.
+        dtype: the model's precision, jnp.float64 (None, the default) or jnp.float32 (the
+            simulations and their Jacobians; the quiet start, the Gauss-Newton algebra and
+            the summary stay float64).
 
     Returns:
         An `Identification` (a list of them for a batch).
@@ -657,6 +676,9 @@ def identify(
         raise ValueError(f"starts must be positive lengths in m, got {starts}")
     if not (isinstance(profile_points, int) and profile_points >= 5):
         raise ValueError(f"profile_points must be an integer >= 5, got {profile_points!r}")
+    from ..simulation._validate import check_dtype
+
+    model_dtype = check_dtype(jnp_float64() if dtype is None else dtype).name
     batch = isinstance(record, (list, tuple))
     records = list(record) if batch else [record]
     if batch and not records:
@@ -674,6 +696,7 @@ def identify(
         n_window=max(c.n_window for c in cfgs),
         n_profile_settle=max(c.n_profile_settle for c in cfgs),
         n_cold=max(c.n_cold for c in cfgs),
+        dtype=model_dtype,
     )
     for c in cfgs:
         if (c.n_sub, c.dt, c.channels, c.orders) != (cfg.n_sub, cfg.dt, cfg.channels, cfg.orders):
@@ -686,20 +709,33 @@ def identify(
 
     if batch:
         dB = jax.tree.map(lambda *x: np.stack(x), *datas)
-        out = jax.device_get(solveB(vehicle, dB, th0))
+        out = _float64(jax.device_get(solveB(vehicle, dB, th0)))
         outs = [jax.tree.map(lambda x: x[i], out) for i in range(len(records))]
         grids = np.stack([_profile_grid(cfg, d, o, profile_points) for d, o in zip(datas, outs)])
         best = [_best(o) for o in outs]
         bB = jax.tree.map(lambda *x: np.stack(x), *best)
-        prB = np.asarray(profB(vehicle, dB, bB, grids))
+        prB = np.asarray(profB(vehicle, dB, bB, grids), dtype=np.float64)
         wall = _time.perf_counter() - t0
         return [_summarise(cfg, d, inf, o, prB[i], grids[i], wall / len(records))
                 for i, (d, (_, _, inf), o) in enumerate(zip(datas, prepared, outs))]
-    out = jax.device_get(solve1(vehicle, datas[0], th0[0]))
+    out = _float64(jax.device_get(solve1(vehicle, datas[0], th0[0])))
     grid = _profile_grid(cfg, datas[0], out, profile_points)
-    pr = np.asarray(prof1(vehicle, datas[0], _best(out), grid))
+    pr = np.asarray(prof1(vehicle, datas[0], _best(out), grid), dtype=np.float64)
     wall = _time.perf_counter() - t0
     return _summarise(cfg, datas[0], prepared[0][2], out, pr, grid, wall)
+
+
+def jnp_float64():
+    import jax.numpy as jnp
+
+    return jnp.float64
+
+
+def _float64(tree):
+    """The compiled results as numpy, floats in float64 (the summary's precision)."""
+    import jax
+
+    return jax.tree.map(lambda x: np.asarray(x, np.float64) if np.issubdtype(np.asarray(x).dtype, np.floating) else np.asarray(x), tree)
 
 
 def _best(out):

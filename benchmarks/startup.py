@@ -1,0 +1,82 @@
+"""Start-up cost of the command line and of the package, and cold vs warm compilation of
+`railgear simulate` through JAX's persistent compilation cache.
+
+    python benchmarks/startup.py [--repeat 3] [--duration-s 0.2]
+
+Measures, each as the best of --repeat fresh processes (`sys.executable`):
+  * `railgear --help` and one argument error (`railgear simulate --speed-kmh -5`), s;
+  * `import railgear_jax` against `import jax` alone, s;
+  * `railgear simulate --speed-kmh 60 --duration-s D --out ...` three ways: without a
+    cache, with an empty cache directory (cold: it compiles and writes the cache), and again
+    with that directory (warm: it reads the compiled programs). The cache is JAX's own,
+    chosen by the environment (JAX_COMPILATION_CACHE_DIR; every compilation is cached:
+    JAX_PERSISTENT_CACHE_MIN_COMPILE_TIME_SECS=0).
+"""
+
+from __future__ import annotations
+
+import argparse
+import os
+import platform
+import subprocess
+import sys
+import tempfile
+import time
+from pathlib import Path
+
+
+def _cpu() -> str:
+    try:
+        for line in Path("/proc/cpuinfo").read_text().splitlines():
+            if line.startswith("model name"):
+                return line.split(":", 1)[1].strip()
+    except OSError:
+        pass
+    return platform.processor() or "unknown"
+
+
+def _run(args, env=None, expect=0) -> float:
+    t = time.perf_counter()
+    p = subprocess.run(args, env=env, capture_output=True, text=True)
+    wall = time.perf_counter() - t
+    if p.returncode != expect:
+        raise SystemExit(f"{' '.join(args)} exited {p.returncode}, expected {expect}:\n{p.stderr[-2000:]}")
+    return wall
+
+
+def _best(n, args, env=None, expect=0) -> float:
+    return min(_run(args, env, expect) for _ in range(n))
+
+
+def main() -> None:
+    ap = argparse.ArgumentParser()
+    ap.add_argument("--repeat", type=int, default=3)
+    ap.add_argument("--duration-s", type=float, default=0.2)
+    args = ap.parse_args()
+    py = sys.executable
+    cli = [py, "-m", "railgear_jax.cli"]
+    print(f"# startup benchmark: {_cpu()}, {os.cpu_count()} cores, python {platform.python_version()}")
+
+    t_help = _best(args.repeat, cli + ["--help"])
+    t_err = _best(args.repeat, cli + ["simulate", "--speed-kmh", "-5", "--out", "x.nc"], expect=2)
+    t_jax = _best(args.repeat, [py, "-c", "import jax"])
+    t_pkg = _best(args.repeat, [py, "-c", "import jax, railgear_jax"])
+    print(f"railgear --help: {t_help:.3f} s; an argument error: {t_err:.3f} s (target <= 0.5 s)")
+    print(f"import jax: {t_jax:.3f} s; import jax, railgear_jax: {t_pkg:.3f} s "
+          f"(+{t_pkg - t_jax:.3f} s; target <= 0.5 s)")
+
+    with tempfile.TemporaryDirectory() as d:
+        run = cli + ["simulate", "--speed-kmh", "60", "--duration-s", str(args.duration_s), "--out", str(Path(d) / "run.nc")]
+        base = {k: v for k, v in os.environ.items() if not k.startswith("JAX_COMPILATION_CACHE")}
+        cached = dict(base, JAX_COMPILATION_CACHE_DIR=str(Path(d) / "cache"), JAX_PERSISTENT_CACHE_MIN_COMPILE_TIME_SECS="0",
+                      JAX_PERSISTENT_CACHE_MIN_ENTRY_SIZE_BYTES="0")
+        t_none = _best(args.repeat, run, base)
+        t_cold = _run(run, cached)
+        t_warm = _best(args.repeat, run, cached)
+        n_files = sum(1 for _ in (Path(d) / "cache").rglob("*") if _.is_file())
+    print(f"railgear simulate, {args.duration_s:g} s at 60 km/h: no cache {t_none:.1f} s; cold cache {t_cold:.1f} s "
+          f"(wrote {n_files} entries); warm cache {t_warm:.1f} s ({t_none / t_warm:.2f}x faster than no cache)")
+
+
+if __name__ == "__main__":
+    main()
