@@ -194,10 +194,18 @@ def test_length_width_depth_recovered_or_flagged_not_identifiable():
     rec, truth = simulate_record(60.0, 12.0, seed=41, width_mm=3.0, depth_mm=2.5)
     r = identify(rec, unknowns=("length", "width", "depth"))
     assert r.fisher.shape[0] == len(r.fisher_names) >= 3
+    print("L, W, D:", r, r.estimate, "condition", r.condition_number, "weakest", r.weakest, "spread", r.weakest_spread)
     if r.status == "not_identifiable":
-        from railgear_jax.identification import CONDITION_LIMIT
+        from railgear_jax.identification import CONDITION_LIMIT, SPREAD_LIMIT
 
-        assert r.condition_number > CONDITION_LIMIT
+        assert r.condition_number > CONDITION_LIMIT or r.weakest_spread > SPREAD_LIMIT
+        # the covariance shows it: the sizes' marginal covariance in units of their allowed
+        # ranges has the weakest combination as its principal axis, 1.96 sd = the spread
+        span = np.array([np.diff(rg.identification.parameter_bounds(rg.Vehicle())[n])[0] for n in r.weakest])
+        cov_r = r.covariance[:3, :3] / np.outer(span, span)
+        w, V = np.linalg.eigh(cov_r)
+        assert math.isclose(1.96 * math.sqrt(w[-1]), r.weakest_spread, rel_tol=1e-6)
+        assert abs(abs(V[:, -1] @ np.array(list(r.weakest.values()))) - 1.0) < 1e-6
         assert set(r.weakest) == {"length", "width", "depth"}
         assert math.isclose(sum(v * v for v in r.weakest.values()), 1.0, rel_tol=1e-9)
     else:

@@ -61,6 +61,13 @@ CONDITION_LIMIT = 1.0e4
 """Largest condition number of the unknowns' marginal Fisher matrix (normalised to unit
 diagonal) for which they are called identifiable."""
 
+SPREAD_LIMIT = 0.25
+"""Largest 95 % half-width (1.96 sd) of the unknowns' least determined combination, in units
+of each unknown's allowed range (its `parameter_bounds`), for which they are called
+identifiable: beyond it the data leave that combination free over much of its range even
+when it is not collinear with the others (the condition number misses such a weak,
+uncorrelated direction)."""
+
 DETECTION_THRESHOLD = 2.71
 """D(0) above this rejects the healthy gear at the 5 % level (0.5 chi2_0 + 0.5 chi2_1)."""
 
@@ -102,8 +109,9 @@ class Identification:
             unknowns + nuisance), from the Gauss-Newton matrix with the priors.
         fisher: (n, n) Fisher information of the features alone (SI), `fisher_names`.
         condition_number: of the unknowns' marginal Fisher matrix, normalised.
-        weakest: {name: coefficient} the least identifiable combination (unit vector in
-            parameters normalised by their standard deviation).
+        weakest: {name: coefficient} the least determined combination of the unknowns (unit
+            vector in parameters measured in their allowed ranges).
+        weakest_spread: that combination's 95 % half-width, in allowed ranges (`SPREAD_LIMIT`).
         status: "converged", "at_bound", "not_identifiable" or "failed".
         detected: the healthy gear is rejected at the 5 % level (`detection_statistic`).
         profile_length, profile_deviance: the length's profile D(L) on a grid (m, -).
@@ -125,6 +133,7 @@ class Identification:
     fisher_names: tuple
     condition_number: float
     weakest: dict
+    weakest_spread: float
     status: str
     detected: bool
     detection_statistic: float
@@ -168,6 +177,7 @@ class Identification:
             "detection_statistic": float(self.detection_statistic),
             "condition_number": float(self.condition_number),
             "weakest_combination": self.weakest,
+            "weakest_spread": float(self.weakest_spread),
             "loss": float(self.loss),
             "n_features": len(self.feature_names),
             "shaft_speed_rev_s": float(self.shaft_speed),
@@ -550,8 +560,12 @@ def _summarise(cfg, data, info, out, prof_r, grid, wall_s) -> Identification:
     # than the fit's last window, so their losses are compared with each other only
     dev = dev - float(dev.min())
     d0 = float(dev[0]) if grid[0] == 0.0 else float("nan")
+    # the length's estimate: the profile's minimum (the profile runs from a longer-settled
+    # model state than the fit's last window; measured on smooth-track records it lies
+    # closer to the truth), refined by the parabola through its three lowest neighbours
+    Lhat = _profile_minimum(grid, dev)
+    est["length"] = Lhat
     inside = dev <= INTERVAL_THRESHOLD
-    Lhat = est["length"]
     if inside.any():
         i_lo, i_hi = int(np.argmax(inside)), len(inside) - 1 - int(np.argmax(inside[::-1]))
         low = grid[0] if i_lo == 0 else float(np.interp(INTERVAL_THRESHOLD, [dev[i_lo], dev[i_lo - 1]], [grid[i_lo], grid[i_lo - 1]]))
@@ -566,14 +580,20 @@ def _summarise(cfg, data, info, out, prof_r, grid, wall_s) -> Identification:
         Huu = Huu - Hp[:nu, nu:] @ np.linalg.solve(Hp[nu:, nu:], Hp[nu:, :nu])
     dg = np.sqrt(np.clip(np.diag(Huu), 1e-300, None))
     Hn = Huu / np.outer(dg, dg)
-    w, V = np.linalg.eigh(Hn)
+    w = np.linalg.eigvalsh(Hn)
     cond = float(w[-1] / max(w[0], 1e-300))
-    vec = V[:, 0] * np.sign(V[np.argmax(np.abs(V[:, 0])), 0])
+    # the least determined combination, each unknown measured in its allowed range
+    span = hi[:nu] - lo[:nu]
+    w_r, V_r = np.linalg.eigh(Huu * np.outer(span, span))
+    spread = float(1.96 / math.sqrt(max(w_r[0], 1e-300)))
+    vec = V_r[:, 0] * np.sign(V_r[np.argmax(np.abs(V_r[:, 0])), 0])
     weakest = {nm: float(vec[i]) for i, nm in enumerate(cfg.free[:nu])}
-    at_bound = any(min(x, 1 - x) < AT_BOUND for x in s[:nu])
+    frac = s[:nu].copy()
+    frac[0] = (Lhat - lo[0]) / (hi[0] - lo[0])
+    at_bound = any(min(x, 1 - x) < AT_BOUND for x in frac)
     if not np.all(np.isfinite(theta)) or not np.isfinite(cost_min):
         status = "failed"
-    elif nu > 1 and cond > CONDITION_LIMIT:
+    elif (nu > 1 and cond > CONDITION_LIMIT) or spread > SPREAD_LIMIT:
         status = "not_identifiable"
     elif at_bound:
         status = "at_bound"
@@ -586,12 +606,29 @@ def _summarise(cfg, data, info, out, prof_r, grid, wall_s) -> Identification:
     return Identification(
         unknowns=tuple(nm for nm in cfg.free if nm in UNKNOWNS), nuisance=tuple(nm for nm in cfg.free if nm not in UNKNOWNS),
         estimate=est, interval_95=interval, covariance=cov, fisher=fisher, fisher_names=tuple(cfg.free),
-        condition_number=cond, weakest=weakest, status=status,
+        condition_number=cond, weakest=weakest, weakest_spread=spread, status=status,
         detected=bool(np.isfinite(d0) and d0 > DETECTION_THRESHOLD), detection_statistic=d0,
         profile_length=grid, profile_deviance=dev, loss_history=np.asarray(out["history"])[b], starts=starts,
         feature_names=info["names"], measured=data["measured"], fitted=np.asarray(out["A"])[b], sigma=data["sigma"],
         loss=cost_min, shaft_speed=info["shaft"], model_speed=float(np.asarray(out["speed"])), wall_s=wall_s,
     )
+
+
+def _profile_minimum(grid, dev) -> float:
+    """The abscissa of the minimum of D on the sorted grid: the vertex of the parabola
+    through the lowest point and its two neighbours, kept between them; a minimum at
+    either end of the grid is that end."""
+    i = int(np.argmin(dev))
+    if i == 0 or i == len(grid) - 1:
+        return float(grid[i])
+    x0, x1, x2 = grid[i - 1 : i + 2]
+    d0, d1, d2 = dev[i - 1 : i + 2]
+    den = (x0 - x1) * (x0 - x2) * (x1 - x2)
+    a = (x2 * (d1 - d0) + x1 * (d0 - d2) + x0 * (d2 - d1)) / den
+    b = (x2 * x2 * (d0 - d1) + x1 * x1 * (d2 - d0) + x0 * x0 * (d1 - d2)) / den
+    if not a > 0:
+        return float(x1)
+    return float(np.clip(-b / (2 * a), x0, x2))
 
 
 def _profile_grid(cfg, data, out, n_grid):
@@ -744,7 +781,10 @@ def _best(out):
     return {k: np.asarray(out[k])[b] for k in ("theta", "theta_a", "y_a", "T_a")} | {"speed": np.asarray(out["speed"])}
 
 
-__all__ = ["identify", "loss_landscape", "Identification", "parameter_bounds", "UNKNOWNS", "NUISANCE", "PRIORS", "CONDITION_LIMIT"]
+__all__ = [
+    "identify", "loss_landscape", "Identification", "parameter_bounds", "UNKNOWNS", "NUISANCE", "PRIORS", "CONDITION_LIMIT",
+    "SPREAD_LIMIT",
+]
 
 
 def loss_landscape(record, grid: dict, vehicle=None, *, wheelset: int = 1, settle_s: float = 0.5, **fixed):
