@@ -39,6 +39,8 @@ def main() -> None:
     ap.add_argument("--batch", type=int, default=16)
     ap.add_argument("--duration", type=float, default=1.0)
     ap.add_argument("--skip-batch", action="store_true")
+    ap.add_argument("--skip-single", action="store_true", help="only the batch")
+    ap.add_argument("--iterations", type=int, default=None, help="Gauss-Newton iterations (default: identify's)")
     args = ap.parse_args()
 
     import jax
@@ -59,11 +61,14 @@ def main() -> None:
     rec, truth = simulate_record(60.0, 12.0, seed=901, duration=args.duration)
     print(f"record simulated in {time.perf_counter() - t:.1f} s (not counted)")
 
+    kw = {} if args.iterations is None else {"iterations": args.iterations}
+    if args.skip_single:
+        return _batch(args, kw, identify, simulate_records, np)
     t = time.perf_counter()
-    r = identify(rec)
+    r = identify(rec, **kw)
     t_first = time.perf_counter() - t
     t = time.perf_counter()
-    r2 = identify(rec)
+    r2 = identify(rec, **kw)
     t_second = time.perf_counter() - t
     print(f"one identification of a {args.duration:g} s record: {t_first:.1f} s incl. compilation, {t_second:.1f} s compiled")
     print(f"  {r}  (truth {1e3 * truth['length']:.2f} mm)")
@@ -106,19 +111,31 @@ def main() -> None:
           f"reverse-mode gradient {tr:.3f} s ({tr / tf:.2f}x)")
 
     if not args.skip_batch:
-        rng = np.random.default_rng(5)
-        t = time.perf_counter()
-        recs = simulate_records(rng.uniform(40, 70, args.batch), rng.uniform(4, 20, args.batch), seed=950, duration=args.duration)
-        print(f"{args.batch} records simulated in {time.perf_counter() - t:.1f} s (not counted)")
-        t = time.perf_counter()
-        res = identify([x for x, _ in recs])
-        t_batch = time.perf_counter() - t
-        errs = [1e3 * (r.estimate["length"] - tr_["length"]) for r, (_, tr_) in zip(res, recs)]
-        cover = sum(r.interval_95["length"][0] <= tr_["length"] <= r.interval_95["length"][1] for r, (_, tr_) in zip(res, recs))
-        print(f"batch of {args.batch} records: {t_batch:.1f} s incl. compilation; length errors mm "
-              f"{np.round(errs, 2).tolist()}; intervals covering the truth {cover}/{args.batch}")
+        _batch(args, kw, identify, simulate_records, np)
+    else:
+        _peak()
+
+
+def _peak():
     peak = resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024
     print(f"peak resident memory: {peak:.0f} MB")
+
+
+def _batch(args, kw, identify, simulate_records, np):
+    """A batch of records (lengths 4-20 mm, 40-70 km/h) as one vmapped identification."""
+    rng = np.random.default_rng(5)
+    t = time.perf_counter()
+    recs = simulate_records(rng.uniform(40, 70, args.batch), rng.uniform(4, 20, args.batch), seed=950, duration=args.duration)
+    print(f"{args.batch} records simulated in {time.perf_counter() - t:.1f} s (not counted)")
+    t = time.perf_counter()
+    res = identify([x for x, _ in recs], **kw)
+    t_batch = time.perf_counter() - t
+    errs = [1e3 * (r.estimate["length"] - tr_["length"]) for r, (_, tr_) in zip(res, recs)]
+    cover = sum(r.interval_95["length"][0] <= tr_["length"] <= r.interval_95["length"][1] for r, (_, tr_) in zip(res, recs))
+    print(f"batch of {args.batch} records: {t_batch:.1f} s incl. compilation; length errors mm "
+          f"{np.round(errs, 2).tolist()} (RMS {np.sqrt(np.mean(np.square(errs))):.2f} mm, "
+          f"{sum(abs(e) <= 0.5 for e in errs)} within 0.5 mm); intervals covering the truth {cover}/{args.batch}")
+    _peak()
 
 
 if __name__ == "__main__":

@@ -263,8 +263,8 @@ def test_cli_writes_the_result_and_the_figure(tmp_path, smooth_results, capsys):
 # ---- precision ------------------------------------------------------------------------------------------
 @pytest.mark.slow
 def test_float32_model_gives_the_float64_estimate():
-    """The model in float32 (2x cheaper per evaluation): the same estimate to 0.5 mm, and an
-    interval that still holds the truth."""
+    """The fit's model in float32: the same estimate as float64 to 0.5 mm, and an interval
+    that still holds the truth."""
     import jax.numpy as jnp
 
     rec, truth = simulate_record(60.0, 12.0, seed=901)

@@ -214,13 +214,3 @@ def test_cli_bad_records_exit_2_before_compiling(tmp_path, capsys, monkeypatch):
     assert not out.exists()
     json  # noqa: B018 - the CLI writes JSON only after a successful identification
 
-
-def test_profile_minimum_is_the_parabola_vertex_on_an_uneven_grid():
-    """The length's estimate is the profile's minimum: exact for a parabolic profile, the
-    grid's end when the profile falls towards it (a healthy gear: the length 0)."""
-    from railgear_jax.identification._identify import _profile_minimum
-
-    grid = np.array([0.0, 7.1e-3, 7.9e-3, 8.2e-3, 9.0e-3, 10.4e-3])
-    assert abs(_profile_minimum(grid, 3.0e6 * (grid - 8.47e-3) ** 2) - 8.47e-3) < 1e-12
-    assert _profile_minimum(grid, 1e3 * grid) == 0.0
-    assert _profile_minimum(grid, -grid) == grid[-1]

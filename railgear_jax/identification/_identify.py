@@ -365,7 +365,8 @@ def _profiler(cfg: _Config):
     import jax.numpy as jnp
 
     def profile(vehicle, data, best, grid):
-        vehicle, data, best, grid = _in_model_dtype(cfg, (vehicle, data, best, grid))
+        # in float64 whatever the fit's precision: float32 rounding in the model's features
+        # moves the profile's minimum by more than a millimetre (measured), the fit's far less
         f = _residual_fn(cfg, vehicle, dict(data, speed=best["speed"]), n_settle=cfg.n_profile_settle)
         lo, hi = data["lo"][0], data["hi"][0]
         anchor = (best["theta_a"], best["y_a"], best["T_a"])
@@ -560,12 +561,8 @@ def _summarise(cfg, data, info, out, prof_r, grid, wall_s) -> Identification:
     # than the fit's last window, so their losses are compared with each other only
     dev = dev - float(dev.min())
     d0 = float(dev[0]) if grid[0] == 0.0 else float("nan")
-    # the length's estimate: the profile's minimum (the profile runs from a longer-settled
-    # model state than the fit's last window; measured on smooth-track records it lies
-    # closer to the truth), refined by the parabola through its three lowest neighbours
-    Lhat = _profile_minimum(grid, dev)
-    est["length"] = Lhat
     inside = dev <= INTERVAL_THRESHOLD
+    Lhat = est["length"]
     if inside.any():
         i_lo, i_hi = int(np.argmax(inside)), len(inside) - 1 - int(np.argmax(inside[::-1]))
         low = grid[0] if i_lo == 0 else float(np.interp(INTERVAL_THRESHOLD, [dev[i_lo], dev[i_lo - 1]], [grid[i_lo], grid[i_lo - 1]]))
@@ -588,9 +585,7 @@ def _summarise(cfg, data, info, out, prof_r, grid, wall_s) -> Identification:
     spread = float(1.96 / math.sqrt(max(w_r[0], 1e-300)))
     vec = V_r[:, 0] * np.sign(V_r[np.argmax(np.abs(V_r[:, 0])), 0])
     weakest = {nm: float(vec[i]) for i, nm in enumerate(cfg.free[:nu])}
-    frac = s[:nu].copy()
-    frac[0] = (Lhat - lo[0]) / (hi[0] - lo[0])
-    at_bound = any(min(x, 1 - x) < AT_BOUND for x in frac)
+    at_bound = any(min(x, 1 - x) < AT_BOUND for x in s[:nu])
     if not np.all(np.isfinite(theta)) or not np.isfinite(cost_min):
         status = "failed"
     elif (nu > 1 and cond > CONDITION_LIMIT) or spread > SPREAD_LIMIT:
@@ -612,23 +607,6 @@ def _summarise(cfg, data, info, out, prof_r, grid, wall_s) -> Identification:
         feature_names=info["names"], measured=data["measured"], fitted=np.asarray(out["A"])[b], sigma=data["sigma"],
         loss=cost_min, shaft_speed=info["shaft"], model_speed=float(np.asarray(out["speed"])), wall_s=wall_s,
     )
-
-
-def _profile_minimum(grid, dev) -> float:
-    """The abscissa of the minimum of D on the sorted grid: the vertex of the parabola
-    through the lowest point and its two neighbours, kept between them; a minimum at
-    either end of the grid is that end."""
-    i = int(np.argmin(dev))
-    if i == 0 or i == len(grid) - 1:
-        return float(grid[i])
-    x0, x1, x2 = grid[i - 1 : i + 2]
-    d0, d1, d2 = dev[i - 1 : i + 2]
-    den = (x0 - x1) * (x0 - x2) * (x1 - x2)
-    a = (x2 * (d1 - d0) + x1 * (d0 - d2) + x0 * (d2 - d1)) / den
-    b = (x2 * x2 * (d0 - d1) + x1 * x1 * (d2 - d0) + x0 * x0 * (d1 - d2)) / den
-    if not a > 0:
-        return float(x1)
-    return float(np.clip(-b / (2 * a), x0, x2))
 
 
 def _profile_grid(cfg, data, out, n_grid):
@@ -688,9 +666,9 @@ def identify(
         iterations: Levenberg-Marquardt iterations (each: one forward-mode Jacobian).
         profile_points: points of the length's profile likelihood (0 included).
         dt, points_per_mesh: the model's step (s) and stiffness table.
-        dtype: the model's precision, jnp.float64 (None, the default) or jnp.float32 (the
-            simulations and their Jacobians; the quiet start, the Gauss-Newton algebra and
-            the summary stay float64).
+        dtype: the fit's precision, jnp.float64 (None, the default) or jnp.float32 (the
+            fit's simulations and their Jacobians; the quiet start, the Gauss-Newton algebra,
+            the profile likelihood and the summary stay float64).
 
     Returns:
         An `Identification` (a list of them for a batch).
