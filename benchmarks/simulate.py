@@ -3,6 +3,7 @@ the code this branch started from, in one run on this machine.
 
     python benchmarks/simulate.py [--baseline COMMIT] [--batches 1,4,16,64,256]
                                   [--sim-time 0.1] [--batch-time 0.02] [--repeat 3]
+    python benchmarks/simulate.py --breakdown     (where the time of one step goes)
 
 Measures, at the default step (DEFAULT_STEP) and output rate, constant 60 km/h, spall
 lengths 4..20 mm across a batch:
@@ -44,7 +45,10 @@ def main() -> None:
     ap.add_argument("--batch-time", type=float, default=0.02, help="simulated seconds, batches")
     ap.add_argument("--repeat", type=int, default=3)
     ap.add_argument("--extra", default="scan,f32", help="also: scan (new lax.scan), f32 (new default in float32)")
+    ap.add_argument("--breakdown", action="store_true", help="only where the time of one step goes (see breakdown)")
     args = ap.parse_args()
+    if args.breakdown:
+        return breakdown(args.repeat)
     sys.path.insert(0, extract_baseline(args.baseline))
 
     import jax
@@ -109,6 +113,57 @@ def main() -> None:
         base_thr = B * T / best[("base", B)]
         frac = 100 * flops_step * B * steps / t / 1e9 / peak
         print(f"{name:>12} {B:>4} {thr:14.3f} {t / steps * 1e6:9.2f} {frac:11.1f} {thr / base_thr:8.2f} {compile_s[(name, B)]:12.1f}", flush=True)
+
+
+def breakdown(repeat: int) -> None:
+    """Where the time of one RK4 step goes: microseconds per case of one vector-field
+    evaluation, of its nonlinear force laws alone and of its linear mat-vec alone (each
+    `n` times in a fori_loop, best of `repeat`), against a whole RK4 step of the default
+    integrator (a 0.02 s run), for one case and a vmapped batch of 64."""
+    import jax
+    import jax.numpy as jnp
+
+    jax.config.update("jax_enable_x64", True)
+    from railgear_jax import ConstantSpeed, Vehicle
+    from railgear_jax.gear._spall import Spall
+    from railgear_jax.simulation import prepare, run
+    from railgear_jax.vehicle import _dynamics as D
+    from railgear_jax.vehicle._forces import Kinematics, evaluate_forces
+
+    cpu = next((l.split(":", 1)[1].strip() for l in open("/proc/cpuinfo") if l.startswith("model name")), "?")
+    print(f"# step breakdown: {cpu}, {os.cpu_count()} cores, jax {jax.__version__}", flush=True)
+
+    def forces(t, y, c):
+        f, _ = evaluate_forces(Kinematics(t, y[0], y[1], y[2], y[D.IQ], y[D.IQD], c))
+        return jnp.zeros_like(y).at[3 : 3 + f.shape[0]].set(f)
+
+    def linear(t, y, c):
+        return jnp.concatenate([y[:84], c.structure.A @ y[3:]])
+
+    parts = {"vector field": D.vector_field, "force laws": forces, "linear mat-vec": linear}
+    for B in (1, 64):
+        L = 16e-3 if B == 1 else jnp.linspace(4e-3, 20e-3, B)
+        p = prepare(Vehicle(), ConstantSpeed(speed=60 / 3.6, duration=0.02), Spall(length=L, width=4e-3, depth=4e-3))
+        n = 2000 if B == 1 else 200
+        row = []
+        for name, f in parts.items():
+            g = f if B == 1 else jax.vmap(f, in_axes=(None, 0, p.axes.axes))
+            loop = jax.jit(lambda y, c, g=g: jax.lax.fori_loop(0, n, lambda i, y: y + 1e-9 * g(i * 1e-6, y, c), y))
+            jax.block_until_ready(loop(p.y0, p.case))
+            best = float("inf")
+            for _ in range(repeat):
+                t = time.perf_counter()
+                jax.block_until_ready(loop(p.y0, p.case))
+                best = min(best, time.perf_counter() - t)
+            row.append(f"{name} {best / n / B * 1e6:.2f}")
+        jax.block_until_ready(run(p, progress=False))
+        best = float("inf")
+        for _ in range(repeat):
+            t = time.perf_counter()
+            jax.block_until_ready(run(p, progress=False))
+            best = min(best, time.perf_counter() - t)
+        step = best / (0.02 / p.dt) / B * 1e6
+        print(f"batch {B}: us per case: " + "; ".join(row) + f"; whole RK4 step (4 evaluations) {step:.2f}", flush=True)
 
 
 if __name__ == "__main__":

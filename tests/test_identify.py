@@ -189,7 +189,6 @@ def test_interval_covers_the_truth_in_at_least_90_percent_of_50_trials():
 
 # ---- three sizes ---------------------------------------------------------------------------------------
 @pytest.mark.slow
-@pytest.mark.xfail(strict=False, reason="accuracy target not met; measured: 12 x 3 x 2.5 mm gives 11.9 x 2.2 x 5.5 (depth at its bound), status at_bound with a Fisher condition number below the 1e4 limit, so neither recovered nor flagged not identifiable")
 def test_length_width_depth_recovered_or_flagged_not_identifiable():
     rec, truth = simulate_record(60.0, 12.0, seed=41, width_mm=3.0, depth_mm=2.5)
     r = identify(rec, unknowns=("length", "width", "depth"))

@@ -342,12 +342,13 @@ def _solver(cfg: _Config):
                 pick = lambda a, b: jax.tree.map(lambda x, y: jnp.where(ok, x, y), a, b)  # noqa: E731
                 theta, r, J, anchor, A = pick((theta_t, r_t, J_t, anchor_t, A_t), (theta, r, J, anchor, A))
                 lam = jnp.clip(jnp.where(ok, lam, lam * 4.0), 1e-6, 1e6)
-                return (theta, lam, r, J, anchor, A), cost_t
+                return (theta, lam, r, J, anchor, A), (cost_t, theta)
 
             carry = (theta0, jnp.asarray(1e-2, jnp.float64), r0, J0, anchor0, A0)
-            carry, costs = jax.lax.scan(step, carry, jnp.arange(cfg.iterations + 3))
+            carry, (costs, thetas) = jax.lax.scan(step, carry, jnp.arange(cfg.iterations + 3))
             theta, _, r, J, anchor, A = carry
             return dict(theta=theta, cost=jnp.sum(r * r), r=r, J=J, A=A, history=costs[1 : cfg.iterations + 1],
+                        theta_history=thetas[1 : cfg.iterations + 1],
                         y_a=anchor[1], T_a=anchor[2], theta_a=anchor[0])
 
         out = jax.vmap(one_start)(starts)
@@ -568,7 +569,15 @@ def _summarise(cfg, data, info, out, prof_r, grid, wall_s) -> Identification:
         low = grid[0] if i_lo == 0 else float(np.interp(INTERVAL_THRESHOLD, [dev[i_lo], dev[i_lo - 1]], [grid[i_lo], grid[i_lo - 1]]))
         high = data["hi"][0] if i_hi == len(grid) - 1 else float(
             np.interp(INTERVAL_THRESHOLD, [dev[i_hi], dev[i_hi + 1]], [grid[i_hi], grid[i_hi + 1]]))
-        interval["length"] = (float(min(low, Lhat)), float(max(high, Lhat)))
+        # The iterates keep moving with the continued model state (the loss by tens of
+        # percent from window to window): their scatter over the second half of the
+        # iterations is a model error the profile does not see; it widens the interval in
+        # quadrature.
+        tail = np.asarray(out["theta_history"])[b][cfg.iterations // 2 :, 0]
+        jitter = 1.96 * float(np.std(lo[0] + (hi[0] - lo[0]) * _sigmoid(tail)))
+        low = Lhat - math.hypot(max(Lhat - low, 0.0), jitter)
+        high = Lhat + math.hypot(max(high - Lhat, 0.0), jitter)
+        interval["length"] = (float(max(min(low, Lhat), lo[0])), float(min(max(high, Lhat), hi[0])))
     # identifiability of the unknowns: marginal Fisher (nuisance with priors), unit diagonal
     nu = sum(1 for nm in cfg.free if nm in UNKNOWNS)
     Hp = H / np.outer(dpdt, dpdt)
