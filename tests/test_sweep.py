@@ -396,12 +396,20 @@ def test_dtype_setting_is_checked():
         SweepSpec.from_dict(_base(dtype="float16") | {"grid": {"spall_length_mm": [4.0], "speed_kmh": [40.0]}})
 
 
+def test_run_sweep_refuses_a_dtype_that_is_not_a_float_precision(tmp_path):
+    grid = {"grid": {"spall_length_mm": [4.0], "speed_kmh": [40.0]}}
+    with pytest.raises(ValueError, match="dtype must be jnp.float32 or jnp.float64, got 'float16'"):
+        run_sweep(_base() | grid, tmp_path / "s", progress=False, dtype="float16")
+    assert not (tmp_path / "s").exists()
+
+
 @pytest.mark.slow
 def test_float32_sweep_indicators_within_one_percent_of_float64(tmp_path):
     """The sweep passes its dtype to the simulator: float32 indicators stay within 1 % of float64."""
     grid = {"grid": {"spall_length_mm": [0.0, 16.0], "speed_kmh": [60.0]}}
     a = open_sweep(run_sweep(_base() | grid, tmp_path / "f64", progress=False).store)
-    b = open_sweep(run_sweep(_base(dtype="float32") | grid, tmp_path / "f32", progress=False).store)
+    b = open_sweep(run_sweep(_base() | grid, tmp_path / "f32", progress=False, dtype=jnp.float32).store)
+    assert json.loads(b.attrs["spec"])["settings"]["dtype"] == "float32"
     assert np.all(b["status"].values == 0)
     for name in ("rms", "kurtosis", "crest_factor", "variance"):
         np.testing.assert_allclose(b[name].values, a[name].values, rtol=1e-2)

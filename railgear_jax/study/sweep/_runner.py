@@ -20,6 +20,7 @@ from collections.abc import Mapping
 
 import numpy as np
 
+from ..._defaults import DTYPES
 from ..._status import Status
 from ._compute import ChunkContext, compute_chunk
 from ._spec import FORMAT, SweepSpec
@@ -137,6 +138,17 @@ def _as_spec(spec) -> SweepSpec:
     if isinstance(spec, Mapping):
         return SweepSpec.from_dict(spec)
     return load_sweep_spec(spec)
+
+
+def _with_dtype(spec: SweepSpec, dtype) -> SweepSpec:
+    """`spec` with its `[sweep] dtype` set to `dtype` (a numpy/JAX float dtype or its name)."""
+    try:
+        name = np.dtype(dtype).name
+    except TypeError:
+        name = None
+    if name not in DTYPES:
+        raise ValueError(f"run_sweep: dtype must be jnp.float32 or jnp.float64, got {dtype!r}")
+    return dataclasses.replace(spec, settings=tuple((k, name if k == "dtype" else v) for k, v in spec.settings))
 
 
 def _say(progress: bool, text: str) -> None:
@@ -444,6 +456,7 @@ def run_sweep(
     workers: int | None = None,
     scheduler: str | None = None,
     compilation_cache: str | os.PathLike | None = None,
+    dtype=None,
 ) -> SweepReport:
     """Run (or resume) a sweep into `store`, writing each chunk as it completes.
 
@@ -463,6 +476,9 @@ def run_sweep(
         compilation_cache: the persistent XLA compilation cache of the workers (default:
             $JAX_COMPILATION_CACHE_DIR, else STORE/.jax_cache), shared by every worker so a
             program is compiled once; used with `workers` or `scheduler` only.
+        dtype: jnp.float64 or jnp.float32 (or its name) for every case, in place of the
+            spec's `[sweep] dtype` (None: the spec's). The precision is part of the spec, so
+            a store made in one precision refuses a run in the other.
 
     Returns:
         A `SweepReport`. Read the results with `open_sweep(store)`.
@@ -475,6 +491,8 @@ def run_sweep(
         chunk completed so far; a restart with the same spec resumes from there.
     """
     spec = _as_spec(spec)
+    if dtype is not None:
+        spec = _with_dtype(spec, dtype)
     if workers is not None and scheduler is not None:
         raise ValueError(f"run_sweep: give workers ({workers!r}) or scheduler ({scheduler!r}), not both")
     if workers is not None and (isinstance(workers, bool) or not isinstance(workers, int) or workers < 1):
