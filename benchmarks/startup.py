@@ -63,7 +63,7 @@ def main() -> None:
     t_pkg = _best(args.repeat, [py, "-c", "import jax, railgear_jax"])
     print(f"railgear --help: {t_help:.3f} s; an argument error: {t_err:.3f} s (target <= 0.5 s)")
     print(f"import jax: {t_jax:.3f} s; import jax, railgear_jax: {t_pkg:.3f} s "
-          f"(+{t_pkg - t_jax:.3f} s; target <= 0.5 s)")
+          f"({t_pkg - t_jax:+.3f} s; target <= 0.5 s more)")
 
     with tempfile.TemporaryDirectory() as d:
         run = cli + ["simulate", "--speed-kmh", "60", "--duration-s", str(args.duration_s), "--out", str(Path(d) / "run.nc")]
