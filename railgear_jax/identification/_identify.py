@@ -702,7 +702,7 @@ def identify(
         raise ValueError(f"profile_points must be an integer >= 5, got {profile_points!r}")
     from ..simulation._validate import check_dtype
 
-    model_dtype = check_dtype(jnp_float64() if dtype is None else dtype).name
+    model_dtype = check_dtype(np.float64 if dtype is None else dtype).name
     batch = isinstance(record, (list, tuple))
     records = list(record) if batch else [record]
     if batch and not records:
@@ -747,12 +747,6 @@ def identify(
     pr = np.asarray(prof1(vehicle, datas[0], _best(out), grid), dtype=np.float64)
     wall = _time.perf_counter() - t0
     return _summarise(cfg, datas[0], prepared[0][2], out, pr, grid, wall)
-
-
-def jnp_float64():
-    import jax.numpy as jnp
-
-    return jnp.float64
 
 
 def _float64(tree):
