@@ -24,6 +24,8 @@ import subprocess
 import sys
 import time
 
+from _machine import cpu_name
+
 
 def setup(window: float):
     import jax
@@ -91,9 +93,7 @@ def main() -> None:
     if args.child:
         child(args.child, args.window, args.batch)
         return
-    import platform
-
-    cpu = next((l.split(":", 1)[1].strip() for l in open("/proc/cpuinfo") if l.startswith("model name")), platform.processor())
+    cpu = cpu_name()
     print(f"# gradients benchmark: {cpu}, {os.cpu_count()} cores, window {args.window} s", flush=True)
     if not args.memory_only:
         timings(args)

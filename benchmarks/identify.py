@@ -17,21 +17,12 @@ their simulation time is reported separately and not counted.
 from __future__ import annotations
 
 import argparse
-import platform
 import resource
 import sys
 import time
 from pathlib import Path
 
-
-def _cpu() -> str:
-    try:
-        for line in Path("/proc/cpuinfo").read_text().splitlines():
-            if line.startswith("model name"):
-                return line.split(":", 1)[1].strip()
-    except OSError:
-        pass
-    return platform.processor() or "unknown"
+from _machine import cpu_name
 
 
 def main() -> None:
@@ -56,7 +47,7 @@ def main() -> None:
     from railgear_jax.identification import _identify as I
     from railgear_jax.identification import identify
 
-    print(f"CPU: {_cpu()}; {jax.device_count()} JAX device(s), jax {jax.__version__}")
+    print(f"CPU: {cpu_name()}; {jax.device_count()} JAX device(s), jax {jax.__version__}")
     t = time.perf_counter()
     rec, truth = simulate_record(60.0, 12.0, seed=901, duration=args.duration)
     print(f"record simulated in {time.perf_counter() - t:.1f} s (not counted)")
@@ -68,7 +59,7 @@ def main() -> None:
     r = identify(rec, **kw)
     t_first = time.perf_counter() - t
     t = time.perf_counter()
-    r2 = identify(rec, **kw)
+    identify(rec, **kw)
     t_second = time.perf_counter() - t
     print(f"one identification of a {args.duration:g} s record: {t_first:.1f} s incl. compilation, {t_second:.1f} s compiled")
     print(f"  {r}  (truth {1e3 * truth['length']:.2f} mm)")

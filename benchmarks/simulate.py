@@ -26,6 +26,8 @@ import sys
 import tempfile
 import time
 
+from _machine import cpu_name
+
 ROOT = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
 
 
@@ -66,7 +68,7 @@ def main() -> None:
     from railgear_jax.simulation import Integrator, prepare, run
     from railgear_jax.vehicle._forces import NONLINEAR_FORCES
 
-    cpu = next((l.split(":", 1)[1].strip() for l in open("/proc/cpuinfo") if l.startswith("model name")), "?")
+    cpu = cpu_name()
     print(f"# simulate benchmark: {cpu}, {os.cpu_count()} cores, jax {jax.__version__}, baseline {args.baseline}", flush=True)
     F = sum(int(f.rows(Vehicle()).shape[0]) for f in NONLINEAR_FORCES)
     flops_step = 4 * 2 * 81 * (162 + F)
@@ -130,7 +132,7 @@ def breakdown(repeat: int) -> None:
     from railgear_jax.vehicle import _dynamics as D
     from railgear_jax.vehicle._forces import Kinematics, evaluate_forces
 
-    cpu = next((l.split(":", 1)[1].strip() for l in open("/proc/cpuinfo") if l.startswith("model name")), "?")
+    cpu = cpu_name()
     print(f"# step breakdown: {cpu}, {os.cpu_count()} cores, jax {jax.__version__}", flush=True)
 
     def forces(t, y, c):

@@ -24,15 +24,7 @@ import tempfile
 import time
 from pathlib import Path
 
-
-def _cpu() -> str:
-    try:
-        for line in Path("/proc/cpuinfo").read_text().splitlines():
-            if line.startswith("model name"):
-                return line.split(":", 1)[1].strip()
-    except OSError:
-        pass
-    return platform.processor() or "unknown"
+from _machine import cpu_name
 
 
 def _run(args, env=None, expect=0) -> float:
@@ -55,7 +47,7 @@ def main() -> None:
     args = ap.parse_args()
     py = sys.executable
     cli = [py, "-m", "railgear_jax.cli"]
-    print(f"# startup benchmark: {_cpu()}, {os.cpu_count()} cores, python {platform.python_version()}")
+    print(f"# startup benchmark: {cpu_name()}, {os.cpu_count()} cores, python {platform.python_version()}")
 
     t_help = _best(args.repeat, cli + ["--help"])
     t_err = _best(args.repeat, cli + ["simulate", "--speed-kmh", "-5", "--out", "x.nc"], expect=2)

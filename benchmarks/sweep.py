@@ -44,14 +44,9 @@ import time
 def machine() -> dict:
     import jax
 
-    cpu = ""
-    try:
-        for line in pathlib.Path("/proc/cpuinfo").read_text().splitlines():
-            if line.startswith("model name"):
-                cpu = line.split(":", 1)[1].strip()
-                break
-    except OSError:
-        pass
+    from _machine import cpu_name  # here, not at the top: the tests load this file by path
+
+    cpu = cpu_name()
     mem = ""
     try:
         kb = int(pathlib.Path("/proc/meminfo").read_text().split()[1])

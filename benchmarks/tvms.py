@@ -28,6 +28,8 @@ import resource
 import sys
 import time
 
+from _machine import cpu_name
+
 import jax
 import jax.numpy as jnp
 import numpy as np
@@ -47,7 +49,7 @@ def main() -> None:
     ap.add_argument("--repeats", type=int, default=7)
     args = ap.parse_args()
 
-    print(f"machine: {_cpu_model()}, {platform.machine()}, {os.cpu_count()} cores, "
+    print(f"machine: {cpu_name()}, {platform.machine()}, {os.cpu_count()} cores, "
           f"python {platform.python_version()}, jax {jax.__version__}, devices {jax.devices()}")
     pair = rg.GearPair()
     rng = np.random.default_rng(1)
@@ -92,16 +94,6 @@ def main() -> None:
           f"max relative difference to railgear_jax: {err:.2e}")
     print(f"speed-up per stiffness point: {t_quad / per_point:,.0f}x [target: >= 10,000x]")
     _arbitrary_angles(pair, batch, tables, ppm, args.repeats)
-
-
-def _cpu_model() -> str:
-    try:
-        for line in pathlib.Path("/proc/cpuinfo").read_text().splitlines():
-            if line.startswith("model name"):
-                return line.split(":", 1)[1].strip()
-    except OSError:
-        pass
-    return platform.processor() or "unknown CPU"
 
 
 def _arbitrary_angles(pair, batch, tables, ppm, repeats) -> None:
