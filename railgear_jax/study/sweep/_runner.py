@@ -20,7 +20,6 @@ from collections.abc import Mapping
 
 import numpy as np
 
-from ..._defaults import DTYPES
 from ..._status import Status
 from ._compute import ChunkContext, compute_chunk
 from ._spec import FORMAT, SweepSpec
@@ -142,12 +141,9 @@ def _as_spec(spec) -> SweepSpec:
 
 def _with_dtype(spec: SweepSpec, dtype) -> SweepSpec:
     """`spec` with its `[sweep] dtype` set to `dtype` (a numpy/JAX float dtype or its name)."""
-    try:
-        name = np.dtype(dtype).name
-    except TypeError:
-        name = None
-    if name not in DTYPES:
-        raise ValueError(f"run_sweep: dtype must be jnp.float32 or jnp.float64, got {dtype!r}")
+    from ...simulation._validate import check_dtype
+
+    name = check_dtype(dtype).name
     return dataclasses.replace(spec, settings=tuple((k, name if k == "dtype" else v) for k, v in spec.settings))
 
 
