@@ -1,9 +1,10 @@
 """Cost of the spall identification on this machine.
 
     python benchmarks/identify.py [--batch 16] [--duration 1.0] [--skip-batch]
+    python benchmarks/identify.py --phase-study
 
 Measures (f64, the identification's defaults: step 2e-5 s, 64 points per mesh, 8-revolution
-model windows, 10 Levenberg-Marquardt iterations, 2 starts):
+model windows, 10 Levenberg-Marquardt iterations, one start, DEFAULT_NUISANCE):
   * one identification of a 1 s record at 60 km/h, wall time including compilation, and a
     second call (compiled); the same with the model in float32 (`dtype=jnp.float32`);
   * a batch of `--batch` records (lengths 4-20 mm, 40-70 km/h) as one vmapped program;
@@ -12,11 +13,18 @@ model windows, 10 Levenberg-Marquardt iterations, 2 starts):
   * peak resident memory of the process.
 The records are made by the simulator (dt 1e-5 s, 128 points per mesh, 10 % noise);
 their simulation time is reported separately and not counted.
+
+`--phase-study`: why the eccentricity's phase is not estimated by default. On one record
+(51.5 km/h, 10 mm) at the true parameters, for steps of the length, the phase and the TE
+amplitude: how far the step moves the model's features when every window is settled from
+a quiet start (what the data can see), against the error of the continued start state
+y_a + T_a (theta - theta_a) the fit uses, both in units of the record's TSA noise (rms).
 """
 
 from __future__ import annotations
 
 import argparse
+import math
 import resource
 import sys
 import time
@@ -32,7 +40,10 @@ def main() -> None:
     ap.add_argument("--skip-batch", action="store_true")
     ap.add_argument("--skip-single", action="store_true", help="only the batch")
     ap.add_argument("--iterations", type=int, default=None, help="Gauss-Newton iterations (default: identify's)")
+    ap.add_argument("--phase-study", action="store_true", help="only the eccentricity-phase study (see above)")
     args = ap.parse_args()
+    if args.phase_study:
+        return phase_study()
 
     import jax
 
@@ -73,7 +84,7 @@ def main() -> None:
           f"({t_second / t32:.2f}x faster than float64 compiled)\n  {r32}")
 
     # one loss + Jacobian vs one forward run of the same window
-    cfg, data, _ = I._prepare(rec, Vehicle(), 1, ("length",), I.NUISANCE, None, None, None, None, 10, 2e-5, 64)
+    cfg, data, _ = I._prepare(rec, Vehicle(), 1, ("length",), I.DEFAULT_NUISANCE, None, None, None, None, 10, 2e-5, 64)
     data = {k: jnp.asarray(v) for k, v in data.items()}
     veh = Vehicle()
     v = data["shaft_rate"] * veh.wheel_radius / veh.ratio
@@ -125,8 +136,70 @@ def _batch(args, kw, identify, simulate_records, np):
     cover = sum(r.interval_95["length"][0] <= tr_["length"] <= r.interval_95["length"][1] for r, (_, tr_) in zip(res, recs))
     print(f"batch of {args.batch} records: {t_batch:.1f} s incl. compilation; length errors mm "
           f"{np.round(errs, 2).tolist()} (RMS {np.sqrt(np.mean(np.square(errs))):.2f} mm, "
-          f"{sum(abs(e) <= 0.5 for e in errs)} within 0.5 mm); intervals covering the truth {cover}/{args.batch}")
+          f"mean {np.mean(errs):+.2f} mm, {sum(abs(e) <= 0.5 for e in errs)} within 0.5 mm); "
+          f"intervals covering the truth {cover}/{args.batch}")
+    # The Laplace standard deviation is the record's Cramer-Rao bound for these features: no
+    # unbiased estimate from this record can be more precise.
+    sd = [1e3 * math.sqrt(max(r.covariance[0, 0], 0.0)) for r in res]
+    print(f"  length sd from the Fisher information (Cramer-Rao bound), mm: {np.round(sd, 2).tolist()}; "
+          f"records whose bound allows +-0.5 mm at 95 % (1.96 sd <= 0.5 mm): {sum(1.96 * x <= 0.5 for x in sd)}/{args.batch}; "
+          f"error / sd: {np.round(np.divide(errs, sd), 2).tolist()}")
     _peak()
+
+
+def phase_study() -> None:
+    import math
+
+    import jax
+
+    jax.config.update("jax_enable_x64", True)
+    import jax.numpy as jnp
+
+    sys.path.insert(0, str(Path(__file__).resolve().parents[1] / "tests"))
+    from test_identify import simulate_record
+
+    from railgear_jax import Vehicle
+    from railgear_jax.identification import _identify as I
+    from railgear_jax.identification._forward import PARAMETERS
+
+    print(f"CPU: {cpu_name()}")
+    rec, truth = simulate_record(51.5, 10.0, seed=7, duration=1.0)
+    veh = Vehicle()
+    cfg, data, _ = I._prepare(rec, veh, 1, ("length",), I.NUISANCE, None, None, None, None, 1, 2e-5, 64)
+    data = {k: jnp.asarray(v) for k, v in data.items()}
+    true = {"length": truth["length"], "damping_ratio": truth["mesh_damping_ratio"],
+            "eccentricity": truth["eccentricity_error"], "manufacturing": truth["manufacturing_error"],
+            "eccentricity_phase": math.pi}
+
+    def theta_of(values):
+        x = [(values[n] - data["lo"][PARAMETERS.index(n)]) / (data["hi"][PARAMETERS.index(n)] - data["lo"][PARAMETERS.index(n)])
+             for n in cfg.free]
+        return jnp.log(jnp.asarray(x)) - jnp.log1p(-jnp.asarray(x))
+
+    th0 = theta_of(true)
+    cold = jax.jit(lambda th: I._speed_and_cold_state(cfg, veh, data, th))
+    v, y0 = cold(th0)
+    f = I._residual_fn(cfg, veh, dict(data, speed=v))
+    feats = jax.jit(lambda th, anchor: f(th, anchor)[1][2])
+    (_, jy), (_, y_end, A0) = jax.jit(lambda th, a: jax.jacfwd(lambda x: f(x, a), has_aux=True)(th))(
+        th0, (th0, y0, jnp.zeros((y0.shape[0], th0.shape[0]))))
+    anchor = (th0, y_end, jy)
+    sigma = data["sigma"]
+    rms = lambda a: float(jnp.sqrt(jnp.mean((a / sigma) ** 2)))  # noqa: E731
+    steps = {"length +2 mm": {"length": true["length"] + 2e-3}, "eccentricity +5 um": {"eccentricity": true["eccentricity"] + 5e-6},
+             "phase +0.5 rad": {"eccentricity_phase": math.pi + 0.5}, "phase +1.5 rad": {"eccentricity_phase": math.pi + 1.5}}
+    # the drives' wheels creep at different rates: their mesh phases drift against each other
+    _, creep = jax.jit(I._model(cfg, veh).quiet_start)(I._physical(cfg, th0, data), v)
+    beat = 2 * math.pi * veh.wheel_radius / (veh.gear.gear_teeth * jnp.abs(creep[1:] - creep[0]))
+    print(f"creep of the four wheelsets {[round(float(c), 4) for c in creep]} m/s: mesh beat periods against drive 1 "
+          f"{[round(float(b), 2) for b in beat]} s")
+    print(f"the next window at the same parameters (continued): features moved {rms(feats(th0, anchor) - A0):.2f}")
+    print("step: features moved (settled windows) | error of the continued start (rms, record's TSA noise)")
+    for name, change in steps.items():
+        th = theta_of(dict(true, **change))
+        _, yc = cold(th)
+        A_settled = feats(th, (th, yc, jnp.zeros_like(jy)))
+        print(f"  {name}: {rms(A_settled - A0):.2f} | {rms(feats(th, anchor) - A_settled):.2f}")
 
 
 if __name__ == "__main__":

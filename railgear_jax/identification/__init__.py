@@ -5,7 +5,7 @@ by Levenberg-Marquardt with forward-mode Jacobians and returns an `Identificatio
 (estimates, covariance, 95 % intervals, profile likelihood, status, detection).
 """
 
-from ._identify import CONDITION_LIMIT, NUISANCE, SPREAD_LIMIT, PRIORS, UNKNOWNS, Identification, identify, loss_landscape, parameter_bounds
+from ._identify import CONDITION_LIMIT, DEFAULT_NUISANCE, NUISANCE, SPREAD_LIMIT, PRIORS, UNKNOWNS, Identification, identify, loss_landscape, parameter_bounds
 from ._record import CSV_COLUMNS, MIN_REVOLUTIONS, RecordError, check_record, read_record_csv, record_from_arrays
 
 __all__ = [
@@ -15,6 +15,7 @@ __all__ = [
     "parameter_bounds",
     "UNKNOWNS",
     "NUISANCE",
+    "DEFAULT_NUISANCE",
     "PRIORS",
     "CONDITION_LIMIT",
     "SPREAD_LIMIT",

@@ -36,6 +36,15 @@ from ._record import RecordError, check_record, mesh_line
 
 UNKNOWNS = ("length", "width", "depth")
 NUISANCE = ("damping_ratio", "eccentricity", "manufacturing", "eccentricity_phase")
+"""Every nuisance parameter `identify` can estimate."""
+
+DEFAULT_NUISANCE = ("damping_ratio", "eccentricity", "manufacturing")
+"""The nuisance `identify` estimates unless told otherwise. The eccentricity's phase relative
+to the spalled tooth is held at the vehicle's value: the TSA amplitudes are nearly blind to
+it (a 1.5 rad change moves them by 0.05 sigma rms at 51.5 km/h, 10 mm), while each step of it
+moves the model's continued start state off its steady state (0.4 sigma rms of transient in
+the next window for 0.5 rad, 2.6 sigma for 1.5 rad). Estimating it cost twice the starts and,
+on the 16-record benchmark batch, raised the RMS length error from 0.55 to 0.80 mm."""
 
 PRIORS = {
     # name: (mean, standard deviation), SI: the vehicle's defaults and the spreads of
@@ -643,7 +652,7 @@ def identify(
     *,
     wheelset: int = 1,
     unknowns=("length",),
-    nuisance=NUISANCE,
+    nuisance=DEFAULT_NUISANCE,
     housings=None,
     channels=None,
     orders=None,
@@ -665,7 +674,8 @@ def identify(
         wheelset: the drive whose pinion is suspected, 1..4 (paper numbering).
         unknowns: subset of ("length", "width", "depth"), "length" required; the others
             are held at `fixed` (default 4 mm).
-        nuisance: subset of NUISANCE estimated jointly (weak priors PRIORS); the rest held.
+        nuisance: subset of NUISANCE estimated jointly (weak priors PRIORS), default
+            DEFAULT_NUISANCE; the rest held at the vehicle's values.
         housings: housings whose features enter (default: the spalled drive's); "all".
         channels: signals used (default gearbox_acc_z, and gearbox_acc_x when recorded).
         orders: pinion orders of the TSA amplitudes (default `default_orders`).
@@ -763,7 +773,8 @@ def _best(out):
 
 
 __all__ = [
-    "identify", "loss_landscape", "Identification", "parameter_bounds", "UNKNOWNS", "NUISANCE", "PRIORS", "CONDITION_LIMIT",
+    "identify", "loss_landscape", "Identification", "parameter_bounds", "UNKNOWNS", "NUISANCE", "DEFAULT_NUISANCE", "PRIORS",
+    "CONDITION_LIMIT",
     "SPREAD_LIMIT",
 ]
 
