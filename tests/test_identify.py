@@ -141,6 +141,25 @@ def test_loss_derivative_matches_central_differences(small_problem):
         assert abs(float(g[i]) - float(fd)) <= 1e-4 * max(abs(float(fd)), 1.0), (i, float(g[i]), float(fd))
 
 
+# ---- what the features can tell (Cramer-Rao bounds) ----------------------------------------------
+@pytest.mark.slow
+def test_tsa_information_obeys_the_information_inequalities():
+    """Estimating the nuisance cannot add information, and the amplitudes (functions of the
+    complex TSA coefficients, blind to the angular origin) cannot carry more than the
+    coefficients with that origin unknown."""
+    from railgear_jax.identification._baseline import tsa_information
+
+    rec, truth = simulate_record(60.0, 10.0, seed=61, duration=0.5)
+    pars = {"length": truth["length"], "damping_ratio": truth["mesh_damping_ratio"],
+            "eccentricity": truth["eccentricity_error"], "manufacturing": truth["manufacturing_error"]}
+    b = tsa_information(rec, parameters=pars)
+    print("Cramer-Rao sd of the length, mm:", {k: {q: round(1e3 * x, 3) for q, x in v.items()} for k, v in b.items()})
+    for feats in ("amplitudes", "complex"):
+        assert 0.0 < b[feats]["known"] <= b[feats]["marginal"] * (1 + 1e-9) < math.inf, b
+    assert b["complex"]["marginal"] <= b["amplitudes"]["marginal"] * (1 + 1e-6), b
+    assert b["complex"]["known"] <= b["amplitudes"]["known"] * (1 + 1e-6), b
+
+
 # ---- recovery on a smooth track -----------------------------------------------------------------
 SMOOTH_CASES = ((45.0, 5.0, 21), (60.0, 12.0, 22), (70.0, 19.0, 23))
 
@@ -153,13 +172,19 @@ def smooth_results():
 
 
 @pytest.mark.slow
-@pytest.mark.xfail(strict=False, reason="accuracy target not met; measured: RMS error 0.77 mm over 16 smooth-track records (40-70 km/h, 4-20 mm), 8/16 within 0.5 mm; a 5 mm spall at 45 km/h gives 2.6 mm (the damped Gauss-Newton's loss oscillates)")
+@pytest.mark.xfail(strict=False, reason="accuracy target not met: 45 km/h 5 mm: 4.17 mm [0, 8.29], not detected (the "
+                   "longer-settled profile puts its minimum at 0); 60 km/h 12 mm: 11.86 mm [11.33, 12.37]; 70 km/h 19 mm: "
+                   "17.85 mm [16.90, 18.84] (misses the truth by 2.3 sd). The records' Cramer-Rao bounds are 0.27-1.19 mm "
+                   "(1 sd): 0.5 mm on every record is beyond their information")
 def test_length_recovered_within_half_a_millimetre_on_a_smooth_track(smooth_results):
     recs, res = smooth_results
     errs = []
     for (rec, truth), r in zip(recs, res):
         L = truth["length"]
         errs.append(1e3 * (r.estimate["length"] - L))
+        print(f"{1e3 * L:.2f} mm: {r}; Laplace sd {1e3 * math.sqrt(r.covariance[0, 0]):.2f} mm")
+    for (rec, truth), r in zip(recs, res):
+        L = truth["length"]
         lo, hi = r.interval_95["length"]
         assert lo <= L <= hi, (truth, r)
         assert r.detected and r.status == "converged", r
@@ -171,6 +196,7 @@ def test_length_recovered_within_half_a_millimetre_on_a_smooth_track(smooth_resu
 def test_healthy_record_is_identified_healthy():
     rec, _ = simulate_record(55.0, 0.0, seed=31)
     r = identify(rec)
+    print("healthy:", r)
     assert (not r.detected) or r.interval_95["length"][0] <= 1e-4, r
 
 
@@ -214,7 +240,6 @@ def test_length_width_depth_recovered_or_flagged_not_identifiable():
 
 # ---- FRA class 6 ----------------------------------------------------------------------------------------
 @pytest.mark.slow
-@pytest.mark.xfail(strict=False, reason="accuracy target not met; measured: 5 s FRA 6 record, 12 mm spall: estimate 15.7 mm (error 3.7 mm > 1.5 mm); the truth is inside the interval [7.6, 15.7] mm")
 def test_fra6_five_second_record_one_housing():
     rec, truth = simulate_record(60.0, 12.0, seed=51, duration=5.0, track="fra6")
     r = identify(rec)
@@ -225,7 +250,11 @@ def test_fra6_five_second_record_one_housing():
 
 
 @pytest.mark.slow
-@pytest.mark.xfail(strict=False, reason="accuracy target not met; measured: 1 s FRA 6 record with four housings: 1.0 mm [0, 14.1], not detected; the other housings enter as features, not as a reference that cancels the track's share")
+@pytest.mark.xfail(strict=False, reason="accuracy target not met, and not reachable from this record's information: "
+                   "measured 5.4 mm [0, 15.0], not detected, not_identifiable (truth 12 mm, inside the interval); the "
+                   "record's Cramer-Rao bound for the spalled housing is 5.4 mm (1 sd), and cancelling the track's share "
+                   "with the same bogie's housing raises the spall's signature only to about 1 noise unit "
+                   "(benchmarks/track_share.py)")
 def test_fra6_one_second_record_all_four_housings():
     rec, truth = simulate_record(60.0, 12.0, seed=52, duration=1.0, track="fra6")
     r = identify(rec, housings="all")

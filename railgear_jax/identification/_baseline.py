@@ -10,6 +10,11 @@ i.e. the inverse square root of the indicator's Fisher information about L, and 
 error the nuisance uncertainty alone produces. dI/dL and dI/dq_j come from the model window
 by forward mode (the same ForwardModel as `identify`); the TSA features' own figure is the
 marginal standard deviation of the length in `Identification.covariance`.
+
+`tsa_information` gives the Cramer-Rao bound of the length for the identification's own
+features and for the complex TSA coefficients they are taken from, with the nuisance known
+or marginalised: which feature set to use, and how precise any estimate from the record
+can be.
 """
 
 from __future__ import annotations
@@ -88,4 +93,93 @@ def indicator_information(record, vehicle=None, *, wheelset: int = 1, length: fl
     return res
 
 
-__all__ = ["indicator_information", "HIGHPASS_HZ"]
+def tsa_information(record, vehicle=None, *, wheelset: int = 1, parameters=None, nuisance=None, settle_s: float = 0.5) -> dict:
+    """Cramer-Rao bounds (sd, m) of the spall length from one record's TSA features.
+
+    The model window (the identification's ForwardModel, one housing's z and x channels
+    when recorded) is run at `parameters` ({name: SI value} of PARAMETERS; default: the
+    priors' means, a 10 mm spall) after `settle_s` from the quiet start; its Jacobian by
+    forward mode gives the Fisher information
+
+        amplitudes a_k = |X_k|:  I = J_a^T W J_a,  J_a = d E[a_k] / d p,  W = 1 / Var[a_k]
+                                 (the Rice moments of `_features`, with the 1 % model floor);
+        complex X_k:             I = J_x^T W J_x over Re and Im, each of variance sigma_k^2 / 2,
+                                 with one more nuisance, the angular origin tau
+                                 (dX_k / dtau = i k X_k: the record's origin is unknown);
+
+    sigma_k the record's own TSA noise. Returns {"amplitudes" | "complex": {"known": sd,
+    "marginal": sd}}: the length's sd with the nuisance known, or estimated (`nuisance`,
+    default identify's DEFAULT_NUISANCE; those with PRIORS carry them, a phase none).
+    A smaller sd for "complex" is the information the amplitudes give away.
+    """
+    from .._precision import require_x64
+
+    require_x64("tsa_information")
+    import jax
+    import jax.numpy as jnp
+
+    from ..vehicle._vehicle import Vehicle
+    from . import _features as F
+    from . import _identify as I
+    from ._forward import PARAMETERS
+
+    vehicle = Vehicle() if vehicle is None else vehicle
+    cfg, data, _ = I._prepare(record, vehicle, wheelset, ("length",), I.NUISANCE, None, None, None, None, 1, 2.0e-5, 64)
+    values = {"length": 10e-3, **{n: I.PRIORS[n][0] for n in I.PRIORS}, "eccentricity_phase": 0.0}
+    values.update(parameters or {})
+    p0 = jnp.asarray(data["fixed"])
+    for n, val in values.items():
+        p0 = p0.at[PARAMETERS.index(n)].set(val)
+    free = ("length",) + tuple(I.DEFAULT_NUISANCE if nuisance is None else nuisance)
+    idx = jnp.asarray([PARAMETERS.index(n) for n in free])
+    fm = I._model(cfg, vehicle)
+    orders = np.asarray(cfg.orders)
+    n_cold = int(math.ceil(settle_s * fm.sample_rate))
+
+    @jax.jit
+    def coefficients_and_jacobian(q):
+        v_shaft = data["shaft_rate"] * vehicle.wheel_radius / vehicle.ratio
+        y0, creep = fm.quiet_start(p0, v_shaft)
+        v = v_shaft - creep[cfg.spall_wheelset]
+        y = fm.run(p0, v, y0, n_cold)
+
+        def X(q):
+            out, angle, _ = fm(p0.at[idx].set(q), v, y)
+            Xk = jnp.mean(F.revolution_spectra(out.T, angle, I.MODEL_REVS)[..., orders], axis=-2).reshape(-1)
+            return jnp.stack([jnp.real(Xk), jnp.imag(Xk)])
+
+        return X(q), jax.jacfwd(X)(q)
+
+    Xri, Jri = (np.asarray(a) for a in coefficients_and_jacobian(p0[idx]))
+    X = Xri[0] + 1j * Xri[1]
+    A = np.abs(X)
+    sigma = np.asarray(data["sigma"])
+    k = np.tile(orders, A.size // orders.size).astype(float)
+    floor = (F.MODEL_ERROR * A) ** 2
+    # amplitudes: d E[a] / dp = (dE[a] / dA) (dA / dp), dA = Re(conj(X) dX) / |X|
+    dmean = np.asarray(jax.vmap(jax.grad(lambda a, s: F.rice_moments(a, s)[0]))(jnp.asarray(A), jnp.asarray(sigma)))
+    var = np.asarray(F.rice_moments(jnp.asarray(A), jnp.asarray(sigma))[1]) + floor
+    Ja = (dmean / np.sqrt(var))[:, None] * (Xri[0][:, None] * Jri[0] + Xri[1][:, None] * Jri[1]) / A[:, None]
+    # complex coefficients: Re and Im rows, and the angular origin's column
+    sd_c = np.sqrt(sigma**2 / 2.0 + floor)
+    Jc = np.concatenate([Jri[0] / sd_c[:, None], Jri[1] / sd_c[:, None]])
+    tau = np.concatenate([-k * X.imag / sd_c, k * X.real / sd_c])[:, None]
+    prior = np.array([0.0] + [1.0 / I.PRIORS[n][1] ** 2 if n in I.PRIORS else 0.0 for n in free[1:]])
+    # units of similar size for the conditioning: mm, -, um, um, rad
+    scale = np.array([{"length": 1e-3, "damping_ratio": 0.01}.get(n, 1e-6 if n in I.PRIORS else 1.0) for n in free])
+
+    def sd_length(J, extra=None):
+        known = J[:, :1] * scale[0]
+        marg = J * scale[None, :]
+        if extra is not None:
+            known, marg = np.concatenate([known, extra], 1), np.concatenate([marg, extra], 1)
+        Hk = known.T @ known
+        Hm = marg.T @ marg
+        Hm[: len(free), : len(free)] += np.diag(prior * scale**2)
+        return {"known": float(scale[0] * math.sqrt(np.linalg.inv(Hk)[0, 0])),
+                "marginal": float(scale[0] * math.sqrt(np.linalg.inv(Hm)[0, 0]))}
+
+    return {"amplitudes": sd_length(Ja), "complex": sd_length(Jc, tau)}
+
+
+__all__ = ["indicator_information", "tsa_information", "HIGHPASS_HZ"]
