@@ -41,7 +41,7 @@ def extract_baseline(commit: str) -> str:
 
 def main() -> None:
     ap = argparse.ArgumentParser()
-    ap.add_argument("--baseline", default="9d9c387", help="commit whose default integrator is the baseline")
+    ap.add_argument("--baseline", default="c7de86c", help="commit whose default integrator is the baseline (default: where the speed work started)")
     ap.add_argument("--batches", default="1,4,16,64,256")
     ap.add_argument("--sim-time", type=float, default=0.1, help="simulated seconds, one case")
     ap.add_argument("--batch-time", type=float, default=0.02, help="simulated seconds, batches")
@@ -57,11 +57,12 @@ def main() -> None:
     import jax.numpy as jnp
 
     jax.config.update("jax_enable_x64", True)
-    import railgear_jax_base as base_pkg  # noqa: F401
-    from railgear_jax_base.simulation import prepare as base_prepare
-    from railgear_jax_base.simulation import run as base_run
-    from railgear_jax_base import ConstantSpeed as BaseConstantSpeed, Vehicle as BaseVehicle
-    from railgear_jax_base.gear._spall import Spall as BaseSpall
+    # the baseline through its public API, which every commit since the flat layout exports
+    from railgear_jax_base import ConstantSpeed as BaseConstantSpeed
+    from railgear_jax_base import Spall as BaseSpall
+    from railgear_jax_base import Vehicle as BaseVehicle
+    from railgear_jax_base import prepare as base_prepare
+    from railgear_jax_base import run as base_run
 
     from railgear_jax import ConstantSpeed, Vehicle
     from railgear_jax.gear._spall import Spall
@@ -91,7 +92,8 @@ def main() -> None:
     for B in batches:
         T = args.sim_time if B == 1 else args.batch_time
         L = 16e-3 if B == 1 else jnp.linspace(4e-3, 20e-3, B)
-        pb = base_prepare(BaseVehicle(), BaseConstantSpeed(speed=v, duration=T), BaseSpall(length=L, width=4e-3, depth=4e-3))
+        # speed and duration positionally: older commits name the duration `time`
+        pb = base_prepare(BaseVehicle(), BaseConstantSpeed(v, T), BaseSpall(length=L, width=4e-3, depth=4e-3))
         configs[("base", B)] = (T, pb, lambda p=pb: base_run(p, progress=False))
         pn = prepare(Vehicle(), ConstantSpeed(speed=v, duration=T), Spall(length=L, width=4e-3, depth=4e-3))
         configs[("diffrax", B)] = (T, pn, lambda p=pn: run(p, solver=Integrator.DIFFRAX, progress=False))
