@@ -1,7 +1,8 @@
 """notebooks/identify.ipynb runs top to bottom in its quick form, and its numbers make sense.
 
 Executed with nbclient in a fresh kernel; its last cell prints its numbers as JSON after
-the marker "NOTEBOOK_RESULTS ". Slow: it simulates a record and identifies it (minutes).
+the marker "NOTEBOOK_RESULTS ". Part of the default suite: the quick form simulates a
+0.6 s record and identifies it in about a minute.
 """
 
 import json
@@ -35,7 +36,6 @@ def results(tmp_path_factory):
     return json.loads(line[0][len(MARKER):])
 
 
-@pytest.mark.slow
 def test_notebook_finds_the_hidden_spall(results):
     assert results["full"] is False
     lo, hi = results["interval_mm"]
