@@ -147,7 +147,7 @@ def test_tsa_information_obeys_the_information_inequalities():
     """Estimating the nuisance cannot add information, and the amplitudes (functions of the
     complex TSA coefficients, blind to the angular origin) cannot carry more than the
     coefficients with that origin unknown."""
-    from railgear_jax.identification._baseline import tsa_information
+    from railgear_jax.identification import tsa_information
 
     rec, truth = simulate_record(60.0, 10.0, seed=61, duration=0.5)
     pars = {"length": truth["length"], "damping_ratio": truth["mesh_damping_ratio"],

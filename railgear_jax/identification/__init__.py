@@ -6,6 +6,7 @@ by Levenberg-Marquardt with forward-mode Jacobians and returns an `Identificatio
 """
 
 from ._identify import CONDITION_LIMIT, DEFAULT_NUISANCE, NUISANCE, SPREAD_LIMIT, PRIORS, UNKNOWNS, Identification, identify, loss_landscape, parameter_bounds
+from ._baseline import indicator_information, tsa_information
 from ._record import CSV_COLUMNS, MIN_REVOLUTIONS, RecordError, check_record, read_record_csv, record_from_arrays
 
 __all__ = [
@@ -19,6 +20,8 @@ __all__ = [
     "PRIORS",
     "CONDITION_LIMIT",
     "SPREAD_LIMIT",
+    "tsa_information",
+    "indicator_information",
     "RecordError",
     "record_from_arrays",
     "read_record_csv",
