@@ -148,8 +148,6 @@ def _batch(args, kw, identify, simulate_records, np):
 
 
 def phase_study() -> None:
-    import math
-
     import jax
 
     jax.config.update("jax_enable_x64", True)
