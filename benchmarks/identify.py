@@ -175,7 +175,7 @@ def phase_study() -> None:
         return jnp.log(jnp.asarray(x)) - jnp.log1p(-jnp.asarray(x))
 
     th0 = theta_of(true)
-    cold = jax.jit(lambda th: I._speed_and_cold_state(cfg, veh, data, th))
+    cold = jax.jit(lambda th: I._speed_and_cold_state(cfg, veh, data, I._physical(cfg, th, data)))
     v, y0 = cold(th0)
     f = I._residual_fn(cfg, veh, dict(data, speed=v))
     feats = jax.jit(lambda th, anchor: f(th, anchor)[1][2])

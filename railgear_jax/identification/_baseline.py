@@ -19,6 +19,7 @@ can be.
 
 from __future__ import annotations
 
+import dataclasses
 import math
 
 import numpy as np
@@ -134,14 +135,12 @@ def tsa_information(record, vehicle=None, *, wheelset: int = 1, parameters=None,
     idx = jnp.asarray([PARAMETERS.index(n) for n in free])
     fm = I._model(cfg, vehicle)
     orders = np.asarray(cfg.orders)
-    n_cold = int(math.ceil(settle_s * fm.sample_rate))
+    # the model's state at the record's start as `identify` makes it
+    cold = dataclasses.replace(cfg, n_cold=int(math.ceil(settle_s * fm.sample_rate)))
 
     @jax.jit
     def coefficients_and_jacobian(q):
-        v_shaft = data["shaft_rate"] * vehicle.wheel_radius / vehicle.ratio
-        y0, creep = fm.quiet_start(p0, v_shaft)
-        v = v_shaft - creep[cfg.spall_wheelset]
-        y = fm.run(p0, v, y0, n_cold)
+        v, y = I._speed_and_cold_state(cold, vehicle, data, p0)
 
         def X(q):
             out, angle, _ = fm(p0.at[idx].set(q), v, y)

@@ -268,13 +268,13 @@ def _residual_fn(cfg, vehicle, data, n_settle=None):
     return f
 
 
-def _speed_and_cold_state(cfg, vehicle, data, theta0):
-    """(vehicle speed, model state after the cold run from the quiet start), in cfg.dtype."""
+def _speed_and_cold_state(cfg, vehicle, data, p0):
+    """(vehicle speed, model state after the cold run of cfg.n_cold samples from the quiet
+    start), in cfg.dtype, for physical parameters p0 (7,) and the record's shaft rate."""
     import jax
     import jax.numpy as jnp
 
     fm = _model(cfg, vehicle)
-    p0 = _physical(cfg, theta0, data)
     # the record gives the shaft speed; the vehicle runs slower by the wheels' creep
     v_shaft = data["shaft_rate"] * vehicle.wheel_radius / vehicle.ratio
     # two quiet starts, at the shaft's speed (for the creep) and at the vehicle speed it
@@ -309,7 +309,7 @@ def _solver(cfg: _Config):
     import jax.numpy as jnp
 
     def solve(vehicle, data, starts):
-        v, y_cold = _speed_and_cold_state(cfg, vehicle, data, starts[0])
+        v, y_cold = _speed_and_cold_state(cfg, vehicle, data, _physical(cfg, starts[0], data))
         vehicle, data, starts = _in_model_dtype(cfg, (vehicle, data, starts))
         data = dict(data, speed=v)
         f = _residual_fn(cfg, vehicle, data)
