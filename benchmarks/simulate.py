@@ -3,6 +3,7 @@ the code this branch started from, in one run on this machine.
 
     python benchmarks/simulate.py [--baseline COMMIT] [--batches 1,4,16,64,256]
                                   [--sim-time 0.1] [--batch-time 0.02] [--repeat 3]
+                                  [--devices N] [--extra scan,f32,1dev]
     python benchmarks/simulate.py --breakdown     (where the time of one step goes)
 
 Measures, at the default step (DEFAULT_STEP) and output rate, constant 60 km/h, spall
@@ -15,6 +16,12 @@ lengths 4..20 mm across a batch:
     step (the dense linear mat-vec plus the F nonlinear force rows);
   * "base": the default integrator of COMMIT (the package extracted with `git archive` and
     imported as railgear_jax_base in this process), the same inputs.
+
+The process has --devices CPU devices (default: one per usable core; `jax_num_cpu_devices`),
+so that `run` splits a batch over them (`railgear_jax.simulation._sharding`); "1dev" is the
+same code on one device of this process. The baseline, which knows nothing of devices, runs on
+the first; `--devices 1` gives every configuration the single-device process the baseline
+commit was measured in.
 """
 
 from __future__ import annotations
@@ -46,7 +53,8 @@ def main() -> None:
     ap.add_argument("--sim-time", type=float, default=0.1, help="simulated seconds, one case")
     ap.add_argument("--batch-time", type=float, default=0.02, help="simulated seconds, batches")
     ap.add_argument("--repeat", type=int, default=3)
-    ap.add_argument("--extra", default="scan,f32", help="also: scan (new lax.scan), f32 (new default in float32)")
+    ap.add_argument("--extra", default="scan,f32,1dev", help="also: scan (new lax.scan), f32 (new default in float32), 1dev (new default on one device)")
+    ap.add_argument("--devices", type=int, default=len(os.sched_getaffinity(0)), help="CPU devices of this process (default: usable cores)")
     ap.add_argument("--breakdown", action="store_true", help="only where the time of one step goes (see breakdown)")
     args = ap.parse_args()
     if args.breakdown:
@@ -57,6 +65,7 @@ def main() -> None:
     import jax.numpy as jnp
 
     jax.config.update("jax_enable_x64", True)
+    jax.config.update("jax_num_cpu_devices", args.devices)
     # the baseline through its public API, which every commit since the flat layout exports
     from railgear_jax_base import ConstantSpeed as BaseConstantSpeed
     from railgear_jax_base import Spall as BaseSpall
@@ -70,7 +79,11 @@ def main() -> None:
     from railgear_jax.vehicle._forces import NONLINEAR_FORCES
 
     cpu = cpu_name()
-    print(f"# simulate benchmark: {cpu}, {os.cpu_count()} cores, jax {jax.__version__}, baseline {args.baseline}", flush=True)
+    print(
+        f"# simulate benchmark: {cpu}, {os.cpu_count()} cores, jax {jax.__version__}, baseline {args.baseline}, "
+        f"{jax.local_device_count()} CPU devices",
+        flush=True,
+    )
     F = sum(int(f.rows(Vehicle()).shape[0]) for f in NONLINEAR_FORCES)
     flops_step = 4 * 2 * 81 * (162 + F)
 
@@ -97,6 +110,8 @@ def main() -> None:
         configs[("base", B)] = (T, pb, lambda p=pb: base_run(p, progress=False))
         pn = prepare(Vehicle(), ConstantSpeed(speed=v, duration=T), Spall(length=L, width=4e-3, depth=4e-3))
         configs[("diffrax", B)] = (T, pn, lambda p=pn: run(p, solver=Integrator.DIFFRAX, progress=False))
+        if "1dev" in extra and B > 1 and args.devices > 1:
+            configs[("1dev", B)] = (T, pn, lambda p=pn: run(p, devices=1, progress=False))
         if "scan" in extra and B in (1, 64):
             configs[("scan", B)] = (T, pn, lambda p=pn: run(p, solver=Integrator.SCAN, progress=False))
         if "f32" in extra and B in (1, 64, 256):

@@ -38,6 +38,19 @@ def test_import_changes_no_global_setting_and_loads_no_jax():
     assert out.split() == ["False", "False", "False"]
 
 
+def test_loading_every_public_name_leaves_the_backend_unstarted():
+    """So that a program may still choose its devices (`jax_num_cpu_devices`, which only a
+    backend not yet started accepts) after importing the package and its names."""
+    out = _run(
+        "import railgear_jax as rg, railgear_jax.simulation, railgear_jax.identification\n"
+        "[getattr(rg, name) for name in rg.__all__]\n"
+        "import jax\n"
+        "jax.config.update('jax_num_cpu_devices', 2)\n"
+        "print(jax.local_device_count())"
+    )
+    assert out.split() == ["2"]
+
+
 def test_require_x64_names_the_fix_when_float64_is_off():
     out = _run(
         "import railgear_jax as rg\n"

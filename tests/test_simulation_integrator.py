@@ -45,6 +45,33 @@ def test_solver_names_accepted_and_unknown_refused(batch):
         simulate(VEH, ConstantSpeed(speed=10.0, duration=0.01), solver="rk45")
 
 
+def test_batch_split_over_devices_equals_one_device():
+    """Three cases (a healthy one, two spalls; FRA 6) split over the two CPU devices of the
+    test process (conftest), one padded, against the same batch on one device: the same
+    per-case program on fewer cases, so equal to round-off; and every case's own signals,
+    not a neighbour's (the spalled wheelset's mesh stiffness differs between the cases)."""
+    import jax
+
+    assert jax.local_device_count() == 2
+    spall = Spall(length=jnp.array([0.0, 8e-3, 16e-3]), width=4e-3, depth=4e-3)
+    p = prepare(VEH, ConstantSpeed(speed=60 / 3.6, duration=0.01), spall, track="fra6", seed=3)
+    _, one, s1 = run(p, devices=1, progress=False)
+    _, two, s2 = run(p, devices=2, progress=False)
+    assert np.array_equal(np.asarray(s1), np.asarray(s2))
+    for name in one:
+        x, y = np.asarray(two[name]), np.asarray(one[name])
+        assert x.shape == y.shape, name
+        assert np.max(np.abs(x - y)) <= 1e-10 * (np.max(np.abs(y)) + 1e-300), name
+    k = np.asarray(two["mesh_stiffness"])[:, :, 0]  # the spalled wheelset 1
+    assert np.max(np.abs(k[0] - k[2])) > 1e7 and np.max(np.abs(k[1] - k[2])) > 1e6
+
+
+@pytest.mark.parametrize("devices", [0, 3, 1.5, "2", True])
+def test_devices_out_of_range_refused(batch, devices):
+    with pytest.raises(ValueError, match=r"devices must be None \(all 2 local devices\) or an integer from 1 to 2, got"):
+        run(batch, devices=devices, progress=False)
+
+
 def _dtypes(jaxpr):
     """Every dtype a jaxpr (and the jaxprs inside its equations) computes."""
     out = set()

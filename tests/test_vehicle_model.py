@@ -80,6 +80,29 @@ def test_action_equals_reaction(loaded):
     assert np.allclose(rows[:, 1::3].sum(axis=1), 0, atol=1e-15)
 
 
+@pytest.mark.parametrize("vehicle", [VEH, Vehicle(kzp=2.3e6, kxgh=4.1e7, motor_inertia=3.1)], ids=["default", "altered"])
+def test_block_product_equals_the_dense_operator(vehicle):
+    """The vector field's block product (drives, then car body and bogies) equals the dense
+    (81, 162 + F) operator [M^-1 [K C], -scatter^T] and s'' = longitudinal . f / M, for
+    random states and forces: no coupling outside the blocks is dropped."""
+    from railgear_jax.vehicle._dynamics import build_structure, linear_part
+    from railgear_jax.vehicle._forces import mesh_deflection
+
+    st = build_structure(vehicle)
+    F = st.scatter.shape[0]
+    rng = np.random.default_rng(3)
+    dense = np.concatenate([np.asarray(st.A), -np.asarray(st.scatter).T], axis=1)
+    for _ in range(3):
+        x = rng.normal(size=2 * N_DOF + F) * np.concatenate([np.full(2 * N_DOF, 1e-3), np.full(F, 1e4)])
+        out, s_dd = linear_part(jnp.asarray(x), st)
+        ref = dense @ x
+        assert np.max(np.abs(np.asarray(out) - ref)) <= 1e-12 * np.max(np.abs(ref))
+        want = float(np.asarray(st.longitudinal) @ x[2 * N_DOF :]) / float(st.total_mass)
+        assert abs(float(s_dd) - want) <= 1e-12 * abs(want)
+        q = x[:N_DOF]
+        assert np.allclose(np.asarray(mesh_deflection(jnp.asarray(q), st.mesh_coefficients)), np.asarray(st.mesh_rows) @ q, rtol=1e-13, atol=0)
+
+
 def _hand_vertical_car_stiffness(v):
     per_bogie = 1.0 / (1.0 / (2 * v.kzs) + 1.0 / (8 * v.kzp))  # secondary in series with primary
     return per_bogie

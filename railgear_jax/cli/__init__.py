@@ -42,10 +42,14 @@ def main(argv: list[str] | None = None) -> int:
         if rc != 0:
             return rc
     # The command owns its process: float64 for the model (the library itself never
-    # changes a global setting), enabled only once the arguments have parsed.
+    # changes a global setting), enabled only once the arguments have parsed; and one CPU
+    # device per usable core, over which a batch of cases is split (simulation._sharding).
     import jax
 
+    from ..simulation._sharding import usable_cores
+
     jax.config.update("jax_enable_x64", True)
+    jax.config.update("jax_num_cpu_devices", usable_cores())
     try:
         return run_command(prog, args.func, args)
     except SystemExit as e:

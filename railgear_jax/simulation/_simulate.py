@@ -46,6 +46,7 @@ from ..vehicle._vehicle import Vehicle
 from ._batching import Axes, as_array, axes, batch_info, case_axes
 from .._defaults import DEFAULT_POINTS_PER_MESH, DEFAULT_SAMPLE_RATE, DEFAULT_STEP, EQUILIBRIUM_TOLERANCE
 from ._signals import SIGNALS
+from ._sharding import available_devices, check_devices
 from ._solvers import DEFAULT_INTEGRATOR, RK4, cast_floats, chunk_runner, equilibrium_fn, initial_signals_fn
 from ._validate import check_dtype, check_seed, check_solver, effective_step, make_track, track_extent, validate_inputs
 
@@ -173,16 +174,22 @@ def _progress(c, n_chunks, chunk, n_total, fs, start):
     )
 
 
-def run(prepared: Prepared, *, solver=DEFAULT_INTEGRATOR, chunk_time: float = 1.0, progress: bool | None = None, adjoint=None):
+def run(
+    prepared: Prepared, *, solver=DEFAULT_INTEGRATOR, chunk_time: float = 1.0, progress: bool | None = None,
+    adjoint=None, devices: int | None = None,
+):
     """Integrate a prepared case: (times (N+1,), signals dict of arrays, status). Differentiable.
 
     The run is split into equal chunks of at most `chunk_time` simulated seconds (one
     compiled program per configuration), with progress on stderr when `progress` (default:
     runs longer than 2 s of simulated time). A case's status is the first non-OK status of
     its chunks (`railgear_jax.Status`). `solver`: an `Integrator` or its name; `adjoint`:
-    see `integrate` (e.g. `diffrax.ForwardMode()` under jax.jvp / jax.jacfwd).
+    see `integrate` (e.g. `diffrax.ForwardMode()` under jax.jvp / jax.jacfwd). `devices`:
+    a batch is split over this many local devices (None: all of them; one CPU device
+    unless `jax_num_cpu_devices` says more, see `railgear_jax.simulation._sharding`).
     """
     solver = check_solver(solver)
+    n_devices = available_devices() if check_devices(devices) is None else devices
     if isinstance(chunk_time, bool) or not isinstance(chunk_time, (int, float)) or not (chunk_time > 0 and math.isfinite(chunk_time)):
         raise ValueError(f"chunk_time must be a finite number of seconds > 0, got {chunk_time!r}")
     p = prepared
@@ -192,7 +199,7 @@ def run(prepared: Prepared, *, solver=DEFAULT_INTEGRATOR, chunk_time: float = 1.
     n_chunks = max(int(math.ceil(n_total / per_chunk)), 1)
     chunk = int(math.ceil(n_total / n_chunks))
     batched = p.batch is not None
-    runner = chunk_runner(chunk, p.n_sub, p.dt, solver, p.axes, adjoint)
+    runner = chunk_runner(chunk, p.n_sub, p.dt, solver, p.axes, adjoint, n_devices if batched else 1)
     if progress is None:
         progress = n_total / fs > 2.0
     pieces = [initial_signals_fn(p.axes)(p.y0, p.case)]
@@ -255,6 +262,7 @@ def simulate(
     chunk_time: float = 1.0,
     progress: bool | None = None,
     dtype=jnp.float64,
+    devices: int | None = None,
 ):
     """Simulate the vehicle and return an xarray.Dataset of named signals.
 
@@ -278,6 +286,7 @@ def simulate(
         progress: print progress on stderr (default: runs longer than 2 s).
         dtype: jnp.float64 (default) or jnp.float32 (state and case arrays; see the module
             docstring for its accuracy).
+        devices: a batch is split over this many local devices (None: all; see `run`).
 
     Leaves of vehicle/scenario/spalls given with a leading axis of length B make a batch of
     B cases (dimension "case").
@@ -293,11 +302,12 @@ def simulate(
     vehicle = Vehicle() if vehicle is None else vehicle
     scenario = TractionRun() if scenario is None else scenario
     solver = check_solver(solver)
+    check_devices(devices)
     prep = prepare(
         vehicle, scenario, spalls, track=track, sample_rate=sample_rate, dt=dt,
         spall_wheelset=spall_wheelset, points_per_mesh=points_per_mesh, seed=seed, dtype=dtype,
     )
-    times, sig, status = run(prep, solver=solver, chunk_time=chunk_time, progress=progress)
+    times, sig, status = run(prep, solver=solver, chunk_time=chunk_time, progress=progress, devices=devices)
     no_steady = (status == Status.OK) & ~(prep.residual < EQUILIBRIUM_TOLERANCE)
     status = jnp.where(no_steady, jnp.int32(Status.NO_STEADY_STATE), status)
     attrs = dict(

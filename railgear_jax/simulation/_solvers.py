@@ -32,6 +32,8 @@ import numpy as np
 from .._status import Status
 from ..vehicle._dynamics import IQ, IQD, N_STATE, Case, signals, vector_field
 from ..vehicle._equilibrium import equilibrium
+from ..vehicle._forces import mesh_deflection
+from ._sharding import shard_cases
 from .._defaults import DEFAULT_SOLVER
 from .._defaults import SOLVERS as SOLVERS
 from .._defaults import DIVERGENCE_DISPLACEMENT, DIVERGENCE_MESH_RATE, DIVERGENCE_ROTATION
@@ -175,8 +177,8 @@ def diverged(y, y_ref, case: Case) -> jax.Array:
     fixed_pitch = (dof == 2) & (case.structure.reference == 0)
     big = jnp.where(translation, jnp.abs(q) > DIVERGENCE_DISPLACEMENT, False)
     big = big | jnp.where(fixed_pitch, jnp.abs(q) > DIVERGENCE_ROTATION, False)
-    mesh = jnp.abs(case.structure.mesh_rows @ q) > DIVERGENCE_DISPLACEMENT
-    mesh_rate = jnp.abs(case.structure.mesh_rows @ y[IQD]) > DIVERGENCE_MESH_RATE
+    mesh = jnp.abs(mesh_deflection(q, case.structure.mesh_coefficients)) > DIVERGENCE_DISPLACEMENT
+    mesh_rate = jnp.abs(mesh_deflection(y[IQD], case.structure.mesh_coefficients)) > DIVERGENCE_MESH_RATE
     return jnp.any(big) | jnp.any(mesh) | jnp.any(mesh_rate)
 
 
@@ -191,15 +193,38 @@ def _unbounded(y, y_ref, case):
     return diverged(y, y_ref, case) | ~jnp.all(jnp.isfinite(y))
 
 
+def _signal_layout(case, y0):
+    """[(name, shape)] of `signals` at y0, by name (static: from abstract evaluation)."""
+    shapes = jax.eval_shape(lambda y: signals(jnp.zeros((), y.dtype), y, case), y0)
+    return tuple((name, shapes[name].shape) for name in sorted(shapes))
+
+
+def _pack(sig: dict, bad, dtype):
+    """The named signals (by name, as `_signal_layout`) and the divergence flag (as 0/1) in
+    one flat vector: one save per output sample instead of one per signal (each save is a
+    kernel of its own on a CPU)."""
+    return jnp.concatenate([jnp.ravel(sig[name]).astype(dtype) for name in sorted(sig)] + [bad.astype(dtype)[None]])
+
+
+def _unpack(packed, layout):
+    """(signals {name: (n_samples, *shape)}, any sample diverged) from the packed rows."""
+    sig, at = {}, 0
+    for name, shape in layout:
+        size = math.prod(shape)
+        sig[name] = packed[:, at : at + size].reshape(packed.shape[:1] + shape)
+        at += size
+    return sig, jnp.any(packed[:, at] > 0)
+
+
 def _scan_chunk(y0, t0, case, n_samples, n_sub, dt, adjoint):
-    def sample(carry, k):
-        y, bad = carry
+    def sample(y, k):
         ts = t0 + (k * n_sub) * dt
         y = jax.lax.fori_loop(0, n_sub, lambda j, y: rk4_step(y, ts + j * dt, dt, case), y)
-        bad = bad | _unbounded(y, y0, case)
-        return (y, bad), signals(ts + n_sub * dt, y, case)
+        t1 = ts + n_sub * dt
+        return y, _pack(signals(t1, y, case), _unbounded(y, y0, case), y.dtype)
 
-    (y1, bad), sig = jax.lax.scan(sample, (y0, jnp.zeros((), bool)), jnp.arange(n_samples))
+    y1, packed = jax.lax.scan(sample, y0, jnp.arange(n_samples))
+    sig, bad = _unpack(packed, _signal_layout(case, y0))
     return y1, sig, _combine(jnp.zeros((), jnp.int32), y1, bad)
 
 
@@ -222,7 +247,7 @@ def _field(t, y, args):
 
 def _saved(t, y, args):
     case, y_ref = args
-    return signals(t, y, case), _unbounded(y, y_ref, case)
+    return _pack(signals(t, y, case), _unbounded(y, y_ref, case), y.dtype)
 
 
 _UNROLL = 1
@@ -247,10 +272,11 @@ def _diffrax_chunk(y0, t0, case, n_samples, n_sub, dt, adjoint):
         max_steps=n_samples,
         throw=False,
     )
-    y_end, (sig, bad) = sol.ys
+    y_end, packed = sol.ys
     y1 = y_end[-1]
+    sig, bad = _unpack(packed, _signal_layout(case, y0))
     code = jnp.where(sol.result == diffrax.RESULTS.successful, jnp.int32(0), jnp.int32(Status.SOLVER_FAILED))
-    return y1, sig, _combine(code, y1, jnp.any(bad))
+    return y1, sig, _combine(code, y1, bad)
 
 
 _CHUNKS = {Integrator.DIFFRAX: _diffrax_chunk, Integrator.SCAN: _scan_chunk}
@@ -280,11 +306,12 @@ def integrate(
 
 
 @functools.lru_cache(maxsize=None)
-def chunk_runner(n_samples: int, n_sub: int, dt: float, solver, batched, adjoint=None):
+def chunk_runner(n_samples: int, n_sub: int, dt: float, solver, batched, adjoint=None, devices: int = 1):
     """A jitted (y0, t0, case) -> (y1, signals, status) for one chunk of n_samples outputs.
 
     `batched`: False (one case), True (every Case leaf batched) or a `_batching.Axes`.
     `adjoint`: see `integrate` (hashable: diffrax adjoints are).
+    `devices`: a batch is split over this many local devices (`_sharding.shard_cases`).
     """
     solver = as_integrator(solver)
 
@@ -295,6 +322,8 @@ def chunk_runner(n_samples: int, n_sub: int, dt: float, solver, batched, adjoint
     if batched is False:
         return eqx.filter_jit(run_one)
     axes = 0 if batched is True else batched.axes
+    if devices > 1:
+        return shard_cases(run_one, axes, devices)
     return eqx.filter_jit(eqx.filter_vmap(run_one, in_axes=(0, None, axes)))
 
 

@@ -16,9 +16,12 @@ are exact and stay small (internal deformations, slip angles).
 Linear elements enter through assembled matrices (K, C from `ElementSet.assemble`, mass
 inverse folded in); the nonlinear ones (gear mesh, Hertz contact, adhesion, motor torque,
 resistance) through one scatter matrix built from the table
-`railgear_jax.vehicle._forces.NONLINEAR_FORCES`. One evaluation is one (81, 162 + F)
-mat-vec for the accelerations, the (4, 81) mesh mat-vecs and a few dozen element-wise
-operations on arrays of 4.
+`railgear_jax.vehicle._forces.NONLINEAR_FORCES`. The (81, 162 + F) operator [A, -scatter^T]
+is 7 % non-zero: each drive's 18 coordinates (axlebox, wheelset, pinion, gearbox, rotor,
+motor) couple only to each other, to their bogie and to their own wheelset's forces. One
+evaluation applies it as four (18, 46) drive blocks (one batched product) and the dense
+rows of the car body and bogies (`Structure`), about a third of the dense work, plus a
+few dozen element-wise operations on arrays of 4.
 """
 
 from __future__ import annotations
@@ -26,19 +29,39 @@ from __future__ import annotations
 import equinox as eqx
 import jax
 import jax.numpy as jnp
+import numpy as np
 from jaxtyping import Array, Float
 
-from ._forces import GB_X, GB_Z, W_Z, Kinematics, evaluate_forces, force_rows, mesh_rows
+from ._forces import GB_X, GB_Z, W_Z, Kinematics, evaluate_forces, force_rows, force_sizes, mesh_coefficients, mesh_rows
 from ._forces import M_B as M_B, P_B as P_B, R_B as R_B, W_B as W_B, W_X as W_X
 from ._mesh import mesh_energy
 from ._scenario import AbstractScenario
 from ..gear._table import MeshStiffnessTable
-from ._vehicle import GRAVITY, N_BODIES, N_DOF, Vehicle
+from ._vehicle import AXLEBOX, BOGIE, CAR, GEARBOX, GRAVITY, MOTOR, N_BODIES, N_DOF, PINION, ROTOR, WHEELSET
+from ._vehicle import WHEELSET_BOGIE, Vehicle
 from ._wheel_rail import hertz_energy
 
 N_STATE = 3 + 2 * N_DOF
 IQ = slice(3, 3 + N_DOF)
 IQD = slice(3 + N_DOF, N_STATE)
+
+_DRIVE_BODIES = np.stack([AXLEBOX, WHEELSET, PINION, GEARBOX, ROTOR, MOTOR], axis=1)  # (4 drives, 6 bodies)
+DRIVE_COORDS = (3 * _DRIVE_BODIES[:, :, None] + np.arange(3)).reshape(4, 18)
+"""(4, 18) the coordinates of each wheelset's drive, body-major."""
+FRAME_COORDS = (3 * np.array([CAR, *BOGIE])[:, None] + np.arange(3)).reshape(-1)
+"""(9,) the coordinates of the car body and the two bogies."""
+_BOGIE_COORDS = 3 * np.asarray(BOGIE)[WHEELSET_BOGIE][:, None] + np.arange(3)  # (4, 3) each drive's bogie
+# where the rows of [frame; drives] land in the (81,) coordinate vector
+_ROW_ORDER = np.argsort(np.concatenate([FRAME_COORDS, DRIVE_COORDS.reshape(-1)]))
+assert np.array_equal(np.sort(np.concatenate([FRAME_COORDS, DRIVE_COORDS.reshape(-1)])), np.arange(N_DOF))
+
+
+def _drive_columns(force_sizes) -> np.ndarray:
+    """(4, 46) the columns of x = [q, q_dot, f] a drive's rows read: its own q and q_dot, its
+    bogie's, and the values of the per-wheelset forces at its wheelset (table order)."""
+    offsets = np.cumsum([0, *force_sizes[:-1]])
+    own = np.array([[2 * N_DOF + o + i for o, m in zip(offsets, force_sizes) if m == 4] for i in range(4)])
+    return np.concatenate([DRIVE_COORDS, N_DOF + DRIVE_COORDS, _BOGIE_COORDS, N_DOF + _BOGIE_COORDS, own], axis=1)
 
 
 class Structure(eqx.Module):
@@ -46,11 +69,14 @@ class Structure(eqx.Module):
 
     Attributes:
         A: (81, 162) M^-1 [K C] of the linear elements.
-        AS: (82, 162 + F): with x = [q, q_dot, f] and l = [0, longitudinal / M], the rows
-            [A, -scatter^T] + chi l^T and l^T, so that one matrix product gives both the
-            reference acceleration s'' = l x (last row) and gravity - AS[:81] x = q''. Batched
-            over cases with a shared vehicle it is a GEMM; as one product it also keeps XLA
-            from evaluating the force laws once per consumer.
+        drive_block: (4, 18, 46) the rows of [A, -scatter^T] at each drive's coordinates
+            (`DRIVE_COORDS`), at the columns of x = [q, q_dot, f] they read
+            (`drive_columns`); every other entry of those rows is zero.
+        frame_block: (10, 162 + F) the rows of [A, -scatter^T] at the car body and bogies
+            (`FRAME_COORDS`), and l^T = [0, longitudinal / M], so that l x = s'', the
+            reference acceleration (last row). Then q'' = gravity - [A, -scatter^T] x -
+            chi s''. Batched over cases with a shared vehicle, both products are GEMMs.
+        drive_columns: (4, 46) column indices (static, nested tuples).
         total_mass: M, the sum of the body masses (kg, the x coordinates' masses).
         gravity: (81,) M^-1 (gravity loads), m/s^2.
         scatter: (F, 81) M^-1 times the generalised-force rows of the nonlinear forces
@@ -58,24 +84,28 @@ class Structure(eqx.Module):
         longitudinal: (F,) net longitudinal force per unit force value (drives s'').
         reference: (81,) chi: 1 on x coordinates, rho on rolling angles (q'' -= chi s'').
         mesh_rows: (4, 81) d(delta)/dq of the four meshes.
+        mesh_coefficients: (4, 6) its non-zero entries, at `_forces.MESH_DOFS`.
         K, C, mass: (81, 81), (81, 81), (81,) for energy and linear analysis.
         G: (E, 81) element kinematics (for element forces and energy).
     """
 
     A: Float[Array, "81 162"]
-    AS: Float[Array, "82 G"]
+    drive_block: Float[Array, "4 18 46"]
+    frame_block: Float[Array, "10 G"]
     total_mass: Float[Array, ""]
     gravity: Float[Array, " 81"]
     scatter: Float[Array, "F 81"]
     longitudinal: Float[Array, " F"]
     reference: Float[Array, " 81"]
     mesh_rows: Float[Array, "4 81"]
+    mesh_coefficients: Float[Array, "4 6"]
     K: Float[Array, "81 81"]
     C: Float[Array, "81 81"]
     mass: Float[Array, " 81"]
     G: Float[Array, "E 81"]
     stiffness: Float[Array, " E"]
     multiplicity: Float[Array, " E"]
+    drive_columns: tuple = eqx.field(static=True)
 
 
 def build_structure(vehicle: Vehicle) -> Structure:
@@ -97,22 +127,26 @@ def build_structure(vehicle: Vehicle) -> Structure:
     total_mass = jnp.sum(m.reshape(N_BODIES, 3)[:, 0])
     longitudinal = rows @ x_mask
     l_row = jnp.concatenate([jnp.zeros(2 * N_DOF), longitudinal / total_mass])
-    AS = jnp.concatenate([A, -S.T], axis=1) + ref[:, None] * l_row[None, :]
+    linear = jnp.concatenate([A, -S.T], axis=1)
+    columns = _drive_columns(force_sizes(vehicle))
     return Structure(
         A=A,
-        AS=jnp.concatenate([AS, l_row[None, :]], axis=0),
+        drive_block=linear[DRIVE_COORDS[:, :, None], columns[:, None, :]],
+        frame_block=jnp.concatenate([linear[FRAME_COORDS], l_row[None, :]], axis=0),
         total_mass=total_mass,
         gravity=grav,
         scatter=S,
         longitudinal=longitudinal,
         reference=ref,
         mesh_rows=mesh_rows(vehicle),
+        mesh_coefficients=mesh_coefficients(vehicle),
         K=K,
         C=C,
         mass=m,
         G=G,
         stiffness=el.stiffness,
         multiplicity=jnp.asarray(el.multiplicity, dtype=float),
+        drive_columns=tuple(map(tuple, columns.tolist())),
     )
 
 
@@ -164,11 +198,10 @@ def _evaluate(t, y, case: Case):
     # float32 run keeps float32 matrices and state).
     f_nl = f_nl.astype(y.dtype)
     sig = {k: jnp.asarray(val).astype(y.dtype) for k, val in sig.items()}
-    # one product for q'' and s'' (the reference motion follows the centre of mass: net
-    # external longitudinal force / M)
-    out = st.AS @ jnp.concatenate([y[3:], f_nl])
-    s_dd = out[N_DOF]
-    acc = st.gravity - out[:N_DOF]
+    x = jnp.concatenate([y[3:], f_nl])
+    out, s_dd = linear_part(x, st)
+    # the reference motion follows the centre of mass: s'' = net external longitudinal force / M
+    acc = st.gravity - out - st.reference * s_dd
     head = jnp.stack([v, s_dd, jnp.asarray(case.scenario.target_speed(t) - v, dtype=y.dtype)])
     dy = jnp.concatenate([head, qd, acc])
     aux = dict(
@@ -180,6 +213,14 @@ def _evaluate(t, y, case: Case):
         distance=s,
     )
     return dy, aux
+
+
+def linear_part(x: Float[Array, " G"], st: Structure) -> tuple[Float[Array, " 81"], Float[Array, ""]]:
+    """([A, -scatter^T] x (81,), s'' = l x) for x = [q, q_dot, f], by blocks (see `Structure`)."""
+    frame = st.frame_block @ x
+    drive = jnp.einsum("gij,gj->gi", st.drive_block, x[np.asarray(st.drive_columns)])
+    out = jnp.concatenate([frame[:-1], drive.reshape(-1)])[_ROW_ORDER]
+    return out, frame[-1]
 
 
 def vector_field(t, y, case: Case) -> Float[Array, " 165"]:

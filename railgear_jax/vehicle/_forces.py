@@ -46,7 +46,7 @@ def dof_index(bodies, dof: int) -> np.ndarray:
 
 
 W_X, W_Z, W_B = dof_index(WHEELSET, 0), dof_index(WHEELSET, 1), dof_index(WHEELSET, 2)
-P_B = dof_index(PINION, 2)
+P_X, P_Z, P_B = dof_index(PINION, 0), dof_index(PINION, 1), dof_index(PINION, 2)
 R_B = dof_index(ROTOR, 2)
 M_B = dof_index(MOTOR, 2)
 GB_X, GB_Z = dof_index(GEARBOX, 0), dof_index(GEARBOX, 1)
@@ -82,18 +82,31 @@ def _per_wheelset_rows(*columns) -> Float[Array, "4 81"]:
     return rows
 
 
-def mesh_rows(vehicle: Vehicle) -> Float[Array, "4 81"]:
-    """d(delta)/dq of the four meshes: n . (q_p - q_w) - r_bp beta_p - r_bg beta_w (eq. 24a)."""
+MESH_DOFS = np.stack([P_X, P_Z, W_X, W_Z, P_B, W_B], axis=1)
+"""(4, 6) the coordinates a mesh's deflection depends on: pinion x, z, wheelset x, z, pinion
+and wheelset pitch, of each wheelset's drive."""
+
+
+def mesh_coefficients(vehicle: Vehicle) -> Float[Array, "4 6"]:
+    """d(delta_i)/dq at the coordinates `MESH_DOFS[i]` (eq. 24a): n, -n, -r_bp, -r_bg."""
     n = vehicle.mesh_normals
+    ones = jnp.ones(n.shape[0])
     rbp, rbg = vehicle.gear.pinion.base_radius, vehicle.gear.gear.base_radius
-    return _per_wheelset_rows(
-        (dof_index(PINION, 0), n[:, 0]),
-        (dof_index(PINION, 1), n[:, 1]),
-        (W_X, -n[:, 0]),
-        (W_Z, -n[:, 1]),
-        (P_B, -rbp),
-        (W_B, -rbg),
-    )
+    return jnp.stack([n[:, 0], n[:, 1], -n[:, 0], -n[:, 1], -rbp * ones, -rbg * ones], axis=1)
+
+
+def mesh_rows(vehicle: Vehicle) -> Float[Array, "4 81"]:
+    """d(delta)/dq of the four meshes, (4, 81): n . (q_p - q_w) - r_bp beta_p - r_bg beta_w (eq. 24a)."""
+    return jnp.zeros((4, N_DOF)).at[np.arange(4)[:, None], MESH_DOFS].set(mesh_coefficients(vehicle))
+
+
+def mesh_deflection(q: Float[Array, " 81"], coefficients: Float[Array, "4 6"]) -> Float[Array, " 4"]:
+    """mesh_rows @ q from the six coordinates each mesh depends on, (4,), m or m/s.
+
+    Element-wise, so that XLA fuses it with the force laws instead of launching a
+    mat-vec of mostly zeros (a separate kernel per call, four times per RK4 step).
+    """
+    return jnp.sum(coefficients * q[MESH_DOFS], axis=-1)
 
 
 def _mesh_law(k: Kinematics, done):
@@ -113,8 +126,8 @@ def _mesh_law(k: Kinematics, done):
         veh.eccentricity_phase,
         veh.manufacturing_phase,
     )
-    delta = case.structure.mesh_rows @ k.q - e
-    delta_dot = case.structure.mesh_rows @ k.qd - e_dot
+    delta = mesh_deflection(k.q, case.structure.mesh_coefficients) - e
+    delta_dot = mesh_deflection(k.qd, case.structure.mesh_coefficients) - e_dot
     f = mesh_force(delta, delta_dot, k_m, case.mesh_damping)
     return f, {"dte": delta, "mesh_stiffness": k_m}
 
@@ -196,6 +209,12 @@ def force_rows(vehicle: Vehicle, forces=None) -> Float[Array, "F 81"]:
     return jnp.concatenate([jnp.asarray(f.rows(vehicle), dtype=float) for f in forces], axis=0)
 
 
+def force_sizes(vehicle: Vehicle, forces=None) -> tuple[int, ...]:
+    """The number of force values of each entry, in table order (4: one per wheelset)."""
+    forces = NONLINEAR_FORCES if forces is None else forces
+    return tuple(int(jnp.shape(f.rows(vehicle))[0]) for f in forces)
+
+
 def evaluate_forces(k: Kinematics, forces=None) -> tuple[Float[Array, " F"], dict]:
     """(concatenated force values (F,), signals {name: value}) of every entry, in table order."""
     forces = NONLINEAR_FORCES if forces is None else forces
@@ -210,4 +229,5 @@ def evaluate_forces(k: Kinematics, forces=None) -> tuple[Float[Array, " F"], dic
     return jnp.concatenate([jnp.atleast_1d(done[f.name]) for f in forces]), sig
 
 
-__all__ = ["NonlinearForce", "NONLINEAR_FORCES", "Signal", "Kinematics", "force_rows", "evaluate_forces", "mesh_rows", "dof_index"]
+__all__ = ["NonlinearForce", "NONLINEAR_FORCES", "Signal", "Kinematics", "force_rows", "force_sizes", "evaluate_forces", "mesh_rows", "mesh_coefficients",
+    "mesh_deflection", "MESH_DOFS", "dof_index"]

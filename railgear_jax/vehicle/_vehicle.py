@@ -213,7 +213,9 @@ class Vehicle(eqx.Module):
     adhesion_c: float | Array = _a("adhesion_c")
     adhesion_d: float | Array = _a("adhesion_d")
 
-    gear: GearPair = GearPair()
+    # built per instance: a default instance at import would start JAX's backend, after which
+    # jax_num_cpu_devices can no longer be set
+    gear: GearPair = eqx.field(default_factory=GearPair)
     mesh_damping_ratio: float | Array = _a("mesh_damping_ratio")
     eccentricity_error: float | Array = _a("eccentricity_error")
     manufacturing_error: float | Array = _a("manufacturing_error")
