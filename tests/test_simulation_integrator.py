@@ -66,6 +66,28 @@ def test_batch_split_over_devices_equals_one_device():
     assert np.max(np.abs(k[0] - k[2])) > 1e7 and np.max(np.abs(k[1] - k[2])) > 1e6
 
 
+def test_gradient_of_a_batched_run_with_two_devices_available():
+    """Reverse mode through a batched run in the two-device test process: the batch runs
+    on one device under the transformation, and the gradient with respect to a shared
+    (unbatched) operator entry equals the one-device gradient and central differences."""
+    import equinox as eqx
+    import jax
+
+    p = prepare(VEH, ConstantSpeed(speed=60 / 3.6, duration=0.004), Spall(length=jnp.array([8e-3, 16e-3, 12e-3]), width=4e-3, depth=4e-3))
+
+    def loss(scale, devices):
+        case = eqx.tree_at(lambda c: c.structure.frame_block, p.case, p.case.structure.frame_block * scale)
+        _, sig, _ = run(eqx.tree_at(lambda q: q.case, p, case), devices=devices, progress=False)
+        return jnp.sum(sig["gearbox_acc_z"] ** 2)
+
+    g2 = float(jax.grad(loss)(1.0, None))
+    g1 = float(jax.grad(loss)(1.0, 1))
+    # a step of 1e-4: below it the loss's round-off (1e-12 of 1e4) dominates the difference
+    fd = float((loss(1 + 1e-4, None) - loss(1 - 1e-4, None)) / 2e-4)
+    assert abs(g2 - g1) <= 1e-12 * abs(g1)
+    assert abs(g2 - fd) <= 1e-5 * abs(fd)
+
+
 @pytest.mark.parametrize("devices", [0, 3, 1.5, "2", True])
 def test_devices_out_of_range_refused(batch, devices):
     with pytest.raises(ValueError, match=r"devices must be None \(all 2 local devices\) or an integer from 1 to 2, got"):

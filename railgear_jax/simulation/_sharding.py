@@ -8,12 +8,12 @@ at 64 cases on 2 cores that is slower than one core alone. N CPU devices
 does) run N programs side by side, each on its own share of the batch: `benchmarks/simulate.py`
 measures both layouts in one run.
 
-`shard_cases(run_one, axes, n_devices)` wraps a per-case function of (y0, t0, case) in
+`split_batch(fn, in_axes, n_devices)` is `eqx.filter_vmap(fn, in_axes)` inside
 `jax.shard_map` over a one-axis mesh of the first `n_devices` local devices: the batched
-leaves of the case (`axes`: vmap's in_axes of the case, 0 or a prefix tree of 0 / None) and y0 are split along their leading axis,
-padded by repeating the last case to a multiple of the mesh, and every output comes back
-with the batch's length. The arithmetic of each case is the same as unsharded (the same
-vmapped program on fewer cases).
+leaves (in_axes 0) are split along their leading axis, padded by repeating the last item to
+a multiple of the mesh, and every output comes back with the batch's length. The arithmetic
+of each item is the same as unsplit (the same vmapped program on fewer items). `run`
+splits its batch of cases this way.
 """
 
 from __future__ import annotations
@@ -56,12 +56,12 @@ def check_devices(devices) -> int | None:
     return int(devices)
 
 
-def _leaf_axes(axes, case) -> list:
-    """The batch axis (0 or None) of every leaf of `case`, in flattening order; `axes` is
-    a prefix tree of `case` (`_batching.case_axes`)."""
+def _leaf_axes(axes, tree) -> list:
+    """The batch axis (0 or None) of every leaf of `tree`, in flattening order; `axes` is a
+    prefix tree of `tree` (vmap's in_axes: 0, None, or a tree of them)."""
     # a sentinel: None leaves vanish from a flattened tree
     full = jax.tree.map(
-        lambda a, sub: jax.tree.map(lambda _: -1 if a is None else a, sub), axes, case, is_leaf=lambda x: x is None
+        lambda a, sub: jax.tree.map(lambda _: -1 if a is None else a, sub), axes, tree, is_leaf=lambda x: x is None
     )
     return [None if a == -1 else a for a in jax.tree.leaves(full)]
 
@@ -70,36 +70,38 @@ def _pad(x, pad: int):
     return jnp.concatenate([x, jnp.repeat(x[-1:], pad, axis=0)], axis=0) if pad else x
 
 
-def shard_cases(run_one, axes, n_devices: int):
-    """A jitted (y0 (B, 165), t0, case) -> run_one's outputs for every case, batch-major,
-    with the cases split over `n_devices` devices (see the module docstring)."""
-    vmapped = eqx.filter_vmap(run_one, in_axes=(0, None, axes))
+def split_batch(fn, in_axes: tuple, n_devices: int):
+    """A jitted version of `eqx.filter_vmap(fn, in_axes=in_axes)` whose batch is split over
+    the first `n_devices` local devices (see the module docstring).
 
-    def run(y0, t0, case):
-        leaves, treedef = jax.tree.flatten(case)
-        leaf_axes = _leaf_axes(axes, case)
+    `in_axes`: one entry per argument of `fn`, 0 (batched along the leading axis), None or
+    a prefix tree of them. Every output of `fn` is per item, and comes back batch-major with
+    the batch's length.
+    """
+    vmapped = eqx.filter_vmap(fn, in_axes=in_axes)
+
+    def run(*args):
+        leaves, treedef = jax.tree.flatten(args)
+        leaf_axes = _leaf_axes(tuple(in_axes), args)
         traced = [isinstance(leaf, jax.Array) for leaf in leaves]
-        n_cases = y0.shape[0]
-        n = min(n_devices, n_cases)
-        pad = (-n_cases) % n
+        n_items = next(leaf.shape[0] for leaf, ax in zip(leaves, leaf_axes) if ax == 0)
+        n = min(n_devices, n_items)
+        pad = (-n_items) % n
         mesh = Mesh(np.asarray(jax.local_devices()[:n]), (_AXIS,))
         arrays = [_pad(leaf, pad) if ax == 0 else leaf for leaf, ax, t in zip(leaves, leaf_axes, traced) if t]
         specs = [PartitionSpec(_AXIS) if ax == 0 else PartitionSpec() for ax, t in zip(leaf_axes, traced) if t]
 
-        def shard(y0, t0, arrays):
+        def shard(arrays):
             it = iter(arrays)
-            rebuilt = jax.tree.unflatten(treedef, [next(it) if t else leaf for leaf, t in zip(leaves, traced)])
-            return vmapped(y0, t0, rebuilt)
+            return vmapped(*jax.tree.unflatten(treedef, [next(it) if t else leaf for leaf, t in zip(leaves, traced)]))
 
-        # check_vma=False: diffrax's loops mix per-case (varying) and shared (invariant)
-        # values in one lax.cond, which the type check would refuse; every output is per case
-        out = jax.shard_map(
-            shard, mesh=mesh, in_specs=(PartitionSpec(_AXIS), PartitionSpec(), specs), out_specs=PartitionSpec(_AXIS),
-            check_vma=False,
-        )(_pad(y0, pad), t0, arrays)
-        return jax.tree.map(lambda x: x[:n_cases], out)
+        # check_vma=False: diffrax's loops mix per-item (varying) and shared
+        # (invariant) values in one lax.cond, which the type check would refuse; every output
+        # is per item
+        out = jax.shard_map(shard, mesh=mesh, in_specs=(specs,), out_specs=PartitionSpec(_AXIS), check_vma=False)(arrays)
+        return jax.tree.map(lambda x: x[:n_items], out)
 
     return eqx.filter_jit(run)
 
 
-__all__ = ["usable_cores", "available_devices", "check_devices", "shard_cases"]
+__all__ = ["usable_cores", "available_devices", "check_devices", "split_batch"]

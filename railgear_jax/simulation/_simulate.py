@@ -186,10 +186,14 @@ def run(
     its chunks (`railgear_jax.Status`). `solver`: an `Integrator` or its name; `adjoint`:
     see `integrate` (e.g. `diffrax.ForwardMode()` under jax.jvp / jax.jacfwd). `devices`:
     a batch is split over this many local devices (None: all of them; one CPU device
-    unless `jax_num_cpu_devices` says more, see `railgear_jax.simulation._sharding`).
+    unless `jax_num_cpu_devices` says more, see `railgear_jax.simulation._sharding`);
+    under a transformation of `run` itself (grad, jvp, vmap, jit) it runs on one device,
+    as diffrax's adjoint does not transpose through the split.
     """
     solver = check_solver(solver)
     n_devices = available_devices() if check_devices(devices) is None else devices
+    if any(isinstance(x, jax.core.Tracer) for x in jax.tree.leaves((prepared.y0, prepared.case))):
+        n_devices = 1
     if isinstance(chunk_time, bool) or not isinstance(chunk_time, (int, float)) or not (chunk_time > 0 and math.isfinite(chunk_time)):
         raise ValueError(f"chunk_time must be a finite number of seconds > 0, got {chunk_time!r}")
     p = prepared

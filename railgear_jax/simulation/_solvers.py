@@ -33,7 +33,7 @@ from .._status import Status
 from ..vehicle._dynamics import IQ, IQD, N_STATE, Case, signals, vector_field
 from ..vehicle._equilibrium import equilibrium
 from ..vehicle._forces import mesh_deflection
-from ._sharding import shard_cases
+from ._sharding import split_batch
 from .._defaults import DEFAULT_SOLVER
 from .._defaults import SOLVERS as SOLVERS
 from .._defaults import DIVERGENCE_DISPLACEMENT, DIVERGENCE_MESH_RATE, DIVERGENCE_ROTATION
@@ -311,7 +311,7 @@ def chunk_runner(n_samples: int, n_sub: int, dt: float, solver, batched, adjoint
 
     `batched`: False (one case), True (every Case leaf batched) or a `_batching.Axes`.
     `adjoint`: see `integrate` (hashable: diffrax adjoints are).
-    `devices`: a batch is split over this many local devices (`_sharding.shard_cases`).
+    `devices`: a batch is split over this many local devices (`_sharding.split_batch`).
     """
     solver = as_integrator(solver)
 
@@ -323,7 +323,7 @@ def chunk_runner(n_samples: int, n_sub: int, dt: float, solver, batched, adjoint
         return eqx.filter_jit(run_one)
     axes = 0 if batched is True else batched.axes
     if devices > 1:
-        return shard_cases(run_one, axes, devices)
+        return split_batch(run_one, (0, None, axes), devices)
     return eqx.filter_jit(eqx.filter_vmap(run_one, in_axes=(0, None, axes)))
 
 
