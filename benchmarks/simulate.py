@@ -136,7 +136,7 @@ def main() -> None:
 
 def breakdown(repeat: int) -> None:
     """Where the time of one RK4 step goes: microseconds per case of one vector-field
-    evaluation, of its nonlinear force laws alone and of its linear mat-vec alone (each
+    evaluation, of its nonlinear force laws alone and of its linear block product alone (each
     `n` times in a fori_loop, best of `repeat`), against a whole RK4 step of the default
     integrator (a 0.02 s run), for one case and a vmapped batch of 64."""
     import jax
@@ -157,9 +157,10 @@ def breakdown(repeat: int) -> None:
         return jnp.zeros_like(y).at[3 : 3 + f.shape[0]].set(f)
 
     def linear(t, y, c):
-        return jnp.concatenate([y[:84], c.structure.A @ y[3:]])
+        out, s_dd = D.linear_part(jnp.concatenate([y[3:], y[3 : 3 + c.structure.scatter.shape[0]]]), c.structure)
+        return jnp.concatenate([y[:83], s_dd[None], out])
 
-    parts = {"vector field": D.vector_field, "force laws": forces, "linear mat-vec": linear}
+    parts = {"vector field": D.vector_field, "force laws": forces, "linear block product": linear}
     for B in (1, 64):
         L = 16e-3 if B == 1 else jnp.linspace(4e-3, 20e-3, B)
         p = prepare(Vehicle(), ConstantSpeed(speed=60 / 3.6, duration=0.02), Spall(length=L, width=4e-3, depth=4e-3))

@@ -192,11 +192,11 @@ def run(
     """
     solver = check_solver(solver)
     n_devices = available_devices() if check_devices(devices) is None else devices
-    if any(isinstance(x, jax.core.Tracer) for x in jax.tree.leaves((prepared.y0, prepared.case))):
-        n_devices = 1
     if isinstance(chunk_time, bool) or not isinstance(chunk_time, (int, float)) or not (chunk_time > 0 and math.isfinite(chunk_time)):
         raise ValueError(f"chunk_time must be a finite number of seconds > 0, got {chunk_time!r}")
     p = prepared
+    if any(isinstance(x, jax.core.Tracer) for x in jax.tree.leaves((p.y0, p.case))):
+        n_devices = 1
     fs = 1.0 / (p.n_sub * p.dt)
     n_total = p.n_samples
     per_chunk = max(int(round(chunk_time * fs)), 1)
