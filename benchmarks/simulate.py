@@ -54,7 +54,7 @@ def main() -> None:
     ap.add_argument("--batch-time", type=float, default=0.02, help="simulated seconds, batches")
     ap.add_argument("--repeat", type=int, default=3)
     ap.add_argument("--extra", default="scan,f32,1dev", help="also: scan (new lax.scan), f32 (new default in float32), 1dev (new default on one device)")
-    ap.add_argument("--devices", type=int, default=len(os.sched_getaffinity(0)), help="CPU devices of this process (default: usable cores)")
+    ap.add_argument("--devices", type=int, default=None, help="CPU devices of this process (default: usable cores)")
     ap.add_argument("--breakdown", action="store_true", help="only where the time of one step goes (see breakdown)")
     args = ap.parse_args()
     if args.breakdown:
@@ -65,6 +65,9 @@ def main() -> None:
     import jax.numpy as jnp
 
     jax.config.update("jax_enable_x64", True)
+    from railgear_jax.simulation._sharding import usable_cores
+
+    args.devices = usable_cores() if args.devices is None else args.devices
     jax.config.update("jax_num_cpu_devices", args.devices)
     # the baseline through its public API, which every commit since the flat layout exports
     from railgear_jax_base import ConstantSpeed as BaseConstantSpeed

@@ -76,6 +76,18 @@ def test_one_extra_nonlinear_force_entry(monkeypatch):
     np.testing.assert_allclose(d, expect, atol=1e-6)
 
 
+def test_a_force_outside_the_drive_blocks_is_refused(monkeypatch):
+    """One value pushing all four gearboxes lies outside every drive's block (the blocks read
+    only their own wheelset's forces): building the structure names the coupling instead of
+    dropping it from the block product."""
+    from railgear_jax.vehicle._vehicle import GEARBOX
+
+    push = NonlinearForce("push", lambda v: jnp.zeros((1, N_DOF)).at[0, 3 * GEARBOX + 1].set(-1.0), lambda k, done: (jnp.ones(1), {}), {})
+    monkeypatch.setattr(_forces, "NONLINEAR_FORCES", (*NONLINEAR_FORCES, push))
+    with pytest.raises(ValueError, match="couples drive coordinate .* outside its drive block"):
+        build_structure(VEH)
+
+
 def test_signals_table_matches_the_vector_field():
     from railgear_jax.simulation import prepare
     from railgear_jax.vehicle import signals

@@ -64,6 +64,23 @@ def _drive_columns(force_sizes) -> np.ndarray:
     return np.concatenate([DRIVE_COORDS, N_DOF + DRIVE_COORDS, _BOGIE_COORDS, N_DOF + _BOGIE_COORDS, own], axis=1)
 
 
+def _check_blocks(linear, columns) -> None:
+    """ValueError if [A, -scatter^T] (concrete) has a non-zero entry in a drive's rows outside
+    the columns its block reads: an element or force coupling a drive to a body other than
+    its bogie, or a force of another wheelset or a single-valued force acting on a drive."""
+    if isinstance(linear, jax.core.Tracer):
+        return
+    outside = np.ones(linear.shape, bool)
+    outside[DRIVE_COORDS[:, :, None], columns[:, None, :]] = False
+    outside[FRAME_COORDS] = False
+    rows, cols = np.nonzero(np.asarray(linear) * outside)
+    if rows.size:
+        raise ValueError(
+            f"the linear operator couples drive coordinate {int(rows[0])} to column {int(cols[0])} of [q, q_dot, f], "
+            "outside its drive block (own bodies, its bogie, its wheelset's forces): extend _drive_columns"
+        )
+
+
 class Structure(eqx.Module):
     """Everything the vector field needs from the Vehicle, precomputed (array leaves).
 
@@ -129,6 +146,7 @@ def build_structure(vehicle: Vehicle) -> Structure:
     l_row = jnp.concatenate([jnp.zeros(2 * N_DOF), longitudinal / total_mass])
     linear = jnp.concatenate([A, -S.T], axis=1)
     columns = _drive_columns(force_sizes(vehicle))
+    _check_blocks(linear, columns)
     return Structure(
         A=A,
         drive_block=linear[DRIVE_COORDS[:, :, None], columns[:, None, :]],
