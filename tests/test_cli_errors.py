@@ -206,3 +206,23 @@ def test_an_unstable_cli_step_is_refused_without_jax(tmp_path):
     err = [ln for ln in out.stderr.splitlines() if ln.strip()]
     assert len(err) == 1 and "--dt-s" in err[0] and "stability limit" in err[0]
     assert time.perf_counter() - t0 < 5.0 and not (tmp_path / "x.nc").exists()
+
+
+def test_main_after_jax_has_started_keeps_its_devices(tmp_path):
+    """`railgear_jax.cli.main` called from a program whose JAX already runs (one CPU device,
+    in a fresh process): the command runs on that device instead of failing on the device
+    count it would otherwise choose; its result is written."""
+    import subprocess
+    import sys
+
+    out = tmp_path / "case.json"
+    probe = (
+        "import sys, jax\n"
+        "jax.numpy.ones(1).block_until_ready()\n"
+        "from railgear_jax.cli import main\n"
+        "rc = main(['tvms', '--spall-length-mm', '12', '--json', sys.argv[1], '--points-per-mesh', '16'])\n"
+        "print(rc, jax.local_device_count())"
+    )
+    r = subprocess.run([sys.executable, "-c", probe, str(out)], capture_output=True, text=True, timeout=300)
+    assert r.stdout.split()[-2:] == ["0", "1"], r.stderr[-2000:]
+    assert out.exists()

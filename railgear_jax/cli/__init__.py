@@ -49,7 +49,10 @@ def main(argv: list[str] | None = None) -> int:
     from ..simulation._sharding import usable_cores
 
     jax.config.update("jax_enable_x64", True)
-    jax.config.update("jax_num_cpu_devices", usable_cores())
+    try:
+        jax.config.update("jax_num_cpu_devices", usable_cores())
+    except RuntimeError:  # JAX already started in this process (main called from a program): its devices stay
+        pass
     try:
         return run_command(prog, args.func, args)
     except SystemExit as e:
