@@ -191,7 +191,8 @@ def run(
     as diffrax's adjoint does not transpose through the split.
     """
     solver = check_solver(solver)
-    n_devices = available_devices() if check_devices(devices) is None else devices
+    devices = check_devices(devices)
+    n_devices = available_devices() if devices is None else devices
     if isinstance(chunk_time, bool) or not isinstance(chunk_time, (int, float)) or not (chunk_time > 0 and math.isfinite(chunk_time)):
         raise ValueError(f"chunk_time must be a finite number of seconds > 0, got {chunk_time!r}")
     p = prepared
