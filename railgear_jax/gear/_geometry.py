@@ -30,6 +30,7 @@ import numpy as np
 from jaxtyping import Array, ArrayLike, Float
 
 from .._assumptions import ASSUMPTIONS
+from .._spall_fit import involute_thickness
 
 
 def involute(angle: ArrayLike) -> Float[Array, "..."]:
@@ -126,9 +127,7 @@ class ToothGeometry(eqx.Module):
 
     def thickness(self, radius: ArrayLike) -> Float[Array, "..."]:
         """Circular tooth thickness on the involute at a radius (>= R_b), m."""
-        r = jnp.asarray(radius)
-        a_r = jnp.arccos(jnp.clip(self.base_radius / r, -1.0, 1.0))
-        return 2.0 * r * (self.half_base_angle - involute(a_r))
+        return involute_thickness(jnp.asarray(radius), self.base_radius, self.half_base_angle, xp=jnp)
 
 
 class GearPair(eqx.Module):

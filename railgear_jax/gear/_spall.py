@@ -21,9 +21,12 @@ from collections.abc import Sequence
 import equinox as eqx
 import jax
 import jax.numpy as jnp
+import numpy as np
 from jaxtyping import Array, Float, Int
 
 from .._defaults import DEFAULT_SPALL_SIZE as DEFAULT_SPALL_SIZE
+from .._spall_fit import show as _show
+from .._spall_fit import spall_misfit
 from ._geometry import GearPair, _concrete
 
 _MEMBERS = ("pinion", "gear")
@@ -127,11 +130,6 @@ def _broadcast(name: str, a: Array, shape: tuple[int, ...]) -> Array:
         ) from None
 
 
-def _show(a) -> str:
-    a = jnp.asarray(a)
-    return f"{float(a):.6g}" if a.ndim == 0 else f"array of shape {a.shape} (min {float(jnp.min(a)):.6g})"
-
-
 def as_spall_tuple(spalls: Spall | Sequence[Spall] | None) -> tuple[Spall, ...]:
     """Normalise `spalls` (a Spall, a sequence of them, or None) to a tuple."""
     if spalls is None:
@@ -170,32 +168,19 @@ def validate_spalls(pair: GearPair, spalls: Sequence[Spall]) -> None:
 
 
 def _validate(pair: GearPair, spalls: tuple[Spall, ...]) -> None:
+    def number(x):  # concrete values only reach here
+        return np.asarray(x, dtype=float)
+
     for i, sp in enumerate(spalls):
         g = getattr(pair, sp.on)
-        tag = f"spall {i} (on the {sp.on})"
-        tooth = jnp.asarray(sp.tooth)
-        if bool(jnp.any(tooth >= g.teeth)):
-            raise ValueError(f"{tag}: tooth {_show(tooth)} does not exist; allowed 0..{g.teeth - 1}")
-        L = jnp.asarray(pair.face_width)
-        if bool(jnp.any(jnp.asarray(sp.length) >= L)):
-            raise ValueError(
-                f"{tag}: length {_show(sp.length)} m must be smaller than the face width {float(L):.6g} m"
-            )
-        pos = spall_position(pair, sp)
-        lo = pos - 0.5 * jnp.asarray(sp.width)
-        hi = pos + 0.5 * jnp.asarray(sp.width)
-        sap = pair.start_of_active_profile(sp.on)
-        if bool(jnp.any(lo < sap)) or bool(jnp.any(hi > g.tip_radius)):
-            raise ValueError(
-                f"{tag}: it covers radii {_show(lo)}..{_show(hi)} m, which must lie on the active flank "
-                f"{float(sap):.6g}..{float(g.tip_radius):.6g} m (centre {_show(pos)} m, width {_show(sp.width)} m)"
-            )
-        thick = g.thickness(hi)
-        if bool(jnp.any(jnp.asarray(sp.depth) >= thick)):
-            raise ValueError(
-                f"{tag}: depth {_show(sp.depth)} m is too deep: the tooth is only {_show(thick)} m thick "
-                f"at the spall's outer edge (radius {_show(hi)} m)"
-            )
+        problem = spall_misfit(
+            f"spall {i} (on the {sp.on})", tooth=np.asarray(sp.tooth), teeth=g.teeth, length=number(sp.length),
+            width=number(sp.width), depth=number(sp.depth), position=number(spall_position(pair, sp)),
+            face_width=number(pair.face_width), start_of_active_profile=number(pair.start_of_active_profile(sp.on)),
+            tip_radius=number(g.tip_radius), base_radius=number(g.base_radius), half_base_angle=number(g.half_base_angle),
+        )
+        if problem is not None:
+            raise ValueError(problem)
     for i, a in enumerate(spalls):
         for j in range(i + 1, len(spalls)):
             b = spalls[j]
