@@ -74,3 +74,33 @@ def effective_step(sample_rate: float, dt: float) -> tuple[int, float]:
     """(n_sub, dt_used): steps per output sample and the step rounded so samples fall on steps."""
     n_sub = max(int(round(1.0 / (sample_rate * dt))), 1)
     return n_sub, 1.0 / (sample_rate * n_sub)
+
+
+# ---- the default vehicle, as the command line checks it before JAX is imported -------------
+# Each number is computed by the library from `Vehicle()` / `GearPair()`; a test keeps them
+# equal (tests/test_cli_errors.py), so that a flag the model would refuse is refused in
+# milliseconds, with the same condition.
+
+DEFAULT_GEAR_GEOMETRY = {
+    "face_width": 0.07,
+    "pinion": dict(teeth=22, pitch_radius=0.055, start_of_active_profile=0.051917640371942686, tip_radius=0.06,
+                   base_radius=0.051683094143224965, half_base_angle=0.08630421690346811),
+    "gear": dict(teeth=133, pitch_radius=0.3325, start_of_active_profile=0.32869283320543374, tip_radius=0.3375,
+                 base_radius=0.3124477964113146, half_base_angle=0.026714882565042435),
+}
+"""m, rad: `GearPair()`'s face width and, per member, its teeth, pitch radius (a spall's
+default centre), start of active profile, tip and base radii and half base angle alpha2:
+what `_spall_fit.spall_misfit` needs."""
+
+DEFAULT_VEHICLE_MESH_HZ_PER_SPEED = 50.39906531243353
+"""Hz per m/s: `mesh_frequency(Vehicle(), 1.0)`, z_g / (2 pi r_w)."""
+
+TRACK_SPECTRUM_NAMES = (
+    "none", "fra1", "fra2", "fra3", "fra4", "fra5", "fra6", "german_low", "german_high", "china_mainline",
+    "china_60kg_welded",
+)
+"""The built-in track spectra, by name: the keys of `track.TRACK_SPECTRA` as the package
+defines them (its module asserts the two agree)."""
+
+SMOOTH_TRACK_WORDS = ("none", "smooth")
+"""Track arguments that mean a smooth track (no irregularity), case ignored."""

@@ -50,7 +50,7 @@ SIMULATE_CASES = {
     "dt-negative-exponent": (_sim("--dt", "-2e-5"), "--dt"),
     "dt-nan": (_sim("--dt", "nan"), "--dt"),
     "sample-rate-zero": (_sim("--sample-rate", "0"), "--sample-rate"),
-    "sample-rate-below-mesh": (_sim("--sample-rate", "100"), "sample_rate"),
+    "sample-rate-below-mesh": (_sim("--sample-rate", "100"), "--sample-rate-hz"),
     "seed-negative": (_sim("--seed", "-1"), "--seed"),
     "seed-text": (_sim("--seed", "abc"), "--seed"),
     "seed-too-big": (_sim("--seed", str(2**70)), "--seed"),
@@ -206,6 +206,86 @@ def test_an_unstable_cli_step_is_refused_without_jax(tmp_path):
     err = [ln for ln in out.stderr.splitlines() if ln.strip()]
     assert len(err) == 1 and "--dt-s" in err[0] and "stability limit" in err[0]
     assert time.perf_counter() - t0 < 5.0 and not (tmp_path / "x.nc").exists()
+
+
+JAX_FREE_REFUSALS = {
+    "simulate track": (["simulate", "--speed-kmh", "60", "--track", "nosuch"], "--track"),
+    "simulate length": (["simulate", "--speed-kmh", "60", "--spall-length-mm", "500"], "face width"),
+    "simulate width": (["simulate", "--speed-kmh", "60", "--spall-length-mm", "5", "--spall-width-mm", "20"], "active flank"),
+    "simulate depth": (["simulate", "--speed-kmh", "60", "--spall-length-mm", "5", "--spall-depth-mm", "9"], "too deep"),
+    "simulate gear depth": (["simulate", "--speed-kmh", "60", "--spall-length-mm", "5", "--spall-on", "gear",
+                             "--spall-depth-mm", "9"], "too deep"),
+    "simulate tooth": (["simulate", "--speed-kmh", "60", "--spall-length-mm", "5", "--spall-tooth", "22"], "--spall-tooth"),
+    "simulate sample rate": (["simulate", "--speed-kmh", "60", "--sample-rate-hz", "1500"], "--sample-rate-hz"),
+    "tvms depth": (["tvms", "--spall-length-mm", "5", "--spall-depth-mm", "9"], "--spall-depth-mm"),
+    "tvms position": (["tvms", "--spall-length-mm", "5", "--spall-position-mm", "59"], "--spall-position-mm"),
+    "tvms tooth": (["tvms", "--spall-length-mm", "5", "--on", "gear", "--tooth", "133"], "--tooth"),
+    "identify record": (["identify", "missing.nc", "--out", "r.json"], "does not exist"),
+    "identify track": (["identify", "missing.nc", "--out", "r.json", "--track-class", "nosuch"], "--track-class"),
+}
+
+
+@pytest.mark.parametrize("argv,words", list(JAX_FREE_REFUSALS.values()), ids=list(JAX_FREE_REFUSALS))
+def test_argument_errors_are_refused_without_jax(argv, words, tmp_path):
+    """Each argument error the model would refuse is refused before JAX is imported (a fresh
+    process): one line naming it, exit 2, no output file."""
+    import subprocess
+    import sys
+
+    out = {"simulate": ["--out", "x.nc"], "tvms": ["--json", "x.json"], "identify": []}[argv[0]]
+    probe = "import sys; from railgear_jax.cli import main; rc = main(sys.argv[1:]); print(rc, 'jax' in sys.modules)"
+    p = subprocess.run([sys.executable, "-c", probe, *argv, *out], capture_output=True, text=True, timeout=60, cwd=tmp_path)
+    assert p.stdout.split() == ["2", "False"], p.stderr
+    err = [ln for ln in p.stderr.splitlines() if ln.strip()]
+    assert len(err) == 1 and words in err[0], p.stderr
+    assert list(tmp_path.iterdir()) == []
+
+
+def test_the_cli_geometry_is_the_default_vehicles():
+    """The numbers the jax-free checks use are what the library computes for `GearPair()` and
+    `Vehicle()`, and the built-in track names are the registry's."""
+    import railgear_jax as rg
+    from railgear_jax._defaults import DEFAULT_GEAR_GEOMETRY, DEFAULT_VEHICLE_MESH_HZ_PER_SPEED, TRACK_SPECTRUM_NAMES
+    from railgear_jax.vehicle import mesh_frequency
+
+    pair = rg.GearPair()
+    assert DEFAULT_GEAR_GEOMETRY["face_width"] == pytest.approx(float(pair.face_width), rel=1e-12)
+    for on in ("pinion", "gear"):
+        g, stored = getattr(pair, on), DEFAULT_GEAR_GEOMETRY[on]
+        assert stored["teeth"] == g.teeth
+        for name in ("pitch_radius", "tip_radius", "base_radius", "half_base_angle"):
+            assert stored[name] == pytest.approx(float(getattr(g, name)), rel=1e-12), (on, name)
+        assert stored["start_of_active_profile"] == pytest.approx(float(pair.start_of_active_profile(on)), rel=1e-12)
+    assert DEFAULT_VEHICLE_MESH_HZ_PER_SPEED == pytest.approx(float(mesh_frequency(rg.Vehicle(), 1.0)), rel=1e-12)
+    assert set(TRACK_SPECTRUM_NAMES) <= set(rg.TRACK_SPECTRA)
+
+
+@pytest.mark.parametrize("on", ["pinion", "gear"])
+def test_the_cli_spall_check_is_the_librarys(on):
+    """On a grid of sizes and positions that crosses every limit, the command line's check
+    (stored geometry, NumPy) refuses exactly the spalls `validate_spalls` (the pair's own
+    geometry, JAX) refuses, with the same message."""
+    from railgear_jax.cli._common import default_spall_problem
+    from railgear_jax.gear import GearPair, Spall
+    from railgear_jax.gear._spall import validate_spalls
+
+    pair = GearPair()
+    g = getattr(pair, on)
+    sap, tip = float(pair.start_of_active_profile(on)), float(g.tip_radius)
+    refused = 0
+    for length in (5e-3, 0.069, 0.07):
+        for width in (1e-3, 4e-3, 2 * (tip - float(g.pitch_radius)) * 1.01):
+            for depth in (1e-3, 6.2e-3, 6.6e-3):
+                for pos in (None, sap + 0.4e-3, tip - 1.5e-3):
+                    try:
+                        validate_spalls(pair, (Spall(length, width, depth, pos, 0, on),))
+                        lib = None
+                    except ValueError as e:
+                        lib = str(e)
+                    cli = default_spall_problem(length=length, width=width, depth=depth, tooth=0, on=on, position=pos)
+                    assert cli == lib, (length, width, depth, pos)
+                    refused += lib is not None
+    assert 0 < refused < 81
 
 
 def test_main_after_jax_has_started_keeps_its_devices(tmp_path):

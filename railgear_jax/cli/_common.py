@@ -201,3 +201,31 @@ def check_input_file(path, flag: str) -> pathlib.Path:
     if not os.access(p, os.R_OK):
         raise CliError(flag, f"{str(p)!r} cannot be read")
     return p
+
+
+def check_track_name(name: str, flag: str) -> str:
+    """A built-in track spectrum's name (`_defaults.TRACK_SPECTRUM_NAMES`, case and blanks
+    ignored) or a smooth-track word, as given; else CliError listing the allowed names."""
+    from .._defaults import SMOOTH_TRACK_WORDS, TRACK_SPECTRUM_NAMES
+
+    key = name.strip().lower()
+    if key not in TRACK_SPECTRUM_NAMES and key not in SMOOTH_TRACK_WORDS:
+        allowed = ", ".join(repr(k) for k in TRACK_SPECTRUM_NAMES)
+        raise CliError(flag, f"unknown track spectrum {name!r}; allowed names: {allowed}")
+    return name
+
+
+def default_spall_problem(*, length: float, width: float, depth: float, tooth: int, on: str, position=None) -> str | None:
+    """Why the spall (m; centre radius `position`, default its member's pitch radius) does not
+    fit `GearPair()`'s tooth, or None: the library's own conditions (`_spall_fit.spall_misfit`)
+    on the default gear's geometry (`_defaults.DEFAULT_GEAR_GEOMETRY`), without JAX."""
+    from .._defaults import DEFAULT_GEAR_GEOMETRY
+    from .._spall_fit import spall_misfit
+
+    g = DEFAULT_GEAR_GEOMETRY[on]
+    return spall_misfit(
+        f"spall 0 (on the {on})", tooth=tooth, teeth=g["teeth"], length=length, width=width, depth=depth,
+        position=g["pitch_radius"] if position is None else position, face_width=DEFAULT_GEAR_GEOMETRY["face_width"],
+        start_of_active_profile=g["start_of_active_profile"], tip_radius=g["tip_radius"],
+        base_radius=g["base_radius"], half_base_angle=g["half_base_angle"],
+    )

@@ -7,6 +7,8 @@ import json
 import os
 import sys
 
+from ._common import CliError, check_track_name
+
 
 def register(subparsers) -> None:
     p = subparsers.add_parser(
@@ -25,7 +27,7 @@ def register(subparsers) -> None:
     p.add_argument("--iterations", type=int, default=10, help="Levenberg-Marquardt iterations (default 10)")
     p.add_argument("--out", required=True, help="RESULT.json")
     p.add_argument("--plot", default=None, metavar="PNG", help="figure: measured vs fitted features and the length's profile")
-    p.set_defaults(func=main)
+    p.set_defaults(func=main, check=check_arguments)
 
 
 class _Refused(Exception):
@@ -70,30 +72,36 @@ def _parse(args):
     if args.iterations < 1:
         raise _Refused(f"--iterations must be >= 1, got {args.iterations}")
     if args.track_class is not None:
-        from ..track import track_spectrum
-
-        if args.track_class.lower() not in ("none", "smooth"):
-            try:
-                track_spectrum(args.track_class)
-            except (ValueError, KeyError) as e:
-                raise _Refused(f"--track-class: {e}") from None
+        check_track_name(args.track_class, "--track-class")
     return unknowns
+
+
+def check_arguments(args: argparse.Namespace) -> None:
+    """The flags, the output paths and that the record exists, before JAX is imported; the
+    record's contents are checked in `main`, before anything is compiled."""
+    try:
+        _parse(args)
+        _writable(args.out, "--out")
+        if args.plot:
+            _writable(args.plot, "--plot")
+        if not os.path.isfile(args.record):
+            raise _Refused(f"record {args.record!r} does not exist")
+    except _Refused as e:
+        raise CliError(None, str(e)) from None
 
 
 def main(args: argparse.Namespace) -> int:
     from ..identification._record import RecordError, check_record
 
     try:
+        check_arguments(args)  # again, for a caller of main itself
         unknowns = _parse(args)
-        _writable(args.out, "--out")
-        if args.plot:
-            _writable(args.plot, "--plot")
         record = _load(args.record)
         from ..vehicle._vehicle import Vehicle
 
         vehicle = Vehicle()
         check_record(record, vehicle, args.wheelset)  # before anything compiles
-    except (_Refused, RecordError, ValueError) as e:
+    except (_Refused, CliError, RecordError, ValueError) as e:
         print(f"railgear identify: {e}", file=sys.stderr)
         return 2
     from ..identification._identify import identify

@@ -10,11 +10,13 @@ from __future__ import annotations
 import argparse
 
 from .._defaults import (
+    DEFAULT_GEAR_GEOMETRY,
     DEFAULT_SAMPLE_RATE,
     DEFAULT_SOLVER,
     DEFAULT_SPALL_SIZE,
     DEFAULT_STEP,
     DEFAULT_VEHICLE_MAX_STABLE_STEP,
+    DEFAULT_VEHICLE_MESH_HZ_PER_SPEED,
     DTYPES,
     SOLVERS,
     effective_step,
@@ -23,7 +25,9 @@ from .._defaults import (
 from ._common import (
     PLOT_SUFFIXES,
     CliError,
+    default_spall_problem,
     check_output_file,
+    check_track_name,
     finite_float,
     int_in,
     nonnegative_float,
@@ -91,6 +95,26 @@ def check_arguments(args: argparse.Namespace) -> None:
         for flag, given in (("--spall-tooth", args.spall_tooth != 0), ("--spall-on", args.spall_on != "pinion")):
             if given:
                 raise CliError(flag, "describes a spall: give --spall-length-mm too")
+    check_track_name(args.track, "--track")
+    if args.spall_length_mm:
+        teeth = DEFAULT_GEAR_GEOMETRY[args.spall_on]["teeth"]
+        if args.spall_tooth >= teeth:
+            raise CliError("--spall-tooth", f"the {args.spall_on} has teeth 0..{teeth - 1}, got {args.spall_tooth}")
+        problem = default_spall_problem(
+            length=args.spall_length_mm * MM, width=args.spall_width_mm * MM, depth=args.spall_depth_mm * MM,
+            tooth=args.spall_tooth, on=args.spall_on,
+        )
+        if problem is not None:
+            raise CliError("--spall-length-mm/--spall-width-mm/--spall-depth-mm", problem)
+    if args.speed_kmh is not None:
+        # a traction run's highest speed comes from the motor curve: the library checks that one
+        f_mesh = DEFAULT_VEHICLE_MESH_HZ_PER_SPEED * args.speed_kmh * KMH
+        if args.sample_rate_hz < 2 * f_mesh:
+            raise CliError(
+                "--sample-rate-hz",
+                f"{args.sample_rate_hz:g} Hz is below twice the highest mesh frequency ({f_mesh:.0f} Hz at "
+                f"{args.speed_kmh:.1f} km/h); use at least {2 * f_mesh:.0f} Hz",
+            )
     if args.dt_s is not None:
         _, dt_used = effective_step(args.sample_rate_hz, args.dt_s)
         if dt_used > DEFAULT_VEHICLE_MAX_STABLE_STEP:
@@ -133,43 +157,12 @@ def _spall(args):
     )
 
 
-def _check_track(name: str) -> None:
-    from ..track import track_spectrum
-
-    if name.strip().lower() not in ("none", "smooth"):
-        try:
-            track_spectrum(name)  # raises ValueError listing the known names
-        except ValueError as e:
-            raise CliError("--track", str(e)) from None
-
-
-def _checked_spall(args):
-    """The Spall, its tooth checked against the gear's teeth; the library's size checks named by flag."""
-    from ..gear._geometry import GearPair
-
-    if args.spall_length_mm is None or args.spall_length_mm == 0:
-        return None
-    pair = GearPair()
-    teeth = pair.pinion_teeth if args.spall_on == "pinion" else pair.gear_teeth
-    if args.spall_tooth >= teeth:
-        raise CliError("--spall-tooth", f"the {args.spall_on} has teeth 0..{teeth - 1}, got {args.spall_tooth}")
-    try:
-        spall = _spall(args)
-        from ..gear._spall import as_spall_tuple
-        from ..gear._tvms import validate_spalls
-
-        validate_spalls(pair, as_spall_tuple(spall))
-    except ValueError as e:
-        raise CliError("--spall-length-mm/--spall-width-mm/--spall-depth-mm", str(e)) from None
-    return spall
-
-
 def main(args: argparse.Namespace) -> int:
     from ..simulation import simulate
     from ..vehicle._vehicle import Vehicle
 
-    _check_track(args.track)
-    vehicle, scenario, spall = Vehicle(), _scenario(args), _checked_spall(args)
+    # the track name and the spall were checked against the default vehicle in check_arguments
+    vehicle, scenario, spall = Vehicle(), _scenario(args), _spall(args)
     dt = DEFAULT_STEP if args.dt_s is None else args.dt_s
     ds = simulate(
         vehicle,

@@ -14,8 +14,8 @@ import pathlib
 import sys
 import time
 
-from .._defaults import DEFAULT_POINTS_PER_MESH, DEFAULT_SPALL_SIZE, MIN_POINTS_PER_MESH
-from ._common import CliError, check_output_dir, check_output_file, int_in, nonnegative_float, positive_float
+from .._defaults import DEFAULT_GEAR_GEOMETRY, DEFAULT_POINTS_PER_MESH, DEFAULT_SPALL_SIZE, MIN_POINTS_PER_MESH
+from ._common import CliError, check_output_dir, check_output_file, default_spall_problem, int_in, nonnegative_float, positive_float
 
 MM = 1e-3  # m per mm
 _DEFAULT_MM = DEFAULT_SPALL_SIZE / MM
@@ -69,6 +69,24 @@ def check_arguments(args: argparse.Namespace) -> None:
     if args.out is not None:
         raise CliError("--out", "is the study's folder; one case (--spall-length-mm) writes only --json")
     check_output_file(args.json, "--json")
+    # the spall against the default gear pair, as the library will check it, before JAX is imported
+    on = args.on or "pinion"
+    tooth = 0 if args.tooth is None else args.tooth
+    teeth = DEFAULT_GEAR_GEOMETRY[on]["teeth"]
+    if tooth >= teeth:
+        raise CliError("--tooth", f"the {on} has teeth 0..{teeth - 1}, got {tooth}")
+    if args.spall_length_mm > 0:
+        problem = default_spall_problem(
+            length=args.spall_length_mm * MM, width=_mm(args.spall_width_mm) * MM, depth=_mm(args.spall_depth_mm) * MM,
+            tooth=tooth, on=on, position=None if args.spall_position_mm is None else args.spall_position_mm * MM,
+        )
+        if problem is not None:
+            raise CliError(_flag_of(problem), problem)
+
+
+def _mm(size):
+    """A spall size flag's value, mm: as given or the default."""
+    return _DEFAULT_MM if size is None else size
 
 
 def _flag_of(message: str) -> str:
@@ -95,8 +113,7 @@ def _spall(args):
     teeth = pair.pinion_teeth if on == "pinion" else pair.gear_teeth
     if tooth >= teeth:
         raise CliError("--tooth", f"the {on} has teeth 0..{teeth - 1}, got {tooth}")
-    width = _DEFAULT_MM if args.spall_width_mm is None else args.spall_width_mm
-    depth = _DEFAULT_MM if args.spall_depth_mm is None else args.spall_depth_mm
+    width, depth = _mm(args.spall_width_mm), _mm(args.spall_depth_mm)
     pos = None if args.spall_position_mm is None else args.spall_position_mm * MM
     try:
         spall = Spall(args.spall_length_mm * MM, width * MM, depth * MM, pos, tooth, on)

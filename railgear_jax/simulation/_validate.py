@@ -19,6 +19,7 @@ from ._batching import batch_info, check_batch_rank
 from .._defaults import DEFAULT_POINTS_PER_MESH, MIN_POINTS_PER_MESH, RK4_STABILITY_LIMIT
 from .._defaults import DTYPES as DTYPES
 from .._defaults import effective_step as effective_step
+from .._defaults import SMOOTH_TRACK_WORDS
 
 TRACK_MARGIN = 8.0
 """m: track beyond the outermost wheelset at each end, for the wheels' longitudinal
@@ -31,7 +32,7 @@ at least as long as the longest wavelength of the default band (100 m)."""
 MEASURED_TRACK_MARGIN = 1.0
 """m: how far a measured (non-periodic) profile must reach beyond the wheels' path."""
 
-_TRACK_WORDS = ("none", "smooth")
+_TRACK_WORDS = SMOOTH_TRACK_WORDS
 
 
 def track_extent(vehicle: Vehicle, scenario: AbstractScenario) -> tuple[float, float]:
