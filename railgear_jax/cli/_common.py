@@ -215,6 +215,15 @@ def check_track_name(name: str, flag: str) -> str:
     return name
 
 
+def check_default_tooth(flag: str, tooth: int, on: str) -> None:
+    """CliError when `GearPair()`'s member `on` has no tooth number `tooth` (0-based)."""
+    from .._defaults import DEFAULT_GEAR_GEOMETRY
+
+    teeth = DEFAULT_GEAR_GEOMETRY[on]["teeth"]
+    if tooth >= teeth:
+        raise CliError(flag, f"the {on} has teeth 0..{teeth - 1}, got {tooth}")
+
+
 def default_spall_problem(*, length: float, width: float, depth: float, tooth: int, on: str, position=None) -> str | None:
     """Why the spall (m; centre radius `position`, default its member's pitch radius) does not
     fit `GearPair()`'s tooth, or None: the library's own conditions (`_spall_fit.spall_misfit`)

@@ -10,7 +10,6 @@ from __future__ import annotations
 import argparse
 
 from .._defaults import (
-    DEFAULT_GEAR_GEOMETRY,
     DEFAULT_SAMPLE_RATE,
     DEFAULT_SOLVER,
     DEFAULT_SPALL_SIZE,
@@ -25,9 +24,10 @@ from .._defaults import (
 from ._common import (
     PLOT_SUFFIXES,
     CliError,
-    default_spall_problem,
+    check_default_tooth,
     check_output_file,
     check_track_name,
+    default_spall_problem,
     finite_float,
     int_in,
     nonnegative_float,
@@ -97,9 +97,7 @@ def check_arguments(args: argparse.Namespace) -> None:
                 raise CliError(flag, "describes a spall: give --spall-length-mm too")
     check_track_name(args.track, "--track")
     if args.spall_length_mm:
-        teeth = DEFAULT_GEAR_GEOMETRY[args.spall_on]["teeth"]
-        if args.spall_tooth >= teeth:
-            raise CliError("--spall-tooth", f"the {args.spall_on} has teeth 0..{teeth - 1}, got {args.spall_tooth}")
+        check_default_tooth("--spall-tooth", args.spall_tooth, args.spall_on)
         problem = default_spall_problem(
             length=args.spall_length_mm * MM, width=args.spall_width_mm * MM, depth=args.spall_depth_mm * MM,
             tooth=args.spall_tooth, on=args.spall_on,

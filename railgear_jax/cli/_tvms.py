@@ -14,8 +14,8 @@ import pathlib
 import sys
 import time
 
-from .._defaults import DEFAULT_GEAR_GEOMETRY, DEFAULT_POINTS_PER_MESH, DEFAULT_SPALL_SIZE, MIN_POINTS_PER_MESH
-from ._common import CliError, check_output_dir, check_output_file, default_spall_problem, int_in, nonnegative_float, positive_float
+from .._defaults import DEFAULT_POINTS_PER_MESH, DEFAULT_SPALL_SIZE, MIN_POINTS_PER_MESH
+from ._common import CliError, check_default_tooth, check_output_dir, check_output_file, default_spall_problem, int_in, nonnegative_float, positive_float
 
 MM = 1e-3  # m per mm
 _DEFAULT_MM = DEFAULT_SPALL_SIZE / MM
@@ -72,16 +72,13 @@ def check_arguments(args: argparse.Namespace) -> None:
     # the spall against the default gear pair, as the library will check it, before JAX is imported
     on = args.on or "pinion"
     tooth = 0 if args.tooth is None else args.tooth
-    teeth = DEFAULT_GEAR_GEOMETRY[on]["teeth"]
-    if tooth >= teeth:
-        raise CliError("--tooth", f"the {on} has teeth 0..{teeth - 1}, got {tooth}")
-    if args.spall_length_mm > 0:
-        problem = default_spall_problem(
-            length=args.spall_length_mm * MM, width=_mm(args.spall_width_mm) * MM, depth=_mm(args.spall_depth_mm) * MM,
-            tooth=tooth, on=on, position=None if args.spall_position_mm is None else args.spall_position_mm * MM,
-        )
-        if problem is not None:
-            raise CliError(_flag_of(problem), problem)
+    check_default_tooth("--tooth", tooth, on)
+    problem = default_spall_problem(
+        length=args.spall_length_mm * MM, width=_mm(args.spall_width_mm) * MM, depth=_mm(args.spall_depth_mm) * MM,
+        tooth=tooth, on=on, position=None if args.spall_position_mm is None else args.spall_position_mm * MM,
+    )
+    if problem is not None:
+        raise CliError(_flag_of(problem), problem)
 
 
 def _mm(size):
@@ -109,10 +106,8 @@ def _spall(args):
 
     on = args.on or "pinion"
     tooth = 0 if args.tooth is None else args.tooth
+    check_default_tooth("--tooth", tooth, on)
     pair = GearPair()
-    teeth = pair.pinion_teeth if on == "pinion" else pair.gear_teeth
-    if tooth >= teeth:
-        raise CliError("--tooth", f"the {on} has teeth 0..{teeth - 1}, got {tooth}")
     width, depth = _mm(args.spall_width_mm), _mm(args.spall_depth_mm)
     pos = None if args.spall_position_mm is None else args.spall_position_mm * MM
     try:
