@@ -76,6 +76,17 @@ def effective_step(sample_rate: float, dt: float) -> tuple[int, float]:
     return n_sub, 1.0 / (sample_rate * n_sub)
 
 
+# ---- scenarios ----------------------------------------------------------------------------
+DEFAULT_START_SPEED = 10.0 / 3.6
+"""The paper's start speed of the traction run, m/s (10 km/h, Section 4.2)."""
+
+TRACTION_STABLE_TIME = 5.0
+"""s: the traction run's stable period at its start speed (paper Section 4.2)."""
+
+TRACTION_TIME = 20.0
+"""s: the traction run's full-traction period after it (the paper's 25 s run)."""
+
+
 # ---- the default vehicle, as the command line checks it before JAX is imported -------------
 # Each number is computed by the library from `Vehicle()` / `GearPair()`; a test keeps them
 # equal (tests/test_cli_errors.py), so that a flag the model would refuse is refused in
@@ -91,6 +102,12 @@ DEFAULT_GEAR_GEOMETRY = {
 """m, rad: `GearPair()`'s face width and, per member, its teeth, pitch radius (a spall's
 default centre), start of active profile, tip and base radii and half base angle alpha2:
 what `_spall_fit.spall_misfit` needs."""
+
+DEFAULT_VEHICLE_DRIVE = dict(
+    ratio_per_radius=14.393939393939396, equivalent_mass=52925.438410449584, max_torque=900.0, max_power=190000.0,
+)
+"""`Vehicle()`'s drive as `_traction_limits` needs it: gear ratio over wheel radius (1/m), car
+mass plus the rotating parts' equivalent mass (kg), motor peak torque (N m) and power (W)."""
 
 DEFAULT_VEHICLE_MESH_HZ_PER_SPEED = 50.39906531243353
 """Hz per m/s: `mesh_frequency(Vehicle(), 1.0)`, z_g / (2 pi r_w)."""

@@ -10,12 +10,12 @@ from __future__ import annotations
 import jax.numpy as jnp
 from jaxtyping import Array, ArrayLike, Float
 
+from .._traction_limits import available_torque
+
 
 def motor_curve(omega: ArrayLike, max_torque: ArrayLike, max_power: ArrayLike) -> Float[Array, "..."]:
     """Available torque T(omega) = min(T_max, P_max / |omega|), N m; omega in rad/s."""
-    w = jnp.abs(jnp.asarray(omega))
-    base = max_power / max_torque
-    return max_power / jnp.maximum(w, base)
+    return available_torque(jnp.asarray(omega), max_torque, max_power, xp=jnp)
 
 
 def base_speed(max_torque: ArrayLike, max_power: ArrayLike) -> Float[Array, "..."]:

@@ -28,11 +28,11 @@ import numpy as np
 from jaxtyping import Array
 
 from .._assumptions import ASSUMPTIONS
+from .._defaults import DEFAULT_START_SPEED as DEFAULT_START_SPEED
+from .._defaults import TRACTION_STABLE_TIME, TRACTION_TIME
+from .._traction_limits import full_traction_speed_bound, held_torque_problem
 from ..gear._geometry import _concrete
 from ._motor import motor_curve, pi_torque
-
-DEFAULT_START_SPEED = 10.0 / 3.6
-"""The paper's start speed of the traction run, m/s (10 km/h, Section 4.2)."""
 
 #: name -> scenario class, filled by `AbstractScenario.__init_subclass__`.
 SCENARIOS: dict[str, type] = {}
@@ -144,20 +144,15 @@ class AbstractScenario(eqx.Module):
 
 
 def traction_speed_bound(vehicle, v0: float, duration: float) -> float:
-    """Upper bound of the speed after `duration` s of full traction from v0, m/s.
-
-    Integrates v' = 4 T(omega(v)) (z_g/z_p) / (r_w (M + M_rot)) (no losses, no resistance)
-    with explicit Euler steps of 10 ms; T(omega) is concave-decreasing, so Euler overestimates.
-    """
-    ratio_r = vehicle.ratio / float(jnp.min(jnp.asarray(vehicle.wheel_radius)))
-    m_eq = float(jnp.min(vehicle.total_mass + vehicle.rotating_equivalent_mass))
-    t_max = float(jnp.max(jnp.asarray(vehicle.motor_max_torque)))
-    p_max = float(jnp.max(jnp.asarray(vehicle.motor_max_power)))
-    v, dt = float(v0), 1e-2
-    for _ in range(int(math.ceil(duration / dt))):
-        torque = min(t_max, p_max / max(v * ratio_r, 1e-9))
-        v += dt * 4 * torque * ratio_r / m_eq
-    return v
+    """Upper bound of the speed after `duration` s of full traction from v0, m/s
+    (`_traction_limits.full_traction_speed_bound` with the vehicle's numbers; over a batch
+    of vehicles, the fastest combination)."""
+    return full_traction_speed_bound(
+        v0, duration, ratio_per_radius=vehicle.ratio / float(jnp.min(jnp.asarray(vehicle.wheel_radius))),
+        equivalent_mass=float(jnp.min(vehicle.total_mass + vehicle.rotating_equivalent_mass)),
+        max_torque=float(jnp.max(jnp.asarray(vehicle.motor_max_torque))),
+        max_power=float(jnp.max(jnp.asarray(vehicle.motor_max_power))),
+    )
 
 
 class TractionRun(AbstractScenario):
@@ -171,14 +166,14 @@ class TractionRun(AbstractScenario):
 
     name: ClassVar[str] = "traction"
     settings_defaults: ClassVar[dict[str, Any]] = {
-        "stable_time": 5.0,
-        "traction_time": 20.0,
+        "stable_time": TRACTION_STABLE_TIME,
+        "traction_time": TRACTION_TIME,
         "ramp_time": ASSUMPTIONS["torque_ramp_time"].value,
     }
 
     start_speed: float | Array = DEFAULT_START_SPEED
-    stable_time: float = eqx.field(static=True, default=5.0)
-    traction_time: float = eqx.field(static=True, default=20.0)
+    stable_time: float = eqx.field(static=True, default=TRACTION_STABLE_TIME)
+    traction_time: float = eqx.field(static=True, default=TRACTION_TIME)
     ramp_time: float = eqx.field(static=True, default=ASSUMPTIONS["torque_ramp_time"].value)
     kp: float | Array = ASSUMPTIONS["speed_controller_kp"].value
     ki: float | Array = ASSUMPTIONS["speed_controller_ki"].value
@@ -292,14 +287,13 @@ class ConstantSpeed(AbstractScenario):
         """The held torque must be available from the motor curve at the held speed."""
         if self.motor_torque is None:
             return
-        omega = float(jnp.max(jnp.asarray(self.speed))) * vehicle.ratio / float(jnp.min(jnp.asarray(vehicle.wheel_radius)))
-        avail = float(jnp.min(motor_curve(omega, vehicle.motor_max_torque, vehicle.motor_max_power)))
-        torque = float(jnp.max(jnp.asarray(self.motor_torque)))
-        if torque > avail * (1 + 1e-9):
-            raise ValueError(
-                f"ConstantSpeed.motor_torque {torque:.1f} N m exceeds the motor curve "
-                f"({avail:.1f} N m at {omega:.0f} rad/s); allowed: 0 .. {avail:.1f} N m"
-            )
+        problem = held_torque_problem(
+            float(jnp.max(jnp.asarray(self.motor_torque))), float(jnp.max(jnp.asarray(self.speed))),
+            ratio_per_radius=vehicle.ratio / float(jnp.min(jnp.asarray(vehicle.wheel_radius))),
+            max_torque=np.asarray(vehicle.motor_max_torque), max_power=np.asarray(vehicle.motor_max_power),
+        )
+        if problem is not None:
+            raise ValueError(f"ConstantSpeed.motor_torque {problem}")
 
 
 __all__ = ["AbstractScenario", "SCENARIOS", "TractionRun", "ConstantSpeed", "DEFAULT_START_SPEED", "running_resistance"]
