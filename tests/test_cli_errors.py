@@ -217,6 +217,8 @@ JAX_FREE_REFUSALS = {
                              "--spall-depth-mm", "9"], "too deep"),
     "simulate tooth": (["simulate", "--speed-kmh", "60", "--spall-length-mm", "5", "--spall-tooth", "22"], "--spall-tooth"),
     "simulate sample rate": (["simulate", "--speed-kmh", "60", "--sample-rate-hz", "1500"], "--sample-rate-hz"),
+    "traction sample rate": (["simulate", "--traction", "--sample-rate-hz", "2000"], "--sample-rate-hz"),
+    "held torque": (["simulate", "--speed-kmh", "150", "--motor-torque-nm", "800"], "--motor-torque-nm"),
     "tvms depth": (["tvms", "--spall-length-mm", "5", "--spall-depth-mm", "9"], "--spall-depth-mm"),
     "tvms position": (["tvms", "--spall-length-mm", "5", "--spall-position-mm", "59"], "--spall-position-mm"),
     "tvms tooth": (["tvms", "--spall-length-mm", "5", "--on", "gear", "--tooth", "133"], "--tooth"),
@@ -258,6 +260,35 @@ def test_the_cli_geometry_is_the_default_vehicles():
         assert stored["start_of_active_profile"] == pytest.approx(float(pair.start_of_active_profile(on)), rel=1e-12)
     assert DEFAULT_VEHICLE_MESH_HZ_PER_SPEED == pytest.approx(float(mesh_frequency(rg.Vehicle(), 1.0)), rel=1e-12)
     assert set(TRACK_SPECTRUM_NAMES) <= set(rg.TRACK_SPECTRA)
+
+
+def test_the_cli_drive_limits_are_the_librarys():
+    """The traction run's speed bound and the held-torque refusal the command line computes
+    from `Vehicle()`'s stored drive numbers equal the library's on `Vehicle()` itself."""
+    import railgear_jax as rg
+    from railgear_jax._defaults import DEFAULT_VEHICLE_DRIVE
+    from railgear_jax._traction_limits import full_traction_speed_bound, held_torque_problem
+
+    v = rg.Vehicle()
+    assert DEFAULT_VEHICLE_DRIVE["ratio_per_radius"] == pytest.approx(v.ratio / float(v.wheel_radius), rel=1e-12)
+    assert DEFAULT_VEHICLE_DRIVE["equivalent_mass"] == pytest.approx(float(v.total_mass + v.rotating_equivalent_mass), rel=1e-12)
+    assert DEFAULT_VEHICLE_DRIVE["max_torque"] == float(v.motor_max_torque)
+    assert DEFAULT_VEHICLE_DRIVE["max_power"] == float(v.motor_max_power)
+    for v0, t in ((10 / 3.6, 20.0), (68 / 3.6, 2.5), (5.0, 0.0)):
+        lib = rg.TractionRun(start_speed=v0, traction_time=t).max_speed_bound(v)
+        assert full_traction_speed_bound(v0, t, **DEFAULT_VEHICLE_DRIVE) == pytest.approx(lib, rel=1e-12)
+    drive = {k: x for k, x in DEFAULT_VEHICLE_DRIVE.items() if k != "equivalent_mass"}
+    refused = 0
+    for speed, torque in ((60 / 3.6, 700.0), (60 / 3.6, 800.0), (150 / 3.6, 300.0), (150 / 3.6, 320.0)):
+        try:
+            rg.ConstantSpeed(speed=speed, duration=0.1, motor_torque=torque).validate(v)
+            lib = None
+        except ValueError as e:
+            lib = str(e)
+        cli = held_torque_problem(torque, speed, **drive)
+        assert lib == (None if cli is None else f"ConstantSpeed.motor_torque {cli}"), (speed, torque)
+        refused += lib is not None
+    assert refused == 2
 
 
 @pytest.mark.parametrize("on", ["pinion", "gear"])

@@ -13,14 +13,17 @@ from .._defaults import (
     DEFAULT_SAMPLE_RATE,
     DEFAULT_SOLVER,
     DEFAULT_SPALL_SIZE,
+    DEFAULT_START_SPEED,
     DEFAULT_STEP,
+    DEFAULT_VEHICLE_DRIVE,
     DEFAULT_VEHICLE_MAX_STABLE_STEP,
     DEFAULT_VEHICLE_MESH_HZ_PER_SPEED,
     DTYPES,
     SOLVERS,
+    TRACTION_STABLE_TIME,
+    TRACTION_TIME,
     effective_step,
 )
-
 from ._common import (
     PLOT_SUFFIXES,
     CliError,
@@ -36,8 +39,6 @@ from ._common import (
 
 KMH = 1 / 3.6  # m/s per km/h
 MM = 1e-3  # m per mm
-#: Stable period of a traction run given only --duration-s, s (the paper's 5 s, or the whole run if shorter).
-TRACTION_STABLE_S = 5.0
 #: A constant-speed run's duration when none is given, s.
 CONSTANT_SPEED_DURATION_S = 1.0
 
@@ -80,8 +81,15 @@ def register(subparsers) -> None:
     p.set_defaults(func=main, check=check_arguments)
 
 
+#: `Vehicle()`'s drive numbers for `_traction_limits` (the mass only for the speed bound).
+_DRIVE = {k: v for k, v in DEFAULT_VEHICLE_DRIVE.items() if k != "equivalent_mass"}
+
+
 def check_arguments(args: argparse.Namespace) -> None:
-    """Combinations the parser cannot see, and the output paths; no model is built."""
+    """Combinations the parser cannot see, the flags against the default vehicle (stored
+    numbers, no JAX) and the output paths; no model is built."""
+    from .._traction_limits import full_traction_speed_bound, held_torque_problem
+
     if args.speed_kmh is None:
         if args.motor_torque_nm is not None:
             raise CliError(
@@ -105,14 +113,23 @@ def check_arguments(args: argparse.Namespace) -> None:
         if problem is not None:
             raise CliError("--spall-length-mm/--spall-width-mm/--spall-depth-mm", problem)
     if args.speed_kmh is not None:
-        # a traction run's highest speed comes from the motor curve: the library checks that one
-        f_mesh = DEFAULT_VEHICLE_MESH_HZ_PER_SPEED * args.speed_kmh * KMH
-        if args.sample_rate_hz < 2 * f_mesh:
-            raise CliError(
-                "--sample-rate-hz",
-                f"{args.sample_rate_hz:g} Hz is below twice the highest mesh frequency ({f_mesh:.0f} Hz at "
-                f"{args.speed_kmh:.1f} km/h); use at least {2 * f_mesh:.0f} Hz",
-            )
+        v_max = args.speed_kmh * KMH
+        if args.motor_torque_nm is not None:
+            problem = held_torque_problem(args.motor_torque_nm, v_max, **_DRIVE)
+            if problem is not None:
+                raise CliError("--motor-torque-nm", problem)
+    else:
+        # the traction run's highest speed, as the library bounds it
+        v0 = DEFAULT_START_SPEED if args.start_speed_kmh is None else args.start_speed_kmh * KMH
+        traction = TRACTION_TIME if args.duration_s is None else args.duration_s - min(TRACTION_STABLE_TIME, args.duration_s)
+        v_max = full_traction_speed_bound(v0, traction, **DEFAULT_VEHICLE_DRIVE)
+    f_mesh = DEFAULT_VEHICLE_MESH_HZ_PER_SPEED * v_max
+    if args.sample_rate_hz < 2 * f_mesh:
+        raise CliError(
+            "--sample-rate-hz",
+            f"{args.sample_rate_hz:g} Hz is below twice the highest mesh frequency ({f_mesh:.0f} Hz at "
+            f"{v_max * 3.6:.1f} km/h); use at least {2 * f_mesh:.0f} Hz",
+        )
     if args.dt_s is not None:
         _, dt_used = effective_step(args.sample_rate_hz, args.dt_s)
         if dt_used > DEFAULT_VEHICLE_MAX_STABLE_STEP:
@@ -137,7 +154,7 @@ def _scenario(args):
     start = {} if args.start_speed_kmh is None else {"start_speed": args.start_speed_kmh * KMH}
     if args.duration_s is None:
         return TractionRun(**start)
-    stable = min(TRACTION_STABLE_S, args.duration_s)
+    stable = min(TRACTION_STABLE_TIME, args.duration_s)  # the paper's stable period, or the whole run if shorter
     return TractionRun(**start, stable_time=stable, traction_time=args.duration_s - stable)
 
 
