@@ -58,6 +58,8 @@ def main() -> None:
         "spall deeper than the tooth": ["simulate", "--speed-kmh", "60", "--spall-length-mm", "5", "--spall-depth-mm", "9", "--out", "x.nc"],
         "sample rate below the mesh's Nyquist rate": ["simulate", "--speed-kmh", "60", "--sample-rate-hz", "1500", "--out", "x.nc"],
         "step past RK4's stability limit": ["simulate", "--speed-kmh", "60", "--dt-s", "1e-4", "--out", "x.nc"],
+        "traction run's sample rate": ["simulate", "--traction", "--sample-rate-hz", "2000", "--out", "x.nc"],
+        "held torque above the motor curve": ["simulate", "--speed-kmh", "150", "--motor-torque-nm", "800", "--out", "x.nc"],
         "unknown track": ["simulate", "--speed-kmh", "60", "--track", "nosuch", "--out", "x.nc"],
         "tvms: spall off the flank": ["tvms", "--spall-length-mm", "5", "--spall-position-mm", "59", "--json", "x.json"],
         "identify: missing record": ["identify", "missing.nc", "--out", "r.json"],
