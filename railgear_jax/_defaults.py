@@ -89,8 +89,8 @@ TRACTION_TIME = 20.0
 
 # ---- the default vehicle, as the command line checks it before JAX is imported -------------
 # Each number is computed by the library from `Vehicle()` / `GearPair()`; a test keeps them
-# equal (tests/test_cli_errors.py), so that a flag the model would refuse is refused in
-# milliseconds, with the same condition.
+# equal (tests/test_cli_errors.py), so that a flag the model would refuse is refused with the
+# same condition before JAX is imported (a JAX start takes seconds).
 
 DEFAULT_GEAR_GEOMETRY = {
     "face_width": 0.07,
