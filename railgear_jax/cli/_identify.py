@@ -76,16 +76,22 @@ def _parse(args):
     return unknowns
 
 
+def _checked(args) -> tuple[str, ...]:
+    """The unknowns, after the flags, the output paths and the record's existence are checked."""
+    unknowns = _parse(args)
+    _writable(args.out, "--out")
+    if args.plot:
+        _writable(args.plot, "--plot")
+    if not os.path.isfile(args.record):
+        raise _Refused(f"record {args.record!r} does not exist")
+    return unknowns
+
+
 def check_arguments(args: argparse.Namespace) -> None:
-    """The flags, the output paths and that the record exists, before JAX is imported; the
-    record's contents are checked in `main`, before anything is compiled."""
+    """`_checked` before JAX is imported; the record's contents are checked in `main`, before
+    anything is compiled."""
     try:
-        _parse(args)
-        _writable(args.out, "--out")
-        if args.plot:
-            _writable(args.plot, "--plot")
-        if not os.path.isfile(args.record):
-            raise _Refused(f"record {args.record!r} does not exist")
+        _checked(args)
     except _Refused as e:
         raise CliError(None, str(e)) from None
 
@@ -94,8 +100,7 @@ def main(args: argparse.Namespace) -> int:
     from ..identification._record import RecordError, check_record
 
     try:
-        check_arguments(args)  # again, for a caller of main itself
-        unknowns = _parse(args)
+        unknowns = _checked(args)  # again, for a caller of main itself
         record = _load(args.record)
         from ..vehicle._vehicle import Vehicle
 

@@ -81,10 +81,6 @@ def register(subparsers) -> None:
     p.set_defaults(func=main, check=check_arguments)
 
 
-#: `Vehicle()`'s drive numbers for `_traction_limits` (the mass only for the speed bound).
-_DRIVE = {k: v for k, v in DEFAULT_VEHICLE_DRIVE.items() if k != "equivalent_mass"}
-
-
 def check_arguments(args: argparse.Namespace) -> None:
     """Combinations the parser cannot see, the flags against the default vehicle (stored
     numbers, no JAX) and the output paths; no model is built."""
@@ -115,13 +111,17 @@ def check_arguments(args: argparse.Namespace) -> None:
     if args.speed_kmh is not None:
         v_max = args.speed_kmh * KMH
         if args.motor_torque_nm is not None:
-            problem = held_torque_problem(args.motor_torque_nm, v_max, **_DRIVE)
+            d = DEFAULT_VEHICLE_DRIVE
+            problem = held_torque_problem(
+                args.motor_torque_nm, v_max, ratio_per_radius=d["ratio_per_radius"], max_torque=d["max_torque"],
+                max_power=d["max_power"],
+            )
             if problem is not None:
                 raise CliError("--motor-torque-nm", problem)
     else:
         # the traction run's highest speed, as the library bounds it
         v0 = DEFAULT_START_SPEED if args.start_speed_kmh is None else args.start_speed_kmh * KMH
-        traction = TRACTION_TIME if args.duration_s is None else args.duration_s - min(TRACTION_STABLE_TIME, args.duration_s)
+        _, traction = _traction_periods(args)
         v_max = full_traction_speed_bound(v0, traction, **DEFAULT_VEHICLE_DRIVE)
     f_mesh = DEFAULT_VEHICLE_MESH_HZ_PER_SPEED * v_max
     if args.sample_rate_hz < 2 * f_mesh:
@@ -152,10 +152,17 @@ def _scenario(args):
         duration = CONSTANT_SPEED_DURATION_S if args.duration_s is None else args.duration_s
         return ConstantSpeed(speed=args.speed_kmh * KMH, duration=duration, motor_torque=args.motor_torque_nm)
     start = {} if args.start_speed_kmh is None else {"start_speed": args.start_speed_kmh * KMH}
+    stable, traction = _traction_periods(args)
+    return TractionRun(**start, stable_time=stable, traction_time=traction)
+
+
+def _traction_periods(args) -> tuple[float, float]:
+    """(stable, full-traction) periods of the traction run, s: the paper's without --duration-s;
+    with it, the paper's stable period (or the whole run if shorter) and the rest."""
     if args.duration_s is None:
-        return TractionRun(**start)
-    stable = min(TRACTION_STABLE_TIME, args.duration_s)  # the paper's stable period, or the whole run if shorter
-    return TractionRun(**start, stable_time=stable, traction_time=args.duration_s - stable)
+        return TRACTION_STABLE_TIME, TRACTION_TIME
+    stable = min(TRACTION_STABLE_TIME, args.duration_s)
+    return stable, args.duration_s - stable
 
 
 def _spall(args):
