@@ -63,6 +63,12 @@ def main() -> None:
         "unknown track": ["simulate", "--speed-kmh", "60", "--track", "nosuch", "--out", "x.nc"],
         "tvms: spall off the flank": ["tvms", "--spall-length-mm", "5", "--spall-position-mm", "59", "--json", "x.json"],
         "identify: missing record": ["identify", "missing.nc", "--out", "r.json"],
+        "sweep: negative speed": ["sweep", "--set", "duration_s=0.1", "--grid", "speed_kmh=40,-40", "--out", "store"],
+        "sweep: unknown Vehicle leaf": ["sweep", "--set", "duration_s=0.1", "--grid", "vehicle.kzpp=1e6,2e6", "--out", "store"],
+        "sweep: traction window past the record": [
+            "sweep", "--set", "scenario=traction", "--set", "duration_s=9", "--set", "window_s=9", "--set", "traction_time_s=2",
+            "--set", "traction_stable_s=1", "--grid", "spall_length_mm=0,4", "--out", "store",
+        ],
     }
     t_model = {k: _best(args.repeat, cli + a, expect=2) for k, a in model_errors.items()}
     t_jax = _best(args.repeat, [py, "-c", "import jax"])

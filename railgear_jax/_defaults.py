@@ -112,12 +112,5 @@ mass plus the rotating parts' equivalent mass (kg), motor peak torque (N m) and 
 DEFAULT_VEHICLE_MESH_HZ_PER_SPEED = 50.39906531243353
 """Hz per m/s: `mesh_frequency(Vehicle(), 1.0)`, z_g / (2 pi r_w)."""
 
-TRACK_SPECTRUM_NAMES = (
-    "none", "fra1", "fra2", "fra3", "fra4", "fra5", "fra6", "german_low", "german_high", "china_mainline",
-    "china_60kg_welded",
-)
-"""The built-in track spectra, by name: the keys of `track.TRACK_SPECTRA` as the package
-defines them (its module asserts the two agree)."""
-
 SMOOTH_TRACK_WORDS = ("none", "smooth")
 """Track arguments that mean a smooth track (no irregularity), case ignored."""

@@ -224,6 +224,20 @@ JAX_FREE_REFUSALS = {
     "tvms tooth": (["tvms", "--spall-length-mm", "5", "--on", "gear", "--tooth", "133"], "--tooth"),
     "identify record": (["identify", "missing.nc", "--out", "r.json"], "does not exist"),
     "identify track": (["identify", "missing.nc", "--out", "r.json", "--track-class", "nosuch"], "--track-class"),
+    "sweep speed": (["sweep", "--set", "duration_s=0.1", "--grid", "speed_kmh=40,-40"], "speed_kmh must be > 0"),
+    "sweep vehicle leaf": (["sweep", "--set", "duration_s=0.1", "--grid", "speed_kmh=40", "--grid", "vehicle.kzpp=1e6,2e6"],
+                           "'vehicle.kzp'"),
+    "sweep vehicle static": (["sweep", "--set", "duration_s=0.1", "--grid", "speed_kmh=40", "--grid", "vehicle.gear.pinion_teeth=21,22"],
+                             "not a float leaf"),
+    "sweep indicator": (["sweep", "--set", "duration_s=0.1", "--set", "indicators=impulse", "--grid", "speed_kmh=40"], "impulse"),
+    "sweep channel": (["sweep", "--set", "duration_s=0.1", "--set", "channels=axle_acc", "--grid", "speed_kmh=40"], "axle_acc"),
+    "sweep track": (["sweep", "--set", "duration_s=0.1", "--set", "track=cobbles", "--grid", "speed_kmh=40"], "cobbles"),
+    "sweep scenario": (["sweep", "--set", "duration_s=0.1", "--set", "scenario=braking", "--grid", "speed_kmh=40"], "braking"),
+    "sweep traction window": (["sweep", "--set", "scenario=traction", "--set", "duration_s=9", "--set", "window_s=9",
+                               "--set", "traction_stable_s=1", "--set", "traction_time_s=2", "--grid", "spall_length_mm=0,4"],
+                              "longer than the simulated time 3 s"),
+    "sweep traction torque": (["sweep", "--set", "duration_s=0.1", "--set", "scenario=traction", "--grid", "motor_torque_nm=100,200"],
+                              "motor_torque_nm applies"),
 }
 
 
@@ -234,7 +248,7 @@ def test_argument_errors_are_refused_without_jax(argv, words, tmp_path):
     import subprocess
     import sys
 
-    out = {"simulate": ["--out", "x.nc"], "tvms": ["--json", "x.json"], "identify": []}[argv[0]]
+    out = {"simulate": ["--out", "x.nc"], "tvms": ["--json", "x.json"], "identify": [], "sweep": ["--out", "store"]}[argv[0]]
     probe = "import sys; from railgear_jax.cli import main; rc = main(sys.argv[1:]); print(rc, 'jax' in sys.modules)"
     p = subprocess.run([sys.executable, "-c", probe, *argv, *out], capture_output=True, text=True, timeout=60, cwd=tmp_path)
     assert p.stdout.split() == ["2", "False"], p.stderr
@@ -247,7 +261,8 @@ def test_the_cli_geometry_is_the_default_vehicles():
     """The numbers the jax-free checks use are what the library computes for `GearPair()` and
     `Vehicle()`, and the built-in track names are the registry's."""
     import railgear_jax as rg
-    from railgear_jax._defaults import DEFAULT_GEAR_GEOMETRY, DEFAULT_VEHICLE_MESH_HZ_PER_SPEED, TRACK_SPECTRUM_NAMES
+    from railgear_jax._catalog import TRACK_SPECTRUM_NAMES
+    from railgear_jax._defaults import DEFAULT_GEAR_GEOMETRY, DEFAULT_VEHICLE_MESH_HZ_PER_SPEED
     from railgear_jax.vehicle import mesh_frequency
 
     pair = rg.GearPair()
@@ -260,6 +275,32 @@ def test_the_cli_geometry_is_the_default_vehicles():
         assert stored["start_of_active_profile"] == pytest.approx(float(pair.start_of_active_profile(on)), rel=1e-12)
     assert DEFAULT_VEHICLE_MESH_HZ_PER_SPEED == pytest.approx(float(mesh_frequency(rg.Vehicle(), 1.0)), rel=1e-12)
     assert set(TRACK_SPECTRUM_NAMES) <= set(rg.TRACK_SPECTRA)
+
+
+def test_the_catalog_is_the_registries():
+    """The plain-data names a spec is checked against before JAX starts are the registries':
+    the leaves of `Vehicle()` (every one a scalar), the built-in indicators and channels, and
+    each built-in scenario's settings and simulated time (the sum of `ScenarioFacts.duration`)."""
+    import jax
+    import numpy as np
+
+    import railgear_jax as rg
+    from railgear_jax import _catalog
+    from railgear_jax.signal._registry import PAPER_INDICATORS
+    from railgear_jax.simulation import SIGNALS
+
+    v = rg.Vehicle()
+    assert _catalog.vehicle_leaf_paths() == v.leaf_paths()
+    leaves = jax.tree_util.tree_leaves(v)
+    assert len(leaves) == len(v.leaf_paths()) and all(np.ndim(x) == 0 for x in leaves)
+    assert set(_catalog.INDICATOR_NAMES) <= set(rg.INDICATORS) and PAPER_INDICATORS == _catalog.PAPER_INDICATORS
+    assert _catalog.CHANNEL_UNITS == {n: s.unit for n, s in SIGNALS.items() if s.per_wheelset}
+    settings = {"stable_time": 1.25, "traction_time": 2.5, "ramp_time": 0.5, "duration": 0.75, "motor_torque": 300.0}
+    for name, facts in _catalog.SCENARIO_FACTS.items():
+        cls = rg.SCENARIOS[name]
+        assert facts.settings == tuple(cls.settings_defaults), name
+        scenario = cls.from_settings(10.0, {k: settings[k] for k in facts.settings})
+        assert scenario.duration == sum(settings[k] for k in facts.duration), name
 
 
 def test_the_cli_drive_limits_are_the_librarys():

@@ -110,3 +110,6 @@ def test_a_new_scenario_is_one_class():
     acc = ds["acceleration"].values[len(ds.time) // 2 :].mean()
     np.testing.assert_allclose(acc, expect, rtol=0.02)
     assert float(ds["speed"][-1]) < v0
+    # a sweep spec names it, and takes its simulated time from the class
+    spec = SweepSpec.from_dict({"sweep": {"duration_s": 0.07, "scenario": "coasting_test"}, "grid": {"spall_length_mm": [0.0, 4.0]}})
+    assert spec.scenario_names() == ["coasting_test"] and spec.record_s("coasting_test") == pytest.approx(0.07)

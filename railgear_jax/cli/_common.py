@@ -204,9 +204,10 @@ def check_input_file(path, flag: str) -> pathlib.Path:
 
 
 def check_track_name(name: str, flag: str) -> str:
-    """A built-in track spectrum's name (`_defaults.TRACK_SPECTRUM_NAMES`, case and blanks
+    """A built-in track spectrum's name (`_catalog.TRACK_SPECTRUM_NAMES`, case and blanks
     ignored) or a smooth-track word, as given; else CliError listing the allowed names."""
-    from .._defaults import SMOOTH_TRACK_WORDS, TRACK_SPECTRUM_NAMES
+    from .._catalog import TRACK_SPECTRUM_NAMES
+    from .._defaults import SMOOTH_TRACK_WORDS
 
     key = name.strip().lower()
     if key not in TRACK_SPECTRUM_NAMES and key not in SMOOTH_TRACK_WORDS:

@@ -27,7 +27,7 @@ import argparse
 import pathlib
 import sys
 
-from ._common import check_input_file, check_output_dir, int_in
+from ._common import CliError, check_input_file, check_output_dir, int_in
 
 
 def register(subparsers) -> None:
@@ -61,35 +61,33 @@ def register(subparsers) -> None:
 
 
 def check_arguments(args) -> None:
-    """The spec file and the store path, before the sweep package (and JAX) is imported."""
+    """The spec file, the spec itself and the store path; reading and checking a spec needs
+    no JAX (`study.sweep._spec`), so a refused spec answers before JAX starts."""
     if args.spec is not None:
         check_input_file(args.spec, "SPEC")
+    _spec(args)
     check_output_dir(args.out, "--out")
 
 
-def run(args) -> int:
-    from ..study.sweep import (
-        SweepClusterError,
-        SweepInterrupted,
-        SweepSpec,
-        SweepSpecError,
-        SweepStoreError,
-        load_sweep_spec,
-        run_sweep,
-        spec_from_flags,
-    )
+def _spec(args):
+    """The spec of the SPEC file and the flags. Raises CliError ("spec error: ...")."""
+    from ..study.sweep import SweepSpec, SweepSpecError, load_sweep_spec, spec_from_flags
 
     try:
         flags = spec_from_flags(args.grid, args.fixed, args.settings)
         if args.spec is not None:
-            spec = load_sweep_spec(args.spec, overrides=flags)
-        elif flags:
-            spec = SweepSpec.from_dict(flags)
-        else:
-            raise SweepSpecError("give a SPEC file or flags (--set, --fixed, --grid)")
+            return load_sweep_spec(args.spec, overrides=flags)
+        if flags:
+            return SweepSpec.from_dict(flags)
+        raise SweepSpecError("give a SPEC file or flags (--set, --fixed, --grid)")
     except SweepSpecError as e:
-        print(f"railgear sweep: spec error: {e}", file=sys.stderr)
-        return 2
+        raise CliError(None, f"spec error: {e}") from None
+
+
+def run(args) -> int:
+    from ..study.sweep import SweepClusterError, SweepInterrupted, SweepStoreError, run_sweep
+
+    spec = _spec(args)
     if not args.quiet:
         print(f"railgear sweep: {spec.n_cases} cases in {spec.n_chunks} chunks of up to {spec.lanes} -> {args.out}", file=sys.stderr)
     try:

@@ -14,6 +14,8 @@ import dataclasses
 from collections.abc import Callable, Mapping
 from types import MappingProxyType
 
+from .._catalog import INDICATOR_NAMES
+from .._catalog import PAPER_INDICATORS as PAPER_INDICATORS
 from ._indicators import crest_factor, kurtosis, peak_to_peak, rms, skewness, variance
 
 __all__ = ["Indicator", "INDICATORS", "PAPER_INDICATORS", "register_indicator", "indicator_unit"]
@@ -77,6 +79,4 @@ for _ind in (
 ):
     register_indicator(_ind)
 del _ind
-
-#: The paper's four indicators (sec. 4.2), in the paper's order.
-PAPER_INDICATORS: tuple[str, ...] = ("rms", "kurtosis", "crest_factor", "variance")
+assert tuple(_REGISTRY) == INDICATOR_NAMES, "_catalog.INDICATOR_NAMES names the built-in indicators"

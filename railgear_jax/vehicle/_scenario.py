@@ -28,6 +28,7 @@ import numpy as np
 from jaxtyping import Array
 
 from .._assumptions import ASSUMPTIONS
+from .._catalog import SCENARIO_FACTS
 from .._defaults import DEFAULT_START_SPEED as DEFAULT_START_SPEED
 from .._defaults import TRACTION_STABLE_TIME, TRACTION_TIME
 from .._traction_limits import full_traction_speed_bound, held_torque_problem
@@ -295,5 +296,9 @@ class ConstantSpeed(AbstractScenario):
         if problem is not None:
             raise ValueError(f"ConstantSpeed.motor_torque {problem}")
 
+
+assert {n: tuple(c.settings_defaults) for n, c in SCENARIOS.items()} == {n: f.settings for n, f in SCENARIO_FACTS.items()}, (
+    "_catalog.SCENARIO_FACTS lists the built-in scenarios and their settings"
+)
 
 __all__ = ["AbstractScenario", "SCENARIOS", "TractionRun", "ConstantSpeed", "DEFAULT_START_SPEED", "running_resistance"]

@@ -102,13 +102,8 @@ cases get NaN indicators and signals and do not affect the other cases (each cas
 lane of the vmapped program).
 """
 
-from ._compute import ChunkContext as ChunkContext
-from ._compute import compute_chunk as compute_chunk
-from ._open import SweepStoreWarning as SweepStoreWarning
-from ._open import open_sweep as open_sweep
-from ._runner import SweepInterrupted as SweepInterrupted
-from ._runner import SweepReport as SweepReport
-from ._runner import run_sweep as run_sweep
+import importlib as _importlib
+
 from ._spec import DEFAULT_MAX_CASES as DEFAULT_MAX_CASES
 from ._spec import SweepSpec as SweepSpec
 from ._spec import SweepSpecError as SweepSpecError
@@ -118,20 +113,39 @@ from ._specfile import spec_from_flags as spec_from_flags
 from ._store import SweepClusterError as SweepClusterError
 from ._store import SweepStoreError as SweepStoreError
 
-__all__ = [
-    "DEFAULT_MAX_CASES",
-    "ChunkContext",
-    "SweepClusterError",
-    "SweepInterrupted",
-    "SweepReport",
-    "SweepSpec",
-    "SweepSpecError",
-    "SweepStoreError",
-    "SweepStoreWarning",
-    "compute_chunk",
-    "load_sweep_spec",
-    "merge_spec",
-    "open_sweep",
-    "run_sweep",
-    "spec_from_flags",
-]
+# The names that need JAX are imported on first use (PEP 562): a spec is read and checked
+# (`railgear sweep`'s spec errors) without starting it.
+_NEED_JAX = {
+    "ChunkContext": "._compute",
+    "compute_chunk": "._compute",
+    "SweepStoreWarning": "._open",
+    "open_sweep": "._open",
+    "SweepInterrupted": "._runner",
+    "SweepReport": "._runner",
+    "run_sweep": "._runner",
+}
+
+
+def __getattr__(name: str):
+    try:
+        module = _NEED_JAX[name]
+    except KeyError:
+        raise AttributeError(f"module {__name__!r} has no attribute {name!r}") from None
+    value = getattr(_importlib.import_module(module, __name__), name)
+    globals()[name] = value
+    return value
+
+
+__all__ = sorted(
+    [
+        "DEFAULT_MAX_CASES",
+        "SweepClusterError",
+        "SweepSpec",
+        "SweepSpecError",
+        "SweepStoreError",
+        "load_sweep_spec",
+        "merge_spec",
+        "spec_from_flags",
+        *_NEED_JAX,
+    ]
+)

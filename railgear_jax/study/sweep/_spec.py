@@ -13,12 +13,23 @@ import functools
 import hashlib
 import json
 import math
+import sys
 from collections.abc import Mapping, Sequence
 from typing import Any
 
 import numpy as np
 
-from ..._defaults import DTYPES, MIN_POINTS_PER_MESH, SOLVERS
+from ..._catalog import (
+    CHANNEL_UNITS,
+    INDICATOR_NAMES,
+    PAPER_INDICATORS,
+    SCENARIO_FACTS,
+    TRACK_SPECTRUM_NAMES,
+    ScenarioFacts,
+    registered,
+    vehicle_leaf_paths,
+)
+from ..._defaults import DTYPES, MIN_POINTS_PER_MESH, SOLVERS, TRACTION_STABLE_TIME, TRACTION_TIME
 from .._toml import flatten_table
 
 __all__ = ["DEFAULT_MAX_CASES", "FORMAT", "MIN_WINDOW_SAMPLES", "SweepSpec", "SweepSpecError"]
@@ -119,15 +130,15 @@ _SETTINGS: dict[str, tuple[Any, str, str]] = {
     "highpass_order": (4, "int", "order of the high-pass (one pass)"),
     "signals": ((), "strlist", "signals of the window to store (decimated to signal_rate_hz)"),
     "signal_rate_hz": (None, "float", "rate of the stored signals, Hz; divides sample_rate_hz (default: it)"),
-    "traction_stable_s": (5.0, "float", "traction run: stable period, s"),
-    "traction_time_s": (20.0, "float", "traction run: traction period, s"),
+    "traction_stable_s": (TRACTION_STABLE_TIME, "float", "traction run: stable period, s"),
+    "traction_time_s": (TRACTION_TIME, "float", "traction run: traction period, s"),
     "traction_ramp_s": (None, "float", "traction run: torque ramp, s (default: the model's assumption)"),
 }
 _UNHASHED = ("name", "description", "max_cases")
 _SECTIONS = ("sweep", "fixed", "grid", "case")
 _N_WHEELSETS = 4
 
-#: Spec settings -> the scenario settings they give (`AbstractScenario.from_settings` keys, SI).
+#: Scenario settings (`AbstractScenario.from_settings` keys, SI) -> the spec settings that give them.
 SCENARIO_SETTINGS = {
     "duration": "duration_s",
     "stable_time": "traction_stable_s",
@@ -147,23 +158,33 @@ def _simulator_defaults() -> dict[str, Any]:
     }
 
 
-def _scenario_classes() -> dict[str, type]:
+# The spec is checked against the registries' names as plain data (`_catalog`), so that a
+# spec is read and refused without JAX; the registries a user can extend are read live once
+# their module is imported.
+_ROOT = __name__.split(".")[0]
+
+
+def _scenario_facts() -> dict[str, ScenarioFacts | None]:
+    """name -> facts of every scenario a spec may name (None: a scenario registered by the user,
+    whose duration is read from an instance)."""
+    module = sys.modules.get(f"{_ROOT}.vehicle._scenario")
+    if module is None:
+        return dict(SCENARIO_FACTS)
+    return {n: SCENARIO_FACTS.get(n) for n in module.SCENARIOS}
+
+
+def _scenario_settings(name: str) -> tuple[str, ...]:
+    facts = _scenario_facts()[name]
+    if facts is not None:
+        return facts.settings
     from ...vehicle import SCENARIOS
 
-    return dict(SCENARIOS)
+    return tuple(SCENARIOS[name].settings_defaults)
 
 
 def channel_units() -> dict[str, str]:
     """The per-wheelset signals of the simulator -> unit (the channels a sweep can analyse)."""
-    from ...simulation import SIGNALS
-
-    return {name: sig.unit for name, sig in SIGNALS.items() if sig.per_wheelset}
-
-
-def paper_indicators() -> tuple[str, ...]:
-    from ...signal._registry import PAPER_INDICATORS
-
-    return tuple(PAPER_INDICATORS)
+    return dict(CHANNEL_UNITS)
 
 
 # ---- keys and values ----------------------------------------------------------------------------
@@ -209,37 +230,26 @@ def param_unit(pname: str) -> str:
     return "SI" if pname.startswith(_VEHICLE_PREFIX) else _PARAMS[pname].unit
 
 
-@functools.cache
-def _vehicle_leaf(path: str, key: str) -> float:
-    """Check that `path` is a scalar float leaf of Vehicle(); return its default value."""
-    from ...vehicle._vehicle import Vehicle
-
-    paths = Vehicle().leaf_paths()
+def _vehicle_leaf(path: str, key: str) -> None:
+    """Check that `path` is a float leaf of Vehicle() (every leaf of `Vehicle()` is a scalar)."""
+    paths = vehicle_leaf_paths()
     if path not in paths:
         close = difflib.get_close_matches(path, paths, n=6, cutoff=0.5)
         raise SweepSpecError(
             f"{key!r} is not a float leaf of Vehicle (static fields such as tooth counts fix shapes and cannot be swept); "
             f"close names: {['vehicle.' + p for p in close]}; all: Vehicle.leaf_paths()"
         )
-    obj: Any = Vehicle()
-    for part in path.split("."):
-        obj = getattr(obj, part)
-    if np.ndim(obj) != 0:
-        raise SweepSpecError(f"{key!r} is an array of shape {np.shape(obj)}; only scalar leaves can be swept")
-    return float(obj)
 
 
 def _check_str(key: str, pname: str, v: Any, where: str) -> str:
     if not isinstance(v, str):
         raise SweepSpecError(f"{where}: {key} must be a string, got {v!r}")
     if pname == "track":
-        from ...track import TRACK_SPECTRA
-
-        names = sorted({"none", *TRACK_SPECTRA})
+        names = sorted({"none", *registered(f"{_ROOT}.track._spectra", "TRACK_SPECTRA", TRACK_SPECTRUM_NAMES)})
         if v.lower() not in names:
             raise SweepSpecError(f"{where}: track {v!r} is unknown; allowed: {names}")
         return v.lower()
-    choices = sorted(_scenario_classes()) if pname == "scenario" else list(_SPALL_MEMBERS) if pname == "spall_on" else None
+    choices = sorted(_scenario_facts()) if pname == "scenario" else list(_SPALL_MEMBERS) if pname == "spall_on" else None
     if choices is not None and v not in choices:
         raise SweepSpecError(f"{where}: {key} = {v!r} is not allowed; allowed: {choices}")
     return v
@@ -319,15 +329,14 @@ def _read_settings(d: Mapping) -> tuple[dict, dict]:
                 raise SweepSpecError(f"[sweep] {k} is required ({doc})")
             settings[k] = _simulator_defaults()[k] if default is _SIMULATOR else default
     if settings["indicators"] is None:
-        settings["indicators"] = paper_indicators()
+        settings["indicators"] = PAPER_INDICATORS
     _check_settings(settings)
     return settings, fixed_in_sweep
 
 
 def _check_signal_settings(s: dict) -> None:
-    from ...signal._registry import INDICATORS
-
-    channels = channel_units()
+    indicators = registered(f"{_ROOT}.signal._registry", "INDICATORS", INDICATOR_NAMES)
+    channels = CHANNEL_UNITS
     for key in ("channels", "signals"):
         bad = [c for c in s[key] if c not in channels]
         if bad:
@@ -336,9 +345,9 @@ def _check_signal_settings(s: dict) -> None:
         raise SweepSpecError("[sweep] channels is empty: give at least one signal to compute indicators of")
     if not s["indicators"]:
         raise SweepSpecError("[sweep] indicators is empty")
-    bad = [c for c in s["indicators"] if c not in INDICATORS]
+    bad = [c for c in s["indicators"] if c not in indicators]
     if bad:
-        raise SweepSpecError(f"[sweep] indicators: unknown {bad}; allowed: {sorted(INDICATORS)}")
+        raise SweepSpecError(f"[sweep] indicators: unknown {bad}; allowed: {sorted(indicators)}")
     if not s["wheelsets"] or any(not 1 <= w <= _N_WHEELSETS for w in s["wheelsets"]):
         raise SweepSpecError(f"[sweep] wheelsets must be a non-empty list of 1..{_N_WHEELSETS}, got {list(s['wheelsets'])}")
 
@@ -565,8 +574,13 @@ class SweepSpec:
         return list(dict.fromkeys(self._key_values("scenario") or [_PARAM_DEFAULTS_SI["scenario"]]))
 
     def record_s(self, scenario: str) -> float:
-        """The simulated time of a case of `scenario`, s."""
-        return _build_scenario(self.s, scenario, 1.0, None).duration
+        """The simulated time of a case of `scenario`, s (`ScenarioFacts.duration`: the sum of
+        those settings)."""
+        facts = _scenario_facts()[scenario]
+        if facts is None:
+            return _build_scenario(self.s, scenario, 1.0, None).duration
+        s = self.s
+        return float(sum(s[SCENARIO_SETTINGS[k]] for k in facts.duration))
 
     def window_samples(self, scenario: str) -> int:
         """Samples in the indicator window of a case of `scenario`."""
@@ -577,11 +591,10 @@ class SweepSpec:
     def _check_combinations(self) -> None:
         s = self.s
         names = self.scenario_names()
-        classes = _scenario_classes()
         if self._key_values("motor_torque") is not None:
-            without = [n for n in names if "motor_torque" not in classes[n].settings_defaults]
+            without = [n for n in names if "motor_torque" not in _scenario_settings(n)]
             if without:
-                holding = [n for n, c in classes.items() if "motor_torque" in c.settings_defaults]
+                holding = [n for n in _scenario_facts() if "motor_torque" in _scenario_settings(n)]
                 raise SweepSpecError(f"motor_torque_nm applies to scenario(s) {holding} only; the spec also has {without}")
         if self._key_values("speed") is None and any(n in _SPEED_REQUIRED_FOR for n in names):
             raise SweepSpecError("speed_kmh (or speed_ms) is required for constant-speed cases: give it in [fixed] or [grid]")
@@ -680,7 +693,9 @@ class SweepSpec:
 
 def _build_scenario(s: Mapping, name: str, speed, motor_torque):
     """The scenario of the cases named `name` at `speed` (SI), from the spec's settings."""
-    cls = _scenario_classes()[name]
+    from ...vehicle import SCENARIOS
+
+    cls = SCENARIOS[name]
     settings = {k: s[spec_key] for k, spec_key in SCENARIO_SETTINGS.items() if k in cls.settings_defaults and s.get(spec_key) is not None}
     if motor_torque is not None:
         settings["motor_torque"] = motor_torque
