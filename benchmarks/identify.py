@@ -2,6 +2,7 @@
 
     python benchmarks/identify.py [--batch 16] [--duration 1.0] [--skip-batch]
     python benchmarks/identify.py --phase-study
+    python benchmarks/identify.py --indicator-study
 
 Measures (f64, the identification's defaults: step 2e-5 s, 64 points per mesh, 8-revolution
 model windows, 10 Levenberg-Marquardt iterations, one start, DEFAULT_NUISANCE):
@@ -19,6 +20,10 @@ their simulation time is reported separately and not counted.
 amplitude: how far the step moves the model's features when every window is settled from
 a quiet start (what the data can see), against the error of the continued start state
 y_a + T_a (theta - theta_a) the fit uses, both in units of the record's TSA noise (rms).
+
+`--indicator-study`: the paper's indicators as inversion features (the README's table):
+`indicator_information` on one 1 s record (60 km/h, 10 mm, smooth, seed 52), each
+indicator's equivalent length error from the record's noise and from the nuisance priors.
 """
 
 from __future__ import annotations
@@ -41,9 +46,12 @@ def main() -> None:
     ap.add_argument("--skip-single", action="store_true", help="only the batch")
     ap.add_argument("--iterations", type=int, default=None, help="Gauss-Newton iterations (default: identify's)")
     ap.add_argument("--phase-study", action="store_true", help="only the eccentricity-phase study (see above)")
+    ap.add_argument("--indicator-study", action="store_true", help="only the paper's indicators as features (see above)")
     args = ap.parse_args()
     if args.phase_study:
         return phase_study()
+    if args.indicator_study:
+        return indicator_study()
 
     import jax
 
@@ -145,6 +153,22 @@ def _batch(args, kw, identify, simulate_records, np):
           f"records whose bound allows +-0.5 mm at 95 % (1.96 sd <= 0.5 mm): {sum(1.96 * x <= 0.5 for x in sd)}/{args.batch}; "
           f"error / sd: {np.round(np.divide(errs, sd), 2).tolist()}")
     _peak()
+
+
+def indicator_study() -> None:
+    import jax
+
+    jax.config.update("jax_enable_x64", True)
+    sys.path.insert(0, str(Path(__file__).resolve().parents[1] / "tests"))
+    from test_identify import simulate_record
+
+    from railgear_jax.identification import indicator_information
+
+    print(f"CPU: {cpu_name()}")
+    rec, _ = simulate_record(60.0, 10.0, seed=52, duration=1.0)
+    print("indicator (signal): equivalent length error, mm: from the noise (1 sd) | from the nuisance priors' spread")
+    for name, v in indicator_information(rec).items():
+        print(f"  {name:22s} {1e3 * v['sd_length_m']:10.3g} | {1e3 * v['nuisance_bias_length_m']:10.4g}")
 
 
 def phase_study() -> None:

@@ -63,7 +63,8 @@ def indicator_information(record, vehicle=None, *, wheelset: int = 1, length: fl
     sd = {k: float(np.std(np.asarray(v), ddof=1) / math.sqrt(nb)) for k, v in blocks.items()}
 
     fm = I._model(cfg, vehicle)
-    n_cold = int(math.ceil(settle_s * fs))
+    # the model's state at the record's start as `identify` makes it
+    cold = dataclasses.replace(cfg, n_cold=int(math.ceil(settle_s * fs)))
     free = ("length",) + I.NUISANCE[:3]
     idx = [PARAMETERS.index(n) for n in free]
     p0 = jnp.asarray(data["fixed"]).at[0].set(length)
@@ -73,10 +74,8 @@ def indicator_information(record, vehicle=None, *, wheelset: int = 1, length: fl
     @jax.jit
     def model(q):
         p = p0.at[jnp.asarray(idx)].set(q)
-        v_shaft = data["shaft_rate"] * vehicle.wheel_radius / vehicle.ratio
-        y0, creep = fm.quiet_start(p, v_shaft)
-        y = fm.run(p, v_shaft - creep[cfg.spall_wheelset], y0, n_cold)
-        out, _, _ = fm(p, v_shaft - creep[cfg.spall_wheelset], y)
+        v, y = I._speed_and_cold_state(cold, vehicle, data, p)
+        out, _, _ = fm(p, v, y)
         return indicators(out[:, 0])
 
     q0 = p0[jnp.asarray(idx)]

@@ -814,18 +814,14 @@ def loss_landscape(record, grid: dict, vehicle=None, *, wheelset: int = 1, settl
     P = np.repeat(data["fixed"][None, :], mesh[0].size, axis=0)
     for n, m in zip(names, mesh):
         P[:, PARAMETERS.index(n)] = m.ravel()
-    n_cold = int(math.ceil(settle_s * (1.0 / (cfg.n_sub * cfg.dt))))
+    cold = dataclasses.replace(cfg, n_cold=int(math.ceil(settle_s * (1.0 / (cfg.n_sub * cfg.dt)))))
     fm = _model(cfg, vehicle)
     orders = np.asarray(cfg.orders)
 
     @eqx.filter_jit
     def run(vehicle, P, data):
         def one(p):
-            v_shaft = data["shaft_rate"] * vehicle.wheel_radius / vehicle.ratio
-            _, creep = fm.quiet_start(p, v_shaft)
-            v = v_shaft - creep[cfg.spall_wheelset]
-            y0, _ = fm.quiet_start(p, v)
-            y = fm.run(p, v, y0, n_cold)
+            v, y = _speed_and_cold_state(cold, vehicle, data, p)
             out, angle, _ = fm(p, v, y)
             A, s = F.tsa_statistics(out.T, angle, MODEL_REVS, orders)
             r = F.residuals(A.reshape(-1), data["measured"], data["sigma"], s.reshape(-1))
