@@ -102,3 +102,21 @@ def test_signals_table_matches_the_vector_field():
     # the reference motion's acceleration comes from the forces' longitudinal parts: at a
     # held speed the adhesion forces balance resistance and load, so s'' = 0
     assert abs(float(aux["acceleration"])) < 1e-6
+
+
+def test_take_is_a_strided_slice_where_the_indices_are_evenly_spaced():
+    """`take` reads the per-wheelset coordinates the force laws use as x[idx] does, without a
+    gather where the indices are evenly spaced (each `dof_index` set), with one otherwise."""
+    import jax
+
+    F = _forces
+    x = jnp.arange(81.0) ** 1.5
+    sets = [F.W_X, F.W_Z, F.W_B, F.P_B, F.R_B, F.GB_X, F.GB_Z, *F.MESH_DOFS.T]
+    for idx in sets:
+        np.testing.assert_array_equal(np.asarray(F.take(x, idx)), np.asarray(x)[idx])
+        prims = {e.primitive.name for e in jax.make_jaxpr(lambda x, idx=idx: F.take(x, idx))(x).jaxpr.eqns}
+        assert "gather" not in prims, (idx, prims)
+    uneven = np.array([3, 4, 9])
+    np.testing.assert_array_equal(np.asarray(F.take(x, uneven)), np.asarray(x)[uneven])
+    prims = {e.primitive.name for e in jax.make_jaxpr(lambda x: F.take(x, uneven))(x).jaxpr.eqns}
+    assert "gather" in prims

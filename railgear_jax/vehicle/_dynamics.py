@@ -32,7 +32,7 @@ import jax.numpy as jnp
 import numpy as np
 from jaxtyping import Array, Float
 
-from ._forces import GB_X, GB_Z, W_Z, Kinematics, evaluate_forces, force_rows, force_sizes, mesh_coefficients, mesh_rows
+from ._forces import GB_X, GB_Z, W_Z, Kinematics, evaluate_forces, force_rows, force_sizes, mesh_coefficients, mesh_rows, take
 from ._forces import M_B as M_B, P_B as P_B, R_B as R_B, W_B as W_B, W_X as W_X
 from ._mesh import mesh_energy
 from ._scenario import AbstractScenario
@@ -223,8 +223,8 @@ def _evaluate(t, y, case: Case):
     head = jnp.stack([v, s_dd, jnp.asarray(case.scenario.target_speed(t) - v, dtype=y.dtype)])
     dy = jnp.concatenate([head, qd, acc])
     aux = dict(
-        gearbox_acc_x=acc[GB_X] + s_dd,
-        gearbox_acc_z=acc[GB_Z],
+        gearbox_acc_x=take(acc, GB_X) + s_dd,
+        gearbox_acc_z=take(acc, GB_Z),
         **sig,
         speed=v,
         acceleration=s_dd,

@@ -45,6 +45,18 @@ def dof_index(bodies, dof: int) -> np.ndarray:
     return np.asarray(bodies) * 3 + dof
 
 
+def take(x: Array, idx) -> Array:
+    """x[..., idx] for a constant 1-D index array `idx`, as a strided slice where `idx` is
+    evenly spaced (as every per-wheelset coordinate set of `dof_index` is): XLA fuses a slice
+    into the arithmetic that reads it, while a gather is a kernel of its own, launched at every
+    evaluation of the vector field."""
+    idx = np.asarray(idx)
+    step = int(idx[1] - idx[0]) if idx.size > 1 else 1
+    if idx.ndim == 1 and idx.size and step > 0 and np.array_equal(idx, idx[0] + step * np.arange(idx.size)):
+        return x[..., int(idx[0]) : int(idx[-1]) + 1 : step]
+    return x[..., idx]
+
+
 W_X, W_Z, W_B = dof_index(WHEELSET, 0), dof_index(WHEELSET, 1), dof_index(WHEELSET, 2)
 P_X, P_Z, P_B = dof_index(PINION, 0), dof_index(PINION, 1), dof_index(PINION, 2)
 R_B = dof_index(ROTOR, 2)
@@ -106,7 +118,7 @@ def mesh_deflection(q: Float[Array, " 81"], coefficients: Float[Array, "4 6"]) -
     Element-wise, so that XLA fuses it with the force laws instead of launching a
     mat-vec of mostly zeros (a separate kernel per call, four times per RK4 step).
     """
-    return jnp.sum(coefficients * q[MESH_DOFS], axis=-1)
+    return jnp.sum(coefficients * jnp.stack([take(q, c) for c in MESH_DOFS.T], axis=-1), axis=-1)
 
 
 def _mesh_law(k: Kinematics, done):
@@ -114,8 +126,8 @@ def _mesh_law(k: Kinematics, done):
     veh = case.vehicle
     ratio_r = veh.ratio / veh.wheel_radius
     # theta_p in the pinion's driving sense (the stiffness table's angle)
-    theta = k.s * ratio_r - k.q[P_B]
-    theta_dot = k.v * ratio_r - k.qd[P_B]
+    theta = k.s * ratio_r - take(k.q, P_B)
+    theta_dot = k.v * ratio_r - take(k.qd, P_B)
     k_m = case.tables(theta)
     e, e_dot = transmission_error(
         theta,
@@ -134,14 +146,14 @@ def _mesh_law(k: Kinematics, done):
 
 def _normal_law(k: Kinematics, done):
     veh, track = k.case.vehicle, k.case.track
-    positions = k.s + veh.wheelset_positions + k.q[W_X]
+    positions = k.s + veh.wheelset_positions + take(k.q, W_X)
     z0 = jnp.zeros_like(positions) if track is None else track.elevation(positions)
-    return hertz_force(k.q[W_Z] - z0, veh.hertz_constant), {}
+    return hertz_force(take(k.q, W_Z) - z0, veh.hertz_constant), {}
 
 
 def _adhesion_law(k: Kinematics, done):
     veh = k.case.vehicle
-    v_slip = veh.wheel_radius * k.qd[W_B] - k.qd[W_X]
+    v_slip = veh.wheel_radius * take(k.qd, W_B) - take(k.qd, W_X)
     mu = adhesion_coefficient(v_slip, veh.adhesion_a, veh.adhesion_b, veh.adhesion_c, veh.adhesion_d)
     return mu * done["wheel_rail_normal_force"], {"creep_velocity": v_slip}
 
@@ -149,7 +161,7 @@ def _adhesion_law(k: Kinematics, done):
 def _motor_law(k: Kinematics, done):
     veh = k.case.vehicle
     # rotor speed magnitude: the rotor turns negative when driving forwards
-    omega = jnp.abs(k.qd[R_B] - k.v * veh.ratio / veh.wheel_radius)
+    omega = jnp.abs(take(k.qd, R_B) - k.v * veh.ratio / veh.wheel_radius)
     return k.case.scenario.drive_torque(k.t, k.v, k.xi, omega, veh), {}
 
 
@@ -231,5 +243,5 @@ def evaluate_forces(k: Kinematics, forces=None) -> tuple[Float[Array, " F"], dic
 
 __all__ = [
     "NonlinearForce", "NONLINEAR_FORCES", "Signal", "Kinematics", "force_rows", "force_sizes", "evaluate_forces",
-    "mesh_rows", "mesh_coefficients", "mesh_deflection", "MESH_DOFS", "dof_index",
+    "mesh_rows", "mesh_coefficients", "mesh_deflection", "MESH_DOFS", "dof_index", "take",
 ]
