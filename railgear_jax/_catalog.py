@@ -2,9 +2,10 @@
 line are checked against before JAX starts (docs/design.md sec. 7).
 
 The registries themselves (`signal.INDICATORS`, `simulation.SIGNALS`, `vehicle.SCENARIOS`,
-`track.TRACK_SPECTRA`, the leaves of `Vehicle`) live in modules that import JAX; each of
-those modules asserts at import that it agrees with this one, so the two cannot drift apart.
-Importing this module imports only the standard library.
+`track.TRACK_SPECTRA`) live in modules that import JAX; each of those modules asserts at
+import that it agrees with this one, so the two cannot drift apart. The leaves of `Vehicle`
+are read from its source (`vehicle_leaf_paths`), and a test holds all of it to the live
+objects. Importing this module imports only the standard library.
 """
 
 from __future__ import annotations

@@ -116,7 +116,7 @@ def test_take_is_a_strided_slice_where_the_indices_are_evenly_spaced():
         np.testing.assert_array_equal(np.asarray(F.take(x, idx)), np.asarray(x)[idx])
         prims = {e.primitive.name for e in jax.make_jaxpr(lambda x, idx=idx: F.take(x, idx))(x).jaxpr.eqns}
         assert "gather" not in prims, (idx, prims)
-    uneven = np.array([3, 4, 9])
-    np.testing.assert_array_equal(np.asarray(F.take(x, uneven)), np.asarray(x)[uneven])
-    prims = {e.primitive.name for e in jax.make_jaxpr(lambda x: F.take(x, uneven))(x).jaxpr.eqns}
-    assert "gather" in prims
+    for uneven in (np.array([3, 4, 9]), np.array([9, 6, 3]), F.MESH_DOFS):
+        np.testing.assert_array_equal(np.asarray(F.take(x, uneven)), np.asarray(x)[uneven])
+        prims = {e.primitive.name for e in jax.make_jaxpr(lambda x, idx=uneven: F.take(x, idx))(x).jaxpr.eqns}
+        assert "gather" in prims

@@ -51,9 +51,10 @@ def take(x: Array, idx) -> Array:
     into the arithmetic that reads it, while a gather is a kernel of its own, launched at every
     evaluation of the vector field."""
     idx = np.asarray(idx)
-    step = int(idx[1] - idx[0]) if idx.size > 1 else 1
-    if idx.ndim == 1 and idx.size and step > 0 and np.array_equal(idx, idx[0] + step * np.arange(idx.size)):
-        return x[..., int(idx[0]) : int(idx[-1]) + 1 : step]
+    if idx.ndim == 1 and idx.size:
+        step = int(idx[1] - idx[0]) if idx.size > 1 else 1
+        if step > 0 and np.array_equal(idx, idx[0] + step * np.arange(idx.size)):
+            return x[..., int(idx[0]) : int(idx[-1]) + 1 : step]
     return x[..., idx]
 
 
