@@ -8,8 +8,9 @@ The `railgear` command enables it itself.
 """
 
 import ast as _ast
-import importlib as _importlib
 import pathlib as _pathlib
+
+from ._lazy import lazy_getattr as _lazy_getattr
 
 __version__ = "0.1.0"
 
@@ -32,14 +33,7 @@ _PUBLIC = _public_names()
 __all__ = sorted(_PUBLIC)
 
 
-def __getattr__(name: str):
-    try:
-        module = _PUBLIC[name]
-    except KeyError:
-        raise AttributeError(f"module 'railgear_jax' has no attribute {name!r}") from None
-    value = getattr(_importlib.import_module(module, __name__), name)
-    globals()[name] = value
-    return value
+__getattr__ = _lazy_getattr(__name__, _PUBLIC, globals())
 
 
 def __dir__() -> list[str]:

@@ -102,8 +102,7 @@ cases get NaN indicators and signals and do not affect the other cases (each cas
 lane of the vmapped program).
 """
 
-import importlib as _importlib
-
+from ..._lazy import lazy_getattr as _lazy_getattr
 from ._spec import DEFAULT_MAX_CASES as DEFAULT_MAX_CASES
 from ._spec import SweepSpec as SweepSpec
 from ._spec import SweepSpecError as SweepSpecError
@@ -124,17 +123,7 @@ _NEED_JAX = {
     "SweepReport": "._runner",
     "run_sweep": "._runner",
 }
-
-
-def __getattr__(name: str):
-    try:
-        module = _NEED_JAX[name]
-    except KeyError:
-        raise AttributeError(f"module {__name__!r} has no attribute {name!r}") from None
-    value = getattr(_importlib.import_module(module, __name__), name)
-    globals()[name] = value
-    return value
-
+__getattr__ = _lazy_getattr(__name__, _NEED_JAX, globals())
 
 __all__ = sorted(
     [
