@@ -193,6 +193,22 @@ def test_length_recovered_within_half_a_millimetre_on_a_smooth_track(smooth_resu
 
 
 @pytest.mark.slow
+def test_model_drift_term_detects_the_slow_small_spall(smooth_results):
+    """45 km/h, 5 mm: with the model's own drift as a variance (the other drives' beating
+    cross-talk moves orders 11 and 33 by about 2.6 noise units at this speed), the profile
+    rejects the healthy gear and the interval holds the truth; its bound is about 1 mm."""
+    (rec, truth), _ = smooth_results[0][0], None
+    r = identify(rec, model_drift=True)
+    print("45 km/h, 5 mm, model drift:", r)
+    lo, hi = r.interval_95["length"]
+    assert lo <= truth["length"] <= hi, r
+    assert r.detected and r.status == "converged", r
+    # the drift is largest where the beat is: not at the spall's own orders 4-9
+    worst = r.feature_names[int(np.argmax(r.model_drift / r.sigma))]
+    assert not any(f"order {k}" == worst.split("] ")[1] for k in range(4, 10)), worst
+
+
+@pytest.mark.slow
 def test_healthy_record_is_identified_healthy():
     rec, _ = simulate_record(55.0, 0.0, seed=31)
     r = identify(rec)

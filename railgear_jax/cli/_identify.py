@@ -25,6 +25,8 @@ def register(subparsers) -> None:
     p.add_argument("--track-class", default=None, help="track class of the line (informative: the track's response is "
                    "estimated from the record's own revolution-to-revolution scatter)")
     p.add_argument("--iterations", type=int, default=10, help="Levenberg-Marquardt iterations (default 10)")
+    p.add_argument("--model-drift", action="store_true", help="also weigh each feature by the model's own drift "
+                   "(the other drives' beating cross-talk; see docs/identification.md)")
     p.add_argument("--out", required=True, help="RESULT.json")
     p.add_argument("--plot", default=None, metavar="PNG", help="figure: measured vs fitted features and the length's profile")
     p.set_defaults(func=main, check=check_arguments)
@@ -113,7 +115,7 @@ def main(args: argparse.Namespace) -> int:
 
     try:
         res = identify(record, vehicle, wheelset=args.wheelset, unknowns=unknowns, housings=args.housings,
-                       iterations=args.iterations)
+                       iterations=args.iterations, model_drift=args.model_drift)
     except (RecordError, ValueError) as e:
         print(f"railgear identify: {e}", file=sys.stderr)
         return 2

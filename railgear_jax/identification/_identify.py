@@ -87,6 +87,11 @@ MODEL_REVS = 8  # revolutions in each model window's TSA (4: intervals 1.7x wide
 SETTLE_REVS = 1  # revolutions run before each window (the state is continued)
 PROFILE_SETTLE_REVS = 8  # a profile point moves far from the anchor: settle longer
 COLD_START_S = 0.5  # s from the quiet start before the first window (slowest mode ~0.1 s)
+DRIFT_WINDOWS = 8
+"""Successive model windows (after the cold start, at the start parameters) over which the
+model's own feature drift is measured when `identify(model_drift=True)`: 8 windows of 1 + 8 revolutions span
+1.6-2.8 s of model time at 70-40 km/h, the order of the beat periods of the four drives'
+mesh phases (2-5 s)."""
 AT_BOUND = 2.0e-3  # fraction of a parameter's range from a bound that counts as at the bound
 
 
@@ -128,6 +133,8 @@ class Identification:
         starts: per start (estimate dict, final loss).
         feature_names, measured, fitted, sigma: the features, their model values at the
             estimate and their noise (m/s^2).
+        model_drift: the model's own drift of each feature (m/s^2, `_model_drift`), which
+            enters the residuals' variance twice; zeros unless `identify(model_drift=True)`.
         loss: final loss (sum of squared standardised residuals, priors included).
         shaft_speed: estimated pinion speed, rev/s; model_speed: vehicle speed used, m/s.
         wall_s: wall time of the call, s.
@@ -154,6 +161,7 @@ class Identification:
     measured: np.ndarray
     fitted: np.ndarray
     sigma: np.ndarray
+    model_drift: np.ndarray
     loss: float
     shaft_speed: float
     model_speed: float
@@ -210,6 +218,7 @@ class _Config:
     n_cold: int
     iterations: int
     dtype: str = "float64"  # the model's precision; the fit's linear algebra is float64
+    model_drift: bool = False  # the model's drift as a variance term (`_model_drift`)
 
     @property
     def index(self):
@@ -260,7 +269,10 @@ def _residual_fn(cfg, vehicle, data, n_settle=None):
         out, angle, y_end = fm(p, data["speed"], y0)
         A, s_model = F.tsa_statistics(out.T, angle, MODEL_REVS, orders)
         A = A.reshape(-1)
-        r = F.residuals(A, data["measured"], data["sigma"], s_model.reshape(-1))
+        # the record's cross-talk phases and the model's are independent: their amplitudes'
+        # difference has twice the model's drift variance
+        extra = jnp.sqrt(s_model.reshape(-1) ** 2 + 2.0 * data.get("drift", 0.0) ** 2)
+        r = F.residuals(A, data["measured"], data["sigma"], extra)
         prior = (p[idx] - data["prior_mean"][idx]) / data["prior_sd"][idx]
         res = jnp.concatenate([r, prior])
         return (res, y_end), (res, y_end, A)
@@ -294,6 +306,31 @@ def _speed_and_cold_state(cfg, vehicle, data, p0):
     return v, jnp.asarray(y)
 
 
+def _model_drift(cfg, vehicle, data, p, y):
+    """sd (F,) of the model's TSA amplitudes over DRIFT_WINDOWS successive windows from y at
+    parameters p (m/s^2): the model's state drift that a window's own scatter misses.
+
+    The four wheelsets creep at slightly different speeds, so the other drives' contributions
+    to the spalled housing (cross-talk at the pinion's orders) beat against it with periods of
+    seconds. A record holds them at phases nobody knows; the residuals carry this spread as a
+    model-error variance (`_residual_fn`) so that features the beat moves weigh less.
+    """
+    import jax
+    import jax.numpy as jnp
+
+    from . import _features as F
+
+    fm = _model(cfg, vehicle)
+    orders = np.asarray(cfg.orders)
+
+    def window(y, _):
+        out, angle, y_end = fm(p, data["speed"], y)
+        return y_end, F.tsa_amplitudes(out.T, angle, MODEL_REVS, orders).reshape(-1)
+
+    _, A = jax.lax.scan(window, y, None, length=DRIFT_WINDOWS)
+    return jnp.std(A, axis=0, ddof=1)
+
+
 def _in_model_dtype(cfg, tree):
     """`tree`'s float arrays in the model's precision `cfg.dtype`."""
     from ..simulation._solvers import cast_floats
@@ -312,6 +349,9 @@ def _solver(cfg: _Config):
         v, y_cold = _speed_and_cold_state(cfg, vehicle, data, _physical(cfg, starts[0], data))
         vehicle, data, starts = _in_model_dtype(cfg, (vehicle, data, starts))
         data = dict(data, speed=v)
+        n_features = data["measured"].shape[-1]
+        data["drift"] = (_model_drift(cfg, vehicle, data, _physical(cfg, starts[0], data), y_cold)
+                         if cfg.model_drift else jnp.zeros(n_features, y_cold.dtype))
         f = _residual_fn(cfg, vehicle, data)
         n = len(cfg.free)
 
@@ -362,6 +402,7 @@ def _solver(cfg: _Config):
 
         out = jax.vmap(one_start)(starts)
         out["speed"] = v
+        out["drift"] = data["drift"]
         return out
 
     return eqx.filter_jit(solve), eqx.filter_jit(jax.vmap(solve, in_axes=(None, 0, 0)))
@@ -377,7 +418,7 @@ def _profiler(cfg: _Config):
     def profile(vehicle, data, best, grid):
         # in float64 whatever the fit's precision: float32 rounding in the model's features
         # moves the profile's minimum by more than a millimetre (measured), the fit's far less
-        f = _residual_fn(cfg, vehicle, dict(data, speed=best["speed"]), n_settle=cfg.n_profile_settle)
+        f = _residual_fn(cfg, vehicle, dict(data, speed=best["speed"], drift=best["drift"]), n_settle=cfg.n_profile_settle)
         lo, hi = data["lo"][0], data["hi"][0]
         anchor = (best["theta_a"], best["y_a"], best["T_a"])
 
@@ -623,7 +664,7 @@ def _summarise(cfg, data, info, out, prof_r, grid, wall_s) -> Identification:
         detected=bool(np.isfinite(d0) and d0 > DETECTION_THRESHOLD), detection_statistic=d0,
         profile_length=grid, profile_deviance=dev, loss_history=np.asarray(out["history"])[b], starts=starts,
         feature_names=info["names"], measured=data["measured"], fitted=np.asarray(out["A"])[b], sigma=data["sigma"],
-        loss=cost_min, shaft_speed=info["shaft"], model_speed=float(np.asarray(out["speed"])), wall_s=wall_s,
+        model_drift=np.asarray(out["drift"]), loss=cost_min, shaft_speed=info["shaft"], model_speed=float(np.asarray(out["speed"])), wall_s=wall_s,
     )
 
 
@@ -663,6 +704,7 @@ def identify(
     dt: float = 2.0e-5,
     points_per_mesh: int = 64,
     dtype=None,
+    model_drift: bool = False,
 ):
     """Identify the spall on drive `wheelset` from a gearbox-housing vibration record.
 
@@ -688,6 +730,9 @@ def identify(
         dtype: the fit's precision, jnp.float64 (None, the default) or jnp.float32 (the
             fit's simulations and their Jacobians; the quiet start, the Gauss-Newton algebra,
             the profile likelihood and the summary stay float64).
+        model_drift: also weigh each feature by the model's own drift over DRIFT_WINDOWS
+            successive windows (the other drives' beating cross-talk, docs/identification.md):
+            features the beat moves weigh less. Off by default (measured trade-off there).
 
     Returns:
         An `Identification` (a list of them for a batch).
@@ -713,6 +758,8 @@ def identify(
     from ..simulation._validate import check_dtype
 
     model_dtype = check_dtype(np.float64 if dtype is None else dtype).name
+    if not isinstance(model_drift, bool):
+        raise TypeError(f"model_drift must be True or False, got {model_drift!r}")
     batch = isinstance(record, (list, tuple))
     records = list(record) if batch else [record]
     if batch and not records:
@@ -731,6 +778,7 @@ def identify(
         n_profile_settle=max(c.n_profile_settle for c in cfgs),
         n_cold=max(c.n_cold for c in cfgs),
         dtype=model_dtype,
+        model_drift=model_drift,
     )
     for c in cfgs:
         if (c.n_sub, c.dt, c.channels, c.orders) != (cfg.n_sub, cfg.dt, cfg.channels, cfg.orders):
@@ -769,7 +817,7 @@ def _float64(tree):
 def _best(out):
     costs = np.asarray(out["cost"])
     b = int(np.nanargmin(np.where(np.isfinite(costs), costs, np.nan))) if np.isfinite(costs).any() else 0
-    return {k: np.asarray(out[k])[b] for k in ("theta", "theta_a", "y_a", "T_a")} | {"speed": np.asarray(out["speed"])}
+    return {k: np.asarray(out[k])[b] for k in ("theta", "theta_a", "y_a", "T_a")} | {k: np.asarray(out[k]) for k in ("speed", "drift")}
 
 
 __all__ = [
