@@ -4,7 +4,8 @@ the code this branch started from, in one run on this machine.
     python benchmarks/simulate.py [--baseline COMMIT] [--batches 1,4,16,64,256]
                                   [--sim-time 0.1] [--batch-time 0.02] [--repeat 3]
                                   [--devices N] [--extra scan,f32,1dev]
-    python benchmarks/simulate.py --breakdown     (where the time of one step goes)
+    python benchmarks/simulate.py --breakdown [--baseline COMMIT]
+                                  (where the time of one step goes, and the one-case floor)
 
 Measures, at the default step (DEFAULT_STEP) and output rate, constant 60 km/h, spall
 lengths 4..20 mm across a batch:
@@ -58,7 +59,7 @@ def main() -> None:
     ap.add_argument("--breakdown", action="store_true", help="only where the time of one step goes (see breakdown)")
     args = ap.parse_args()
     if args.breakdown:
-        return breakdown(args.repeat)
+        return breakdown(args.repeat, args.baseline)
     sys.path.insert(0, extract_baseline(args.baseline))
 
     import jax
@@ -137,15 +138,28 @@ def main() -> None:
         print(f"{name:>12} {B:>4} {thr:14.3f} {t / steps * 1e6:9.2f} {frac:11.1f} {thr / base_thr:8.2f} {compile_s[(name, B)]:12.1f}", flush=True)
 
 
-def breakdown(repeat: int) -> None:
+def breakdown(repeat: int, baseline: str) -> None:
     """Where the time of one RK4 step goes: microseconds per case of one vector-field
     evaluation, of its nonlinear force laws alone and of its linear block product alone (each
     `n` times in a fori_loop, best of `repeat`), against a whole RK4 step of the default
-    integrator (a 0.02 s run), for one case and a vmapped batch of 64."""
+    integrator (a 0.02 s run), for one case and a vmapped batch of 64.
+
+    For one case it also prints the floor that these two parts set: an RK4 step evaluates
+    them four times, so 4 x (force laws + linear block product) is what a step costs with
+    everything else (the stiffness-table lookup, the RK4 combinations, the output, the
+    loop) free; against it, half the step of `baseline`'s default integrator (a 0.1 s run,
+    the same process), which is what twice its one-case throughput needs."""
+    sys.path.insert(0, extract_baseline(baseline))
     import jax
     import jax.numpy as jnp
 
     jax.config.update("jax_enable_x64", True)
+    from railgear_jax_base import ConstantSpeed as BaseConstantSpeed
+    from railgear_jax_base import Spall as BaseSpall
+    from railgear_jax_base import Vehicle as BaseVehicle
+    from railgear_jax_base import prepare as base_prepare
+    from railgear_jax_base import run as base_run
+
     from railgear_jax import ConstantSpeed, Vehicle
     from railgear_jax.gear._spall import Spall
     from railgear_jax.simulation import prepare, run
@@ -163,30 +177,36 @@ def breakdown(repeat: int) -> None:
         out, s_dd = D.linear_part(jnp.concatenate([y[3:], y[3 : 3 + c.structure.scatter.shape[0]]]), c.structure)
         return jnp.concatenate([y[:83], s_dd[None], out])
 
+    def best_of(f):
+        jax.block_until_ready(f())
+        best = float("inf")
+        for _ in range(repeat):
+            t = time.perf_counter()
+            jax.block_until_ready(f())
+            best = min(best, time.perf_counter() - t)
+        return best
+
     parts = {"vector field": D.vector_field, "force laws": forces, "linear block product": linear}
     for B in (1, 64):
         L = 16e-3 if B == 1 else jnp.linspace(4e-3, 20e-3, B)
         p = prepare(Vehicle(), ConstantSpeed(speed=60 / 3.6, duration=0.02), Spall(length=L, width=4e-3, depth=4e-3))
         n = 2000 if B == 1 else 200
-        row = []
+        us = {}
         for name, f in parts.items():
             g = f if B == 1 else jax.vmap(f, in_axes=(None, 0, p.axes.axes))
-            loop = jax.jit(lambda y, c, g=g: jax.lax.fori_loop(0, n, lambda i, y: y + 1e-9 * g(i * 1e-6, y, c), y))
-            jax.block_until_ready(loop(p.y0, p.case))
-            best = float("inf")
-            for _ in range(repeat):
-                t = time.perf_counter()
-                jax.block_until_ready(loop(p.y0, p.case))
-                best = min(best, time.perf_counter() - t)
-            row.append(f"{name} {best / n / B * 1e6:.2f}")
-        jax.block_until_ready(run(p, progress=False))
-        best = float("inf")
-        for _ in range(repeat):
-            t = time.perf_counter()
-            jax.block_until_ready(run(p, progress=False))
-            best = min(best, time.perf_counter() - t)
-        step = best / (0.02 / p.dt) / B * 1e6
-        print(f"batch {B}: us per case: " + "; ".join(row) + f"; whole RK4 step (4 evaluations) {step:.2f}", flush=True)
+            loop = jax.jit(lambda y, c, g=g, n=n: jax.lax.fori_loop(0, n, lambda i, y: y + 1e-9 * g(i * 1e-6, y, c), y))
+            us[name] = best_of(lambda loop=loop, p=p: loop(p.y0, p.case)) / n / B * 1e6
+        step = best_of(lambda p=p: run(p, progress=False)) / (0.02 / p.dt) / B * 1e6
+        row = "; ".join(f"{k} {v:.2f}" for k, v in us.items())
+        print(f"batch {B}: us per case: {row}; whole RK4 step (4 evaluations) {step:.2f}", flush=True)
+        if B == 1:
+            T = 0.1
+            pb = base_prepare(BaseVehicle(), BaseConstantSpeed(60 / 3.6, T), BaseSpall(length=16e-3, width=4e-3, depth=4e-3))
+            base_step = best_of(lambda pb=pb: base_run(pb, progress=False)) / (T / pb.dt) * 1e6
+            floor = 4 * (us["force laws"] + us["linear block product"])
+            print(f"batch 1 floor: 4 x (force laws + linear block product) {floor:.2f} us per step; "
+                  f"{baseline}'s whole step {base_step:.2f}, half of it {base_step / 2:.2f}; "
+                  f"floor / half = {floor / (base_step / 2):.2f}", flush=True)
 
 
 if __name__ == "__main__":
