@@ -197,7 +197,7 @@ def test_model_drift_term_detects_the_slow_small_spall(smooth_results):
     """45 km/h, 5 mm: with the model's own drift as a variance (the other drives' beating
     cross-talk moves orders 11 and 33 by about 2.6 noise units at this speed), the profile
     rejects the healthy gear and the interval holds the truth; its bound is about 1 mm."""
-    (rec, truth), _ = smooth_results[0][0], None
+    rec, truth = smooth_results[0][0]  # 45 km/h, 5 mm
     r = identify(rec, model_drift=True)
     print("45 km/h, 5 mm, model drift:", r)
     lo, hi = r.interval_95["length"]
