@@ -214,3 +214,22 @@ def test_cli_bad_records_exit_2_before_compiling(tmp_path, capsys, monkeypatch):
     assert not out.exists()
     json  # noqa: B018 - the CLI writes JSON only after a successful identification
 
+
+
+def test_identify_refuses_bad_options_before_compiling(monkeypatch):
+    import railgear_jax.identification._identify as I
+    from railgear_jax.identification import identify
+
+    def boom(*a, **k):
+        raise AssertionError("compiled for a bad option")
+
+    monkeypatch.setattr(I, "_solver", boom)
+    rec = _good()
+    for kwargs, err, words in (
+        ({"model_drift": "yes"}, TypeError, "model_drift must be True or False, got 'yes'"),
+        ({"profile_points": 3}, ValueError, "profile_points must be an integer >= 5, got 3"),
+        ({"starts": (-1e-3,)}, ValueError, "starts must be positive"),
+        ({"iterations": 0}, ValueError, "iterations must be an integer >= 1, got 0"),
+    ):
+        with pytest.raises(err, match=words):
+            identify(rec, **kwargs)

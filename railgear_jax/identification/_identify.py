@@ -89,9 +89,9 @@ PROFILE_SETTLE_REVS = 8  # a profile point moves far from the anchor: settle lon
 COLD_START_S = 0.5  # s from the quiet start before the first window (slowest mode ~0.1 s)
 DRIFT_WINDOWS = 8
 """Successive model windows (after the cold start, at the start parameters) over which the
-model's own feature drift is measured when `identify(model_drift=True)`: 8 windows of 1 + 8 revolutions span
-1.6-2.8 s of model time at 70-40 km/h, the order of the beat periods of the four drives'
-mesh phases (2-5 s)."""
+model's own feature drift is measured when `identify(model_drift=True)`: 8 windows of 1 + 8
+revolutions span 1.6-2.8 s of model time at 70-40 km/h, the order of the beat periods of the
+four drives' mesh phases (2-5 s)."""
 AT_BOUND = 2.0e-3  # fraction of a parameter's range from a bound that counts as at the bound
 
 
