@@ -3,6 +3,7 @@
     python benchmarks/identify.py [--batch 16] [--duration 1.0] [--skip-batch]
     python benchmarks/identify.py --phase-study
     python benchmarks/identify.py --indicator-study
+    python benchmarks/identify.py --drift-study [--windows 16]
 
 Measures (f64, the identification's defaults: step 2e-5 s, 64 points per mesh, 8-revolution
 model windows, 10 Levenberg-Marquardt iterations, one start, DEFAULT_NUISANCE):
@@ -24,6 +25,14 @@ y_a + T_a (theta - theta_a) the fit uses, both in units of the record's TSA nois
 `--indicator-study`: the paper's indicators as inversion features (the README's table):
 `indicator_information` on one 1 s record (60 km/h, 10 mm, smooth, seed 52), each
 indicator's equivalent length error from the record's noise and from the nuisance priors.
+
+`--drift-study`: how far the model's continued state moves the features by itself (the
+other drives' cross-talk beating against the spalled pinion; `identify(model_drift=True)`).
+On the smooth-track test's three records (45 km/h 5 mm, 60 km/h 12 mm, 70 km/h 19 mm), at
+fixed parameters (the true length, the nuisance at the priors' means), `--windows`
+successive model windows from the cold start: the loss of each window, and each feature's
+standard deviation over the windows in units of the record's TSA noise (the largest, and
+the rms over all features).
 """
 
 from __future__ import annotations
@@ -47,7 +56,11 @@ def main() -> None:
     ap.add_argument("--iterations", type=int, default=None, help="Gauss-Newton iterations (default: identify's)")
     ap.add_argument("--phase-study", action="store_true", help="only the eccentricity-phase study (see above)")
     ap.add_argument("--indicator-study", action="store_true", help="only the paper's indicators as features (see above)")
+    ap.add_argument("--drift-study", action="store_true", help="only the model state's own feature drift (see above)")
+    ap.add_argument("--windows", type=int, default=16, help="model windows of the drift study (default 16)")
     args = ap.parse_args()
+    if args.drift_study:
+        return drift_study(args.windows)
     if args.phase_study:
         return phase_study()
     if args.indicator_study:
@@ -222,6 +235,43 @@ def phase_study() -> None:
         _, yc = cold(th)
         A_settled = feats(th, (th, yc, jnp.zeros_like(jy)))
         print(f"  {name}: {rms(A_settled - A0):.2f} | {rms(feats(th, anchor) - A_settled):.2f}")
+
+
+
+def drift_study(windows: int) -> None:
+    import jax
+
+    jax.config.update("jax_enable_x64", True)
+    import jax.numpy as jnp
+    import numpy as np
+
+    sys.path.insert(0, str(Path(__file__).resolve().parents[1] / "tests"))
+    from test_identify import SMOOTH_CASES, simulate_record
+
+    from railgear_jax import Vehicle
+    from railgear_jax.identification import _identify as I
+
+    print(f"CPU: {cpu_name()}; jax {jax.__version__}; {windows} windows per record")
+    vehicle = Vehicle()
+    for kmh, L, seed in SMOOTH_CASES:
+        rec, _ = simulate_record(kmh, L, seed=seed)
+        cfg, data, info = I._prepare(rec, vehicle, 1, ("length",), I.DEFAULT_NUISANCE, None, None, None, None, 10, 2e-5, 64)
+        data = {k: jnp.asarray(v) for k, v in data.items()}
+        theta = jnp.asarray(I._start_thetas(cfg, data, (L * 1e-3,))[0])
+        v, y = I._speed_and_cold_state(cfg, vehicle, data, I._physical(cfg, theta, data))
+        f = I._residual_fn(cfg, vehicle, dict(data, speed=v))
+        n = len(cfg.free)
+        window = jax.jit(lambda th, y, f=f, n=n: f(th, (th, y, jnp.zeros((y.shape[0], n))))[1][:2])
+        R = []
+        for _ in range(windows):
+            r, y = window(theta, y)
+            R.append(np.asarray(r)[: len(info["names"])])
+        R = np.array(R)
+        sd = R.std(axis=0, ddof=1)
+        top = np.argsort(sd)[::-1][:5]
+        print(f"{kmh:.0f} km/h, {L:.0f} mm: loss per window {np.round((R**2).sum(axis=1), 1).tolist()}")
+        print("  drift sd, noise units: rms " + f"{np.sqrt(np.mean(sd**2)):.3f}; largest "
+              + ", ".join(f"{info['names'][i]} {sd[i]:.2f}" for i in top), flush=True)
 
 
 if __name__ == "__main__":
