@@ -30,7 +30,8 @@ indicator's equivalent length error from the record's noise and from the nuisanc
 other drives' cross-talk beating against the spalled pinion; `identify(model_drift=True)`).
 On the smooth-track test's three records (45 km/h 5 mm, 60 km/h 12 mm, 70 km/h 19 mm), at
 fixed parameters (the true length, the nuisance at the priors' means), `--windows`
-successive model windows from the cold start: the loss of each window, and each feature's
+successive model windows from the cold start: the loss of each window (the features'
+residuals only), and each feature's
 standard deviation over the windows in units of the record's TSA noise (the largest, and
 the rms over all features).
 """
@@ -235,7 +236,6 @@ def phase_study() -> None:
         _, yc = cold(th)
         A_settled = feats(th, (th, yc, jnp.zeros_like(jy)))
         print(f"  {name}: {rms(A_settled - A0):.2f} | {rms(feats(th, anchor) - A_settled):.2f}")
-
 
 
 def drift_study(windows: int) -> None:
