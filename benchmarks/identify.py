@@ -31,9 +31,8 @@ other drives' cross-talk beating against the spalled pinion; `identify(model_dri
 On the smooth-track test's three records (45 km/h 5 mm, 60 km/h 12 mm, 70 km/h 19 mm), at
 fixed parameters (the true length, the nuisance at the priors' means), `--windows`
 successive model windows from the cold start: the loss of each window (the features'
-residuals only), and each feature's
-standard deviation over the windows in units of the record's TSA noise (the largest, and
-the rms over all features).
+residuals only), and each feature's standard deviation over the windows in units of the
+record's TSA noise (the largest, and the rms over all features).
 """
 
 from __future__ import annotations
