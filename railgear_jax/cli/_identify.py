@@ -123,7 +123,7 @@ def main(args: argparse.Namespace) -> int:
     out["record"] = os.path.abspath(args.record)
     out["wheelset"] = args.wheelset
     out["track_class"] = args.track_class
-    out["model_drift"] = bool(args.model_drift)
+    out["model_drift"] = args.model_drift
     with open(args.out, "w") as fh:
         json.dump(out, fh, indent=2)
     for u in res.unknowns:

@@ -306,9 +306,9 @@ def _speed_and_cold_state(cfg, vehicle, data, p0):
     return v, jnp.asarray(y)
 
 
-def _model_drift(cfg, vehicle, data, p, y):
+def _model_drift(cfg, vehicle, data, theta, y):
     """sd (F,) of the model's TSA amplitudes over DRIFT_WINDOWS successive windows from y at
-    parameters p (m/s^2): the model's state drift that a window's own scatter misses.
+    coordinates theta (m/s^2): the model's state drift that a window's own scatter misses.
 
     The four wheelsets creep at slightly different speeds, so the other drives' contributions
     to the spalled housing (cross-talk at the pinion's orders) beat against it with periods of
@@ -318,14 +318,12 @@ def _model_drift(cfg, vehicle, data, p, y):
     import jax
     import jax.numpy as jnp
 
-    from . import _features as F
-
-    fm = _model(cfg, vehicle)
-    orders = np.asarray(cfg.orders)
+    f = _residual_fn(cfg, vehicle, data)
+    still = jnp.zeros((y.shape[0], theta.shape[0]), y.dtype)  # each window from the last one's end
 
     def window(y, _):
-        out, angle, y_end = fm(p, data["speed"], y)
-        return y_end, F.tsa_amplitudes(out.T, angle, MODEL_REVS, orders).reshape(-1)
+        _, (_, y_end, A) = f(theta, (theta, y, still))
+        return y_end, A
 
     _, A = jax.lax.scan(window, y, None, length=DRIFT_WINDOWS)
     return jnp.std(A, axis=0, ddof=1)
@@ -350,7 +348,7 @@ def _solver(cfg: _Config):
         vehicle, data, starts = _in_model_dtype(cfg, (vehicle, data, starts))
         data = dict(data, speed=v)
         n_features = data["measured"].shape[-1]
-        data["drift"] = (_model_drift(cfg, vehicle, data, _physical(cfg, starts[0], data), y_cold)
+        data["drift"] = (_model_drift(cfg, vehicle, data, starts[0], y_cold)
                          if cfg.model_drift else jnp.zeros(n_features, y_cold.dtype))
         f = _residual_fn(cfg, vehicle, data)
         n = len(cfg.free)
