@@ -20,6 +20,7 @@ from .._defaults import DEFAULT_POINTS_PER_MESH, MIN_POINTS_PER_MESH, RK4_STABIL
 from .._defaults import DTYPES as DTYPES
 from .._defaults import effective_step as effective_step
 from .._defaults import SMOOTH_TRACK_WORDS
+from .._units import KMH
 
 TRACK_MARGIN = 8.0
 """m: track beyond the outermost wheelset at each end, for the wheels' longitudinal
@@ -198,7 +199,9 @@ def _check_track(track, vehicle, scenario) -> None:
         )
 
 
-def _check_step(vehicle, sample_rate, dt, points_per_mesh) -> None:
+def check_step(vehicle, sample_rate, dt, points_per_mesh=DEFAULT_POINTS_PER_MESH) -> None:
+    """The step, rounded to the output rate, inside RK4's stability limit for `vehicle`;
+    else ValueError naming dt, the limit and the highest natural frequency."""
     _, dt_used = effective_step(sample_rate, dt)
     limit = max_stable_step(vehicle, points_per_mesh)
     if dt_used > limit:
@@ -207,6 +210,17 @@ def _check_step(vehicle, sample_rate, dt, points_per_mesh) -> None:
             f"{limit:.4g} s for this vehicle (dt * omega_max <= {RK4_STABILITY_LIMIT}, highest natural "
             f"frequency {highest_natural_frequency(vehicle, points_per_mesh) / (2 * math.pi):.0f} Hz); "
             f"use dt <= {limit:.3g} s"
+        )
+
+
+def check_sample_rate(vehicle, sample_rate, v_max) -> None:
+    """The output rate at least twice the highest mesh frequency the run reaches (speed
+    bound `v_max`, m/s); else ValueError naming the rate, the mesh frequency and the speed."""
+    f_mesh = float(jnp.max(mesh_frequency(vehicle, v_max)))
+    if sample_rate < 2 * f_mesh:
+        raise ValueError(
+            f"sample_rate {sample_rate:g} Hz is below twice the highest mesh frequency "
+            f"({f_mesh:.0f} Hz at {v_max / KMH:.1f} km/h); use at least {2 * f_mesh:.0f} Hz"
         )
 
 
@@ -246,12 +260,7 @@ def validate_inputs(
         raise ValueError(f"sample_rate {sample_rate:g} Hz exceeds the integration rate 1/dt = {1 / dt:g} Hz")
     scenario.validate(vehicle)
     v_max = scenario.max_speed_bound(vehicle)
-    f_mesh = float(jnp.max(mesh_frequency(vehicle, v_max)))
-    if sample_rate < 2 * f_mesh:
-        raise ValueError(
-            f"sample_rate {sample_rate:g} Hz is below twice the highest mesh frequency "
-            f"({f_mesh:.0f} Hz at {v_max * 3.6:.1f} km/h); use at least {2 * f_mesh:.0f} Hz"
-        )
+    check_sample_rate(vehicle, sample_rate, v_max)
     _check_track(track, vehicle, scenario)
     batch_info(vehicle, scenario, spalls, track if isinstance(track, TrackProfile) else None)
     if spalls is not None:
@@ -260,7 +269,7 @@ def validate_inputs(
 
         with jax.ensure_compile_time_eval():
             validate_spalls(vehicle.gear, as_spall_tuple(spalls))
-    _check_step(vehicle, sample_rate, dt, points_per_mesh)
+    check_step(vehicle, sample_rate, dt, points_per_mesh)
     return v_max
 
 
@@ -272,6 +281,8 @@ __all__ = [
     "highest_natural_frequency",
     "max_stable_step",
     "check_seed",
+    "check_step",
+    "check_sample_rate",
     "check_solver",
     "check_dtype",
     "DTYPES",
