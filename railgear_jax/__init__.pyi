@@ -88,7 +88,6 @@ from .simulation._simulate import simulate as simulate
 from .simulation._simulate import prepare as prepare
 from .simulation._simulate import run as run
 from .simulation._simulate import natural_frequencies as natural_frequencies
-from .simulation._solvers import RK4 as RK4
 from .simulation._solvers import RK4Substeps as RK4Substeps
 from .simulation._solvers import Integrator as Integrator
 from .simulation._solvers import DEFAULT_INTEGRATOR as DEFAULT_INTEGRATOR

@@ -121,3 +121,27 @@ def test_float32_vector_field_computes_in_float32_only(track):
     jaxpr = jax.make_jaxpr(vector_field)(jnp.float32(0.0), p.y0, p.case)
     floats = {d for d in _dtypes(jaxpr.jaxpr) if d.startswith("float")}
     assert floats == {"float32"}, floats
+
+
+def test_rk4_advance_is_fourth_order_and_its_compensated_sum_agrees():
+    """`rk4_advance` (the one RK4 loop of every path) on y' = A y, y(0) = (1, 0), A a lightly
+    damped oscillator with the exact solution expm(A t): halving the step divides the error
+    at t = 1 by 2^4 (order 4, the classical method); the Kahan-compensated sum gives the plain
+    sum's result in float64 to round-off."""
+    import jax
+    import jax.numpy as jnp
+
+    from railgear_jax.simulation._solvers import rk4_advance
+
+    a = jnp.array([[0.0, 1.0], [-25.0, -0.2]])
+    f = lambda t, y: a @ y  # noqa: E731
+    y0 = jnp.array([1.0, 0.0])
+    exact = np.asarray(jax.scipy.linalg.expm(a) @ y0)
+    err = []
+    for n in (50, 100):
+        y1, c = rk4_advance(f, 0.0, y0, None, 1.0 / n, n)
+        assert c is None
+        err.append(np.max(np.abs(np.asarray(y1) - exact)))
+        yk, ck = rk4_advance(f, 0.0, y0, jnp.zeros(2), 1.0 / n, n)
+        assert np.max(np.abs(np.asarray(yk) - np.asarray(y1))) <= 1e-13 and ck.shape == (2,)
+    assert 14.0 < err[0] / err[1] < 18.0, err

@@ -8,7 +8,7 @@ Python validation inside: `identify` validates once, before compiling), built fo
     p = (length, width, depth, zeta, A_l, A_s, phi_l), speed
         -> stiffness tables (spall on one drive, built inside the trace)
         -> Case at constant speed, smooth track
-        -> RK4 scan from a start state: n_settle + n_window output samples, n_sub steps each
+        -> the simulator's RK4 (`simulation._solvers.advance`) from a start state: n_settle + n_window output samples, n_sub steps each
         -> gearbox accelerations of the chosen housings (n_window, C) and the exact
            pinion angle theta_p = s z_g / (z_p r_w) - q_beta_p (the table's angle).
 
@@ -29,8 +29,8 @@ import jax.numpy as jnp
 from .._defaults import DEFAULT_STEP
 from ..gear._spall import Spall
 from ..simulation import build_case
-from ..simulation._solvers import cast_floats, compensated_rk4, rk4_step
-from ..vehicle._dynamics import N_STATE, P_B, signals, vector_field
+from ..simulation._solvers import advance, cast_floats
+from ..vehicle._dynamics import N_STATE, P_B, signals
 from ..vehicle._equilibrium import equilibrium
 from ..vehicle._scenario import ConstantSpeed
 from ..vehicle._vehicle import Vehicle
@@ -93,14 +93,14 @@ class ForwardModel(eqx.Module):
         return eq.y0, eq.creep
 
     def _substeps(self, case, yc):
-        """n_sub RK4 steps from (y, carry). float32 accumulates with compensation (see
-        `compensated_rk4`: the distance would drift, and the mesh phase with it); float64
-        plainly, the carry unused."""
+        """One output interval (the simulator's `advance`) from (y, carry). float32
+        accumulates with compensation (`compensated_rk4`: the distance would drift, and the
+        mesh phase with it); float64 plainly, the carry unused. The field is autonomous, so
+        every interval starts at t = 0."""
         y, carry = yc
         if y.dtype == jnp.float32:
-            f = lambda t, y: vector_field(t, y, case)  # noqa: E731
-            return jax.lax.fori_loop(0, self.n_sub, lambda j, yc: compensated_rk4(f, 0.0, yc[0], yc[1], self.dt), yc)
-        return jax.lax.fori_loop(0, self.n_sub, lambda j, y: rk4_step(y, 0.0, self.dt, case), y), carry
+            return advance(case, 0.0, y, carry, self.n_sub, self.dt)
+        return advance(case, 0.0, y, None, self.n_sub, self.dt)[0], carry
 
     def _advance(self, case, y, n):
         yc, _ = jax.lax.scan(lambda yc, _: (self._substeps(case, yc), None), (y, jnp.zeros_like(y)), None, length=n)

@@ -13,7 +13,6 @@ from ._simulate import natural_frequencies as natural_frequencies
 from ._simulate import prepare as prepare
 from ._simulate import run as run
 from ._simulate import simulate as simulate
-from ._solvers import RK4 as RK4
 from ._solvers import DEFAULT_INTEGRATOR as DEFAULT_INTEGRATOR
 from ._solvers import Integrator as Integrator
 from ._solvers import RK4Substeps as RK4Substeps

@@ -47,7 +47,7 @@ from ._batching import Axes, as_array, axes, batch_info, case_axes
 from .._defaults import DEFAULT_POINTS_PER_MESH, DEFAULT_SAMPLE_RATE, DEFAULT_STEP, EQUILIBRIUM_TOLERANCE
 from ._signals import SIGNALS
 from ._sharding import available_devices, check_devices
-from ._solvers import DEFAULT_INTEGRATOR, RK4, cast_floats, chunk_runner, equilibrium_fn, initial_signals_fn
+from ._solvers import DEFAULT_INTEGRATOR, cast_floats, chunk_runner, equilibrium_fn, initial_signals_fn
 from ._validate import check_dtype, check_seed, check_solver, effective_step, make_track, track_extent, validate_inputs
 
 
@@ -353,5 +353,5 @@ def natural_frequencies(vehicle: Vehicle | None = None, scenario: AbstractScenar
 
 __all__ = [
     "simulate", "prepare", "run", "natural_frequencies", "build_case", "case_tables", "max_speed_bound",
-    "Prepared", "RK4", "SIGNALS", "cast_floats", "N_STATE", "DEFAULT_STEP", "running_resistance",
+    "Prepared", "SIGNALS", "cast_floats", "N_STATE", "DEFAULT_STEP", "running_resistance",
 ]

@@ -30,7 +30,7 @@ import jax.numpy as jnp
 import numpy as np
 
 from .._status import Status
-from ..vehicle._dynamics import IQ, IQD, N_STATE, Case, signals, vector_field
+from ..vehicle._dynamics import IQ, IQD, Case, signals, vector_field
 from ..vehicle._equilibrium import equilibrium
 from ..vehicle._forces import mesh_deflection
 from ._sharding import split_batch
@@ -66,21 +66,6 @@ def as_integrator(solver) -> Integrator:
                 return member
     allowed = [m.value for m in Integrator]
     raise ValueError(f"solver must be one of {allowed} or a railgear_jax Integrator, got {solver!r}")
-
-
-class RK4(diffrax.AbstractERK):
-    """The classical 4th-order Runge-Kutta method (fixed step; no error estimate)."""
-
-    tableau = diffrax.ButcherTableau(
-        c=np.array([0.5, 0.5, 1.0]),
-        b_sol=np.array([1 / 6, 1 / 3, 1 / 3, 1 / 6]),
-        b_error=np.zeros(4),
-        a_lower=(np.array([0.5]), np.array([0.0, 0.5]), np.array([0.0, 0.0, 1.0])),
-    )
-    interpolation_cls = diffrax.ThirdOrderHermitePolynomialInterpolation.from_k
-
-    def order(self, terms):
-        return 4
 
 
 def cast_floats(tree, dtype):
@@ -121,9 +106,25 @@ def compensated_rk4(f, t, y, carry, dt):
     return y1, (y1 - y) - inc
 
 
-def rk4_step(y, t, dt, case: Case):
-    """One classical RK4 step of the vehicle ODE from (t, y), step dt (s)."""
-    return rk4(lambda t, y: vector_field(t, y, case), t, y, dt)
+def rk4_advance(f, t0, y, carry, h, n_sub: int, unroll: int = 1):
+    """n_sub classical RK4 steps of y' = f(t, y) from (t0, y), step h (s): (y1, carry1).
+
+    The one time loop of the package: `RK4Substeps` (diffrax), the scan path and the
+    identification's model windows advance one output interval through it. carry None: the
+    plain sum (carry1 None); an array (y's shape): Kahan-compensated accumulation
+    (`compensated_rk4`), carry the rounding error of y so far. n_sub, unroll static.
+    """
+    if carry is None:
+        y1 = jax.lax.fori_loop(0, n_sub, lambda j, y: rk4(f, t0 + j * h, y, h), y, unroll=unroll)
+        return y1, None
+    body = lambda j, yc: compensated_rk4(f, t0 + j * h, yc[0], yc[1], h)  # noqa: E731
+    return jax.lax.fori_loop(0, n_sub, body, (y, carry), unroll=unroll)
+
+
+def advance(case: Case, t0, y, carry, n_sub: int, dt):
+    """One output interval of the vehicle ODE (`vector_field` of `case`): n_sub RK4 steps of
+    dt (s) from (t0, y) by `rk4_advance`; (y1, carry1), carry as there."""
+    return rk4_advance(lambda t, y: vector_field(t, y, case), t0, y, carry, dt, n_sub)
 
 
 class RK4Substeps(diffrax.AbstractSolver):
@@ -131,7 +132,7 @@ class RK4Substeps(diffrax.AbstractSolver):
     (t1 - t0) / n_sub (no error estimate: use with `ConstantStepSize`).
 
     One diffrax step per output sample keeps diffrax's per-step work (controller, saving,
-    event checks) off the inner loop; the RK4 steps themselves run in a `fori_loop`.
+    event checks) off the inner loop; the RK4 steps themselves are `rk4_advance`.
     Dense output is linear between the step's ends (`LocalLinearInterpolation`).
     """
 
@@ -150,14 +151,8 @@ class RK4Substeps(diffrax.AbstractSolver):
         return jnp.zeros_like(y0) if self.compensated else None
 
     def step(self, terms, t0, t1, y0, args, solver_state, made_jump):
-        h = (t1 - t0) / self.n_sub
         f = lambda t, y: terms.vf(t, y, args)  # noqa: E731
-        if self.compensated:
-            body = lambda j, yc: compensated_rk4(f, t0 + j * h, yc[0], yc[1], h)  # noqa: E731
-            y1, carry = jax.lax.fori_loop(0, self.n_sub, body, (y0, solver_state), unroll=self.unroll)
-        else:
-            y1 = jax.lax.fori_loop(0, self.n_sub, lambda j, y: rk4(f, t0 + j * h, y, h), y0, unroll=self.unroll)
-            carry = None
+        y1, carry = rk4_advance(f, t0, y0, solver_state, (t1 - t0) / self.n_sub, self.n_sub, self.unroll)
         return y1, None, dict(y0=y0, y1=y1), carry, diffrax.RESULTS.successful
 
     def func(self, terms, t0, y0, args):
@@ -219,7 +214,7 @@ def _unpack(packed, layout):
 def _scan_chunk(y0, t0, case, n_samples, n_sub, dt, adjoint):
     def sample(y, k):
         ts = t0 + (k * n_sub) * dt
-        y = jax.lax.fori_loop(0, n_sub, lambda j, y: rk4_step(y, ts + j * dt, dt, case), y)
+        y, _ = advance(case, ts, y, None, n_sub, dt)
         t1 = ts + n_sub * dt
         return y, _pack(signals(t1, y, case), _unbounded(y, y0, case), y.dtype)
 
@@ -348,9 +343,3 @@ def initial_signals_fn(batched):
     axes = 0 if batched is True else batched.axes
     return eqx.filter_jit(eqx.filter_vmap(f, in_axes=(0, axes)))
 
-
-__all__ = [
-    "RK4", "RK4Substeps", "Integrator", "DEFAULT_INTEGRATOR", "as_integrator", "SOLVERS", "integrate", "rk4",
-    "rk4_step", "diverged", "chunk_runner", "equilibrium_fn", "initial_signals_fn", "default_adjoint",
-    "default_checkpoints", "cast_floats", "N_STATE",
-]
