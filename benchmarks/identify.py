@@ -76,8 +76,9 @@ def main() -> None:
     from test_identify import simulate_record, simulate_records  # the one place that makes synthetic records
 
     from railgear_jax import Vehicle
-    from railgear_jax.identification import _identify as I
-    from railgear_jax.identification import identify
+    from railgear_jax.identification import DEFAULT_NUISANCE, identify
+    from railgear_jax.identification import _residuals as R
+    from railgear_jax.identification._problem import build_problem
 
     print(f"CPU: {cpu_name()}; {jax.device_count()} JAX device(s), jax {jax.__version__}")
     t = time.perf_counter()
@@ -105,15 +106,15 @@ def main() -> None:
           f"({t_second / t32:.2f}x faster than float64 compiled)\n  {r32}")
 
     # one loss + Jacobian vs one forward run of the same window
-    cfg, data, _ = I._prepare(rec, Vehicle(), 1, ("length",), I.DEFAULT_NUISANCE, None, None, None, None, 10, 2e-5, 64)
-    data = {k: jnp.asarray(v) for k, v in data.items()}
     veh = Vehicle()
-    v = data["shaft_rate"] * veh.wheel_radius / veh.ratio
-    fm = I._model(cfg, veh)
-    theta = jnp.asarray(I._start_thetas(cfg, data, (8e-3,))[0])
-    y0, _ = jax.jit(fm.quiet_start)(I._physical(cfg, theta, data), v)
-    f = I._residual_fn(cfg, veh, dict(data, speed=v))
-    anchor = (theta, y0, jnp.zeros((y0.shape[0], theta.shape[0])))
+    problem = build_problem(rec, veh, nuisance=DEFAULT_NUISANCE, iterations=10)
+    cfg = problem.settings
+    v = problem.shaft_rate * veh.wheel_radius / veh.ratio
+    fm = R.model(problem, veh)
+    theta = jnp.asarray(problem.start_coordinates((8e-3,))[0])
+    y0, _ = jax.jit(fm.quiet_start)(problem.physical(theta), v)
+    f = R.residual_fn(problem, veh, v)
+    anchor = R.Anchor.still(theta, y0)
     fwd = jax.jit(lambda th: f(th, anchor)[0][0])
     jac = jax.jit(lambda th: jax.jacfwd(lambda x: f(x, anchor), has_aux=True)(th))
     rev = jax.jit(jax.grad(lambda th: jnp.sum(f(th, anchor)[0][0] ** 2)))
@@ -194,37 +195,39 @@ def phase_study() -> None:
     from test_identify import simulate_record
 
     from railgear_jax import Vehicle
-    from railgear_jax.identification import _identify as I
+    from railgear_jax.identification import NUISANCE
+    from railgear_jax.identification import _residuals as R
     from railgear_jax.identification._forward import PARAMETERS
+    from railgear_jax.identification._problem import build_problem
 
     print(f"CPU: {cpu_name()}")
     rec, truth = simulate_record(51.5, 10.0, seed=7, duration=1.0)
     veh = Vehicle()
-    cfg, data, _ = I._prepare(rec, veh, 1, ("length",), I.NUISANCE, None, None, None, None, 1, 2e-5, 64)
-    data = {k: jnp.asarray(v) for k, v in data.items()}
+    problem = build_problem(rec, veh, nuisance=NUISANCE)
+    lo, hi = jnp.asarray(problem.lo), jnp.asarray(problem.hi)
     true = {"length": truth["length"], "damping_ratio": truth["mesh_damping_ratio"],
             "eccentricity": truth["eccentricity_error"], "manufacturing": truth["manufacturing_error"],
             "eccentricity_phase": math.pi}
 
     def theta_of(values):
-        x = [(values[n] - data["lo"][PARAMETERS.index(n)]) / (data["hi"][PARAMETERS.index(n)] - data["lo"][PARAMETERS.index(n)])
-             for n in cfg.free]
+        x = [(values[n] - lo[PARAMETERS.index(n)]) / (hi[PARAMETERS.index(n)] - lo[PARAMETERS.index(n)])
+             for n in problem.settings.free]
         return jnp.log(jnp.asarray(x)) - jnp.log1p(-jnp.asarray(x))
 
     th0 = theta_of(true)
-    cold = jax.jit(lambda th: I._speed_and_cold_state(cfg, veh, data, I._physical(cfg, th, data)))
+    cold = jax.jit(lambda th: R.speed_and_cold_state(problem, veh, problem.physical(th)))
     v, y0 = cold(th0)
-    f = I._residual_fn(cfg, veh, dict(data, speed=v))
+    f = R.residual_fn(problem, veh, v)
     feats = jax.jit(lambda th, anchor: f(th, anchor)[1][2])
     (_, jy), (_, y_end, A0) = jax.jit(lambda th, a: jax.jacfwd(lambda x: f(x, a), has_aux=True)(th))(
-        th0, (th0, y0, jnp.zeros((y0.shape[0], th0.shape[0]))))
-    anchor = (th0, y_end, jy)
-    sigma = data["sigma"]
+        th0, R.Anchor.still(th0, y0))
+    anchor = R.Anchor(th0, y_end, jy)
+    sigma = problem.sigma
     rms = lambda a: float(jnp.sqrt(jnp.mean((a / sigma) ** 2)))  # noqa: E731
     steps = {"length +2 mm": {"length": true["length"] + 2e-3}, "eccentricity +5 um": {"eccentricity": true["eccentricity"] + 5e-6},
              "phase +0.5 rad": {"eccentricity_phase": math.pi + 0.5}, "phase +1.5 rad": {"eccentricity_phase": math.pi + 1.5}}
     # the drives' wheels creep at different rates: their mesh phases drift against each other
-    _, creep = jax.jit(I._model(cfg, veh).quiet_start)(I._physical(cfg, th0, data), v)
+    _, creep = jax.jit(R.model(problem, veh).quiet_start)(problem.physical(th0), v)
     beat = 2 * math.pi * veh.wheel_radius / (veh.gear.gear_teeth * jnp.abs(creep[1:] - creep[0]))
     print(f"creep of the four wheelsets {[round(float(c), 4) for c in creep]} m/s: mesh beat periods against drive 1 "
           f"{[round(float(b), 2) for b in beat]} s")
@@ -233,7 +236,7 @@ def phase_study() -> None:
     for name, change in steps.items():
         th = theta_of(dict(true, **change))
         _, yc = cold(th)
-        A_settled = feats(th, (th, yc, jnp.zeros_like(jy)))
+        A_settled = feats(th, R.Anchor.still(th, yc))
         print(f"  {name}: {rms(A_settled - A0):.2f} | {rms(feats(th, anchor) - A_settled):.2f}")
 
 
@@ -248,29 +251,30 @@ def drift_study(windows: int) -> None:
     from test_identify import SMOOTH_CASES, simulate_record
 
     from railgear_jax import Vehicle
-    from railgear_jax.identification import _identify as I
+    from railgear_jax.identification import DEFAULT_NUISANCE
+    from railgear_jax.identification import _residuals as R
+    from railgear_jax.identification._problem import build_problem
 
     print(f"CPU: {cpu_name()}; jax {jax.__version__}; {windows} windows per record")
     vehicle = Vehicle()
     for kmh, L, seed in SMOOTH_CASES:
         rec, _ = simulate_record(kmh, L, seed=seed)
-        cfg, data, info = I._prepare(rec, vehicle, 1, ("length",), I.DEFAULT_NUISANCE, None, None, None, None, 10, 2e-5, 64)
-        data = {k: jnp.asarray(v) for k, v in data.items()}
-        theta = jnp.asarray(I._start_thetas(cfg, data, (L * 1e-3,))[0])
-        v, y = I._speed_and_cold_state(cfg, vehicle, data, I._physical(cfg, theta, data))
-        f = I._residual_fn(cfg, vehicle, dict(data, speed=v))
-        n = len(cfg.free)
-        window = jax.jit(lambda th, y, f=f, n=n: f(th, (th, y, jnp.zeros((y.shape[0], n))))[1][:2])
-        R = []
+        problem = build_problem(rec, vehicle, nuisance=DEFAULT_NUISANCE, iterations=10)
+        names = problem.feature_names
+        theta = jnp.asarray(problem.start_coordinates((L * 1e-3,))[0])
+        v, y = R.speed_and_cold_state(problem, vehicle, problem.physical(theta))
+        f = R.residual_fn(problem, vehicle, v)
+        window = jax.jit(lambda th, y, f=f: f(th, R.Anchor.still(th, y))[1][:2])
+        res = []
         for _ in range(windows):
             r, y = window(theta, y)
-            R.append(np.asarray(r)[: len(info["names"])])
-        R = np.array(R)
-        sd = R.std(axis=0, ddof=1)
+            res.append(np.asarray(r)[: len(names)])
+        res = np.array(res)
+        sd = res.std(axis=0, ddof=1)
         top = np.argsort(sd)[::-1][:5]
-        print(f"{kmh:.0f} km/h, {L:.0f} mm: loss per window {np.round((R**2).sum(axis=1), 1).tolist()}")
+        print(f"{kmh:.0f} km/h, {L:.0f} mm: loss per window {np.round((res**2).sum(axis=1), 1).tolist()}")
         print("  drift sd, noise units: rms " + f"{np.sqrt(np.mean(sd**2)):.3f}; largest "
-              + ", ".join(f"{info['names'][i]} {sd[i]:.2f}" for i in top), flush=True)
+              + ", ".join(f"{names[i]} {sd[i]:.2f}" for i in top), flush=True)
 
 
 if __name__ == "__main__":

@@ -133,9 +133,9 @@ from .study.sweep._store import SweepClusterError as SweepClusterError
 
 # ---- identification ------------------------------------------------------------------------
 from .identification._identify import identify as identify
-from .identification._identify import Identification as Identification
-from .identification._identify import loss_landscape as loss_landscape
-from .identification._identify import parameter_bounds as parameter_bounds
+from .identification._result import Identification as Identification
+from .identification._landscape import loss_landscape as loss_landscape
+from .identification._priors import parameter_bounds as parameter_bounds
 from .identification._record import record_from_arrays as record_from_arrays
 from .identification._record import read_record_csv as read_record_csv
 from .identification._record import check_record as check_record

@@ -91,18 +91,12 @@ def simulate_records(speeds_kmh, lengths_mm, *, seed, duration=1.0):
 # ---- derivative of the loss (fast enough: one small window) -----------------------------------
 @pytest.fixture(scope="module")
 def small_problem():
-    import jax.numpy as jnp
-
-    from railgear_jax.identification import _identify as I
+    from railgear_jax.identification._problem import build_problem
 
     rec, _ = simulate_record(70.0, 10.0, seed=11, duration=0.25)
-    cfg, data, _ = I._prepare(rec, rg.Vehicle(), 1, ("length",), ("damping_ratio", "eccentricity"), None,
-                              ("gearbox_acc_z",), np.arange(2, 13), None, 1, 2e-5, 64)
-    import dataclasses
-
-    cfg = dataclasses.replace(cfg, n_window=int(cfg.n_window // 2), n_settle=2)  # 4 revolutions: cheaper
-    data = {k: jnp.asarray(v) for k, v in data.items()}
-    return cfg, data
+    problem = build_problem(rec, rg.Vehicle(), nuisance=("damping_ratio", "eccentricity"), channels=("gearbox_acc_z",),
+                            orders=np.arange(2, 13))
+    return problem.replace(n_window=int(problem.settings.n_window // 2), n_settle=2)  # 4 revolutions: cheaper
 
 
 @pytest.mark.slow
@@ -112,25 +106,25 @@ def test_loss_derivative_matches_central_differences(small_problem):
     import jax.numpy as jnp
 
     from railgear_jax.identification import _features as F
-    from railgear_jax.identification import _identify as I
+    from railgear_jax.identification._residuals import model
 
-    cfg, data = small_problem
+    problem = small_problem
     veh = rg.Vehicle()
-    v = data["shaft_rate"] * veh.wheel_radius / veh.ratio
-    fm = I._model(cfg, veh)
-    p0 = I._physical(cfg, jnp.zeros(3), data)
+    v = problem.shaft_rate * veh.wheel_radius / veh.ratio
+    fm = model(problem, veh)
+    p0 = problem.physical(jnp.zeros(3))
     y0, _ = fm.quiet_start(p0, v)
-    orders = np.asarray(cfg.orders)
+    orders = np.asarray(problem.settings.orders)
 
     def loss(theta, s_model):
-        p = I._physical(cfg, theta, data)
+        p = problem.physical(theta)
         out, angle, _ = fm(p, v, y0)
         A, _ = F.tsa_statistics(out.T, angle, 4, orders)
-        r = F.residuals(A.reshape(-1), data["measured"], data["sigma"], s_model)
+        r = F.residuals(A.reshape(-1), problem.measured, problem.sigma, s_model)
         return jnp.sum(r * r)
 
     theta = jnp.array([-1.2, 0.3, -0.2])
-    out, angle, _ = jax.jit(fm)(I._physical(cfg, theta, data), v, y0)
+    out, angle, _ = jax.jit(fm)(problem.physical(theta), v, y0)
     s_model = F.tsa_statistics(out.T, angle, 4, orders)[1].reshape(-1)  # weights held fixed
     f = jax.jit(loss)
     g = jax.jit(jax.jacfwd(loss))(theta, s_model)

@@ -178,12 +178,12 @@ def _cli(argv):
 
 
 def test_cli_bad_records_exit_2_before_compiling(tmp_path, capsys, monkeypatch):
-    import railgear_jax.identification._identify as I
+    import railgear_jax.identification._fit as fit
 
     def boom(*a, **k):
         raise AssertionError("compiled for a bad record")
 
-    monkeypatch.setattr(I, "_solver", boom)
+    monkeypatch.setattr(fit, "fit_program", boom)
     out = tmp_path / "r.json"
     cases = []
     p = tmp_path / "nan.nc"
@@ -217,13 +217,13 @@ def test_cli_bad_records_exit_2_before_compiling(tmp_path, capsys, monkeypatch):
 
 
 def test_identify_refuses_bad_options_before_compiling(monkeypatch):
-    import railgear_jax.identification._identify as I
+    import railgear_jax.identification._fit as fit
     from railgear_jax.identification import identify
 
     def boom(*a, **k):
         raise AssertionError("compiled for a bad option")
 
-    monkeypatch.setattr(I, "_solver", boom)
+    monkeypatch.setattr(fit, "fit_program", boom)
     rec = _good()
     for kwargs, err, words in (
         ({"model_drift": "yes"}, TypeError, "model_drift must be True or False, got 'yes'"),

@@ -5,27 +5,21 @@ by Levenberg-Marquardt with forward-mode Jacobians and returns an `Identificatio
 (estimates, covariance, 95 % intervals, profile likelihood, status, detection).
 """
 
-from ._identify import CONDITION_LIMIT, DEFAULT_NUISANCE, NUISANCE, SPREAD_LIMIT, PRIORS, UNKNOWNS, Identification, identify, loss_landscape, parameter_bounds
-from ._baseline import indicator_information, tsa_information
-from ._record import CSV_COLUMNS, MIN_REVOLUTIONS, RecordError, check_record, read_record_csv, record_from_arrays
-
-__all__ = [
-    "identify",
-    "loss_landscape",
-    "Identification",
-    "parameter_bounds",
-    "UNKNOWNS",
-    "NUISANCE",
-    "DEFAULT_NUISANCE",
-    "PRIORS",
-    "CONDITION_LIMIT",
-    "SPREAD_LIMIT",
-    "tsa_information",
-    "indicator_information",
-    "RecordError",
-    "record_from_arrays",
-    "read_record_csv",
-    "check_record",
-    "CSV_COLUMNS",
-    "MIN_REVOLUTIONS",
-]
+from ._baseline import indicator_information as indicator_information
+from ._baseline import tsa_information as tsa_information
+from ._identify import identify as identify
+from ._landscape import loss_landscape as loss_landscape
+from ._laplace import CONDITION_LIMIT as CONDITION_LIMIT
+from ._laplace import SPREAD_LIMIT as SPREAD_LIMIT
+from ._priors import DEFAULT_NUISANCE as DEFAULT_NUISANCE
+from ._priors import NUISANCE as NUISANCE
+from ._priors import PRIORS as PRIORS
+from ._priors import UNKNOWNS as UNKNOWNS
+from ._priors import parameter_bounds as parameter_bounds
+from ._record import CSV_COLUMNS as CSV_COLUMNS
+from ._record import MIN_REVOLUTIONS as MIN_REVOLUTIONS
+from ._record import RecordError as RecordError
+from ._record import check_record as check_record
+from ._record import read_record_csv as read_record_csv
+from ._record import record_from_arrays as record_from_arrays
+from ._result import Identification as Identification

@@ -19,13 +19,11 @@ can be.
 
 from __future__ import annotations
 
-import dataclasses
 import math
 
 import numpy as np
 
-HIGHPASS_HZ = 350.0
-HIGHPASS_ORDER = 4
+from ._priors import DEFAULT_NUISANCE, NUISANCE, PRIORS
 
 
 def indicator_information(record, vehicle=None, *, wheelset: int = 1, length: float = 10e-3, settle_s: float = 0.5):
@@ -39,14 +37,14 @@ def indicator_information(record, vehicle=None, *, wheelset: int = 1, length: fl
     from ..signal._filters import ButterworthFilter
     from ..signal._indicators import paper_indicators
     from ..vehicle._vehicle import Vehicle
-    from . import _identify as I
     from ._forward import PARAMETERS
+    from ._problem import build_problem
+    from ._residuals import model, speed_and_cold_state
 
     vehicle = Vehicle() if vehicle is None else vehicle
-    cfg, data, info = I._prepare(record, vehicle, wheelset, ("length",), I.NUISANCE[:3], None, ("gearbox_acc_z",),
-                                 None, None, 1, 2.0e-5, 64)
-    fs = 1.0 / (cfg.n_sub * cfg.dt)
-    hp = ButterworthFilter(HIGHPASS_ORDER, HIGHPASS_HZ, fs, btype="highpass")
+    problem = build_problem(record, vehicle, wheelset=wheelset, nuisance=NUISANCE[:3], channels=("gearbox_acc_z",))
+    fs = problem.settings.sample_rate
+    hp = ButterworthFilter.paper_highpass(fs)
 
     def indicators(x):
         out = {}
@@ -56,31 +54,31 @@ def indicator_information(record, vehicle=None, *, wheelset: int = 1, length: fl
         return out
 
     x = np.asarray(record["gearbox_acc_z"].sel(wheelset=wheelset).values, dtype=float)
-    per = int(round(fs / info["shaft"]))
+    per = int(round(fs / float(problem.shaft)))
     nb = x.size // per
     whole = {k: float(v) for k, v in indicators(jnp.asarray(x)).items()}
     blocks = indicators(jnp.asarray(x[: nb * per].reshape(nb, per)))
     sd = {k: float(np.std(np.asarray(v), ddof=1) / math.sqrt(nb)) for k, v in blocks.items()}
 
-    fm = I._model(cfg, vehicle)
+    fm = model(problem, vehicle)
     # the model's state at the record's start as `identify` makes it
-    cold = dataclasses.replace(cfg, n_cold=int(math.ceil(settle_s * fs)))
-    free = ("length",) + I.NUISANCE[:3]
+    cold = problem.replace(n_cold=int(math.ceil(settle_s * fs)))
+    free = ("length",) + NUISANCE[:3]
     idx = [PARAMETERS.index(n) for n in free]
-    p0 = jnp.asarray(data["fixed"]).at[0].set(length)
-    for n in I.NUISANCE[:3]:
-        p0 = p0.at[PARAMETERS.index(n)].set(I.PRIORS[n][0])
+    p0 = jnp.asarray(problem.fixed).at[0].set(length)
+    for n in NUISANCE[:3]:
+        p0 = p0.at[PARAMETERS.index(n)].set(PRIORS[n][0])
 
     @jax.jit
     def model(q):
         p = p0.at[jnp.asarray(idx)].set(q)
-        v, y = I._speed_and_cold_state(cold, vehicle, data, p)
+        v, y = speed_and_cold_state(cold, vehicle, p)
         out, _, _ = fm(p, v, y)
         return indicators(out[:, 0])
 
     q0 = p0[jnp.asarray(idx)]
     J = jax.jit(jax.jacfwd(model))(q0)
-    prior_sd = np.array([I.PRIORS[n][1] for n in I.NUISANCE[:3]])
+    prior_sd = np.array([PRIORS[n][1] for n in NUISANCE[:3]])
     res = {}
     for k in whole:
         g = np.asarray(J[k])
@@ -120,30 +118,31 @@ def tsa_information(record, vehicle=None, *, wheelset: int = 1, parameters=None,
 
     from ..vehicle._vehicle import Vehicle
     from . import _features as F
-    from . import _identify as I
     from ._forward import PARAMETERS
+    from ._problem import MODEL_REVS, build_problem
+    from ._residuals import model, speed_and_cold_state
 
     vehicle = Vehicle() if vehicle is None else vehicle
-    cfg, data, _ = I._prepare(record, vehicle, wheelset, ("length",), I.NUISANCE, None, None, None, None, 1, 2.0e-5, 64)
-    values = {"length": 10e-3, **{n: I.PRIORS[n][0] for n in I.PRIORS}, "eccentricity_phase": 0.0}
+    problem = build_problem(record, vehicle, wheelset=wheelset, nuisance=NUISANCE)
+    values = {"length": 10e-3, **{n: PRIORS[n][0] for n in PRIORS}, "eccentricity_phase": 0.0}
     values.update(parameters or {})
-    p0 = jnp.asarray(data["fixed"])
+    p0 = jnp.asarray(problem.fixed)
     for n, val in values.items():
         p0 = p0.at[PARAMETERS.index(n)].set(val)
-    free = ("length",) + tuple(I.DEFAULT_NUISANCE if nuisance is None else nuisance)
+    free = ("length",) + tuple(DEFAULT_NUISANCE if nuisance is None else nuisance)
     idx = jnp.asarray([PARAMETERS.index(n) for n in free])
-    fm = I._model(cfg, vehicle)
-    orders = np.asarray(cfg.orders)
+    fm = model(problem, vehicle)
+    orders = np.asarray(problem.settings.orders)
     # the model's state at the record's start as `identify` makes it
-    cold = dataclasses.replace(cfg, n_cold=int(math.ceil(settle_s * fm.sample_rate)))
+    cold = problem.replace(n_cold=int(math.ceil(settle_s * fm.sample_rate)))
 
     @jax.jit
     def coefficients_and_jacobian(q):
-        v, y = I._speed_and_cold_state(cold, vehicle, data, p0)
+        v, y = speed_and_cold_state(cold, vehicle, p0)
 
         def X(q):
             out, angle, _ = fm(p0.at[idx].set(q), v, y)
-            Xk = jnp.mean(F.revolution_spectra(out.T, angle, I.MODEL_REVS)[..., orders], axis=-2).reshape(-1)
+            Xk = jnp.mean(F.revolution_spectra(out.T, angle, MODEL_REVS)[..., orders], axis=-2).reshape(-1)
             return jnp.stack([jnp.real(Xk), jnp.imag(Xk)])
 
         return X(q), jax.jacfwd(X)(q)
@@ -151,7 +150,7 @@ def tsa_information(record, vehicle=None, *, wheelset: int = 1, parameters=None,
     Xri, Jri = (np.asarray(a) for a in coefficients_and_jacobian(p0[idx]))
     X = Xri[0] + 1j * Xri[1]
     A = np.abs(X)
-    sigma = np.asarray(data["sigma"])
+    sigma = np.asarray(problem.sigma)
     k = np.tile(orders, A.size // orders.size).astype(float)
     floor = (F.MODEL_ERROR * A) ** 2
     # amplitudes: d E[a] / dp = (dE[a] / dA) (dA / dp), dA = Re(conj(X) dX) / |X|
@@ -162,9 +161,9 @@ def tsa_information(record, vehicle=None, *, wheelset: int = 1, parameters=None,
     sd_c = np.sqrt(sigma**2 / 2.0 + floor)
     Jc = np.concatenate([Jri[0] / sd_c[:, None], Jri[1] / sd_c[:, None]])
     tau = np.concatenate([-k * X.imag / sd_c, k * X.real / sd_c])[:, None]
-    prior = np.array([0.0] + [1.0 / I.PRIORS[n][1] ** 2 if n in I.PRIORS else 0.0 for n in free[1:]])
+    prior = np.array([0.0] + [1.0 / PRIORS[n][1] ** 2 if n in PRIORS else 0.0 for n in free[1:]])
     # units of similar size for the conditioning: mm, -, um, um, rad
-    scale = np.array([{"length": 1e-3, "damping_ratio": 0.01}.get(n, 1e-6 if n in I.PRIORS else 1.0) for n in free])
+    scale = np.array([{"length": 1e-3, "damping_ratio": 0.01}.get(n, 1e-6 if n in PRIORS else 1.0) for n in free])
 
     def sd_length(J, extra=None):
         known = J[:, :1] * scale[0]
@@ -179,5 +178,3 @@ def tsa_information(record, vehicle=None, *, wheelset: int = 1, parameters=None,
 
     return {"amplitudes": sd_length(Ja), "complex": sd_length(Jc, tau)}
 
-
-__all__ = ["indicator_information", "tsa_information", "HIGHPASS_HZ"]

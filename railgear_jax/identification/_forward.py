@@ -8,7 +8,8 @@ Python validation inside: `identify` validates once, before compiling), built fo
     p = (length, width, depth, zeta, A_l, A_s, phi_l), speed
         -> stiffness tables (spall on one drive, built inside the trace)
         -> Case at constant speed, smooth track
-        -> the simulator's RK4 (`simulation._solvers.advance`) from a start state: n_settle + n_window output samples, n_sub steps each
+        -> the simulator's RK4 (`simulation._solvers.advance`) from a start state:
+           n_settle + n_window output samples, n_sub steps each
         -> gearbox accelerations of the chosen housings (n_window, C) and the exact
            pinion angle theta_p = s z_g / (z_p r_w) - q_beta_p (the table's angle).
 
@@ -26,21 +27,23 @@ import equinox as eqx
 import jax
 import jax.numpy as jnp
 
-from .._defaults import DEFAULT_STEP
 from ..gear._spall import Spall
 from ..simulation import build_case
 from ..simulation._solvers import advance, cast_floats
-from ..vehicle._dynamics import N_STATE, P_B, signals
+from ..vehicle._dynamics import P_B, signals
 from ..vehicle._equilibrium import equilibrium
 from ..vehicle._scenario import ConstantSpeed
 from ..vehicle._vehicle import Vehicle
-
-__all__ = ["PARAMETERS", "ForwardModel", "DEFAULT_STEP", "N_STATE", "constant_speed"]
 
 PARAMETERS = ("length", "width", "depth", "damping_ratio", "eccentricity", "manufacturing", "eccentricity_phase")
 """Order of the physical parameter vector p (7,): spall length, width, depth (m), mesh
 damping ratio (-), eccentricity and manufacturing transmission-error amplitudes (m), and
 the eccentricity's phase relative to the spalled tooth (rad; the spall sits on tooth 0)."""
+
+
+def in_precision(tree, dtype):
+    """`tree`'s floating-point arrays in `dtype` (the simulator's `cast_floats`)."""
+    return cast_floats(tree, dtype)
 
 
 def constant_speed(speed, duration):

@@ -1,0 +1,241 @@
+"""The identification problem of one record: its features, the model settings, the unknowns and
+priors, validated and built once before anything is compiled (`build_problem`)."""
+
+from __future__ import annotations
+
+import dataclasses
+import math
+
+import equinox as eqx
+import jax.numpy as jnp
+import numpy as np
+
+from . import _features as F
+from ._forward import PARAMETERS
+from ._priors import NUISANCE, PHASE_STARTS, PRIORS, UNKNOWNS, parameter_bounds, to_coordinate, to_physical
+from ._record import ACC_UNITS, MIN_REVOLUTIONS, RecordError, _units, check_record, mesh_line
+
+MODEL_REVS = 8  # revolutions in each model window's TSA (4: intervals 1.7x wider, measured)
+SETTLE_REVS = 1  # revolutions run before each window (the state is continued)
+PROFILE_SETTLE_REVS = 8  # a profile point moves far from the anchor: settle longer
+COLD_START_S = 0.5  # s from the quiet start before the first window (slowest mode ~0.1 s)
+DRIFT_WINDOWS = 8
+"""Successive model windows (after the cold start, at the start parameters) over which the
+model's own feature drift is measured when `identify(model_drift=True)`: 8 windows of 1 + 8
+revolutions span 1.6-2.8 s of model time at 70-40 km/h, the order of the beat periods of the
+four drives' mesh phases (2-5 s)."""
+
+
+@dataclasses.dataclass(frozen=True)
+class Settings:
+    """The static part of a Problem (hashable: the compiled programs are cached on it).
+
+    free: names estimated, unknowns first; channels: ((signal, 0-based housing), ...);
+    spall_wheelset: 0-based drive; n_sub, dt: RK4 steps per sample and step (s);
+    points_per_mesh: stiffness table; orders: pinion orders of the features; n_settle,
+    n_window, n_profile_settle, n_cold: output samples settled before a window, in a window,
+    before a profile point's window, from the quiet start; iterations: Levenberg-Marquardt
+    iterations; dtype: the model's precision (the fit's algebra is float64); model_drift:
+    the model's drift as a variance term (`_residuals.model_drift`).
+    """
+
+    free: tuple
+    channels: tuple
+    spall_wheelset: int
+    n_sub: int
+    dt: float
+    points_per_mesh: int
+    orders: tuple
+    n_settle: int
+    n_window: int
+    n_profile_settle: int
+    n_cold: int
+    iterations: int
+    dtype: str = "float64"
+    model_drift: bool = False
+
+    @property
+    def index(self) -> tuple:
+        """Positions of `free` in PARAMETERS."""
+        return tuple(PARAMETERS.index(n) for n in self.free)
+
+    @property
+    def n_unknowns(self) -> int:
+        return sum(1 for n in self.free if n in UNKNOWNS)
+
+    @property
+    def sample_rate(self) -> float:
+        return 1.0 / (self.n_sub * self.dt)
+
+
+class Problem(eqx.Module):
+    """One record's problem: settings (static) and arrays over PARAMETERS (7,) and features (F,).
+
+    measured, sigma: the record's TSA amplitudes and their noise (m/s^2); shaft: the pinion's
+    speed from the mesh line (rev/s); fixed: every parameter's value when not estimated (SI);
+    lo, hi: bounds; prior_mean, prior_sd: Gaussian priors (sd inf: none). A batch of records is
+    a Problem whose arrays have a leading record axis (`stack`).
+    """
+
+    settings: Settings = eqx.field(static=True)
+    feature_names: tuple = eqx.field(static=True)
+    measured: np.ndarray
+    sigma: np.ndarray
+    shaft: np.ndarray
+    fixed: np.ndarray
+    lo: np.ndarray
+    hi: np.ndarray
+    prior_mean: np.ndarray
+    prior_sd: np.ndarray
+
+    @property
+    def shaft_rate(self):
+        """The pinion's angular speed, rad/s."""
+        return 2 * math.pi * self.shaft
+
+    def replace(self, **settings):
+        """This problem with `settings` fields replaced (e.g. n_cold)."""
+        return dataclasses.replace(self, settings=dataclasses.replace(self.settings, **settings))
+
+    def physical(self, theta):
+        """p (7,) from the free coordinates theta (n,) and the fixed values (traced)."""
+        idx = jnp.asarray(self.settings.index)
+        return jnp.asarray(self.fixed).at[idx].set(to_physical(theta, jnp.asarray(self.lo)[idx], jnp.asarray(self.hi)[idx]))
+
+    def start_coordinates(self, starts) -> np.ndarray:
+        """(S, n) start coordinates: lengths `starts` (m) x PHASE_STARTS (when the phase is
+        estimated), the others at their prior means (or fixed values)."""
+        free = self.settings.free
+        phases = PHASE_STARTS if "eccentricity_phase" in free else (None,)
+        rows = []
+        for L, ph in ((L, ph) for L in starts for ph in phases):
+            th = []
+            for n in free:
+                i = PARAMETERS.index(n)
+                val = L if n == "length" else ph if n == "eccentricity_phase" else (PRIORS[n][0] if n in PRIORS else self.fixed[i])
+                th.append(float(to_coordinate(np.float64(val), self.lo[i], self.hi[i])))
+            rows.append(th)
+        return np.array(rows)
+
+
+def stack(problems, **settings) -> Problem:
+    """One batch Problem from records of the same sample rate, channels and orders: the longest
+    windows (lowest speed) serve every record; `settings` replaces further fields."""
+    s = [p.settings for p in problems]
+    for c in s:
+        if (c.n_sub, c.dt, c.channels, c.orders) != (s[0].n_sub, s[0].dt, s[0].channels, s[0].orders):
+            raise RecordError("a batch of records must share sample rate, housings and channels")
+    merged = dict(
+        n_settle=max(c.n_settle for c in s), n_window=max(c.n_window for c in s),
+        n_profile_settle=max(c.n_profile_settle for c in s), n_cold=max(c.n_cold for c in s),
+    )
+    problems = [p.replace(**merged, **settings) for p in problems]
+    import jax
+
+    return jax.tree.map(lambda *x: np.stack(x), *problems)
+
+
+def _channels(record, rec, wheelset, housings, channels):
+    """(((signal, 0-based housing), ...), housings 1-based, {signal: (n, W) array}) present in the record."""
+    hs = (wheelset,) if housings is None else tuple(housings)
+    if housings == "all":
+        hs = tuple(int(w) for w in rec.wheelsets)
+    for h in hs:
+        if h not in list(rec.wheelsets):
+            raise RecordError(f"housings: the record holds housings {list(rec.wheelsets)}, not {h}")
+    if channels is None:
+        channels = ("gearbox_acc_z",) + (("gearbox_acc_x",) if "gearbox_acc_x" in record else ())
+    sigs = {"gearbox_acc_z": rec.acc}
+    if "gearbox_acc_x" in channels:
+        if "gearbox_acc_x" not in record:
+            raise RecordError("channels: the record has no 'gearbox_acc_x'")
+        ax = record["gearbox_acc_x"]
+        _units(ax, ACC_UNITS, "gearbox_acc_x")
+        ax = np.asarray(ax.transpose("time", "wheelset").values if "wheelset" in ax.dims else ax.values[:, None], dtype=float)
+        if not np.isfinite(ax).all():
+            raise RecordError(f"channel 'gearbox_acc_x' has {int((~np.isfinite(ax)).sum())} NaN or infinite samples")
+        sigs["gearbox_acc_x"] = ax
+    for c in channels:
+        if c not in sigs:
+            raise ValueError(f"channels: {c!r} is not one of gearbox_acc_z, gearbox_acc_x")
+    return tuple(channels), hs, sigs
+
+
+def _fixed_values(vehicle, fixed, bounds) -> dict:
+    """Every parameter's value when not estimated: 4 mm width and depth, the vehicle's nuisance, `fixed`."""
+    base = {"length": 0.0, "width": 4.0e-3, "depth": 4.0e-3,
+            "damping_ratio": float(np.asarray(vehicle.mesh_damping_ratio)),
+            "eccentricity": float(np.asarray(vehicle.eccentricity_error)),
+            "manufacturing": float(np.asarray(vehicle.manufacturing_error)),
+            "eccentricity_phase": float(np.asarray(vehicle.eccentricity_phase))}
+    for k, val in (fixed or {}).items():
+        if k not in base:
+            raise ValueError(f"fixed: {k!r} is not one of {', '.join(base)}")
+        lo_k, hi_k = bounds[k]
+        if not (np.isfinite(val) and lo_k <= val <= hi_k):
+            raise ValueError(f"fixed: {k} = {val!r} is outside its bounds {lo_k:g}..{hi_k:g} (SI)")
+        base[k] = float(val)
+    return base
+
+
+def build_problem(
+    record, vehicle, *, wheelset: int = 1, unknowns=("length",), nuisance=(), housings=None, channels=None,
+    orders=None, fixed=None, iterations: int = 1, dt: float = 2.0e-5, points_per_mesh: int = 64,
+) -> Problem:
+    """Validate (before compiling) and extract the record's features (arguments as `identify`'s)."""
+    unknowns, nuisance = tuple(unknowns), tuple(nuisance)
+    for u in unknowns:
+        if u not in UNKNOWNS:
+            raise ValueError(f"unknowns: {u!r} is not one of {', '.join(UNKNOWNS)} (position is not supported)")
+    if "length" not in unknowns:
+        raise ValueError(f"unknowns must include 'length', got {tuple(unknowns)}")
+    if len(set(unknowns)) != len(unknowns):
+        raise ValueError(f"unknowns has repeated names: {tuple(unknowns)}")
+    for n in nuisance:
+        if n not in NUISANCE:
+            raise ValueError(f"nuisance: {n!r} is not one of {', '.join(NUISANCE)}")
+    if not (isinstance(iterations, int) and iterations >= 1):
+        raise ValueError(f"iterations must be an integer >= 1, got {iterations!r}")
+    rec = check_record(record, vehicle, wheelset)
+    channels, hs, sigs = _channels(record, rec, wheelset, housings, channels)
+    ws = list(rec.wheelsets)
+    # shaft speed from the spalled housing's mesh line
+    r_w = float(np.asarray(vehicle.wheel_radius))
+    zp = vehicle.gear.pinion_teeth
+    f_guess = vehicle.gear.gear_teeth * float(np.mean(rec.speed)) / (2 * math.pi * r_w)
+    shaft = mesh_line(rec.acc[:, ws.index(wheelset)], rec.sample_rate, f_guess) / zp
+    angle = 2 * math.pi * shaft * (rec.time - rec.time[0])
+    n_revs = int(np.floor(angle[-1] / (2 * math.pi))) - 1
+    if n_revs < MIN_REVOLUTIONS:
+        raise RecordError(f"the record holds {n_revs} whole pinion revolutions; at least {MIN_REVOLUTIONS} are needed")
+    orders = np.asarray(F.default_orders(zp) if orders is None else orders, dtype=int)
+    if orders.ndim != 1 or orders.size < 1 or orders.min() < 1 or orders.max() >= F.SAMPLES_PER_REV // 2:
+        raise ValueError(f"orders must be integers 1..{F.SAMPLES_PER_REV // 2 - 1}, got {orders}")
+    meas, sig, names, chan = [], [], [], []
+    for c in channels:
+        for h in hs:
+            a, s = F.tsa_statistics(jnp.asarray(sigs[c][:, ws.index(h)]), jnp.asarray(angle), n_revs, orders)
+            meas.append(np.asarray(a))
+            sig.append(np.asarray(s))
+            names += [f"{c}[{h}] order {k}" for k in orders]
+            chan.append((c, h - 1))
+    # numerics of the model window
+    fs = rec.sample_rate
+    n_sub = max(int(round(1.0 / (fs * dt))), 1)
+    per_rev = fs / shaft
+    b = parameter_bounds(vehicle)
+    base = _fixed_values(vehicle, fixed, b)
+    settings = Settings(
+        free=unknowns + nuisance, channels=tuple(chan), spall_wheelset=wheelset - 1, n_sub=n_sub,
+        dt=float(1.0 / (fs * n_sub)), points_per_mesh=points_per_mesh, orders=tuple(int(k) for k in orders),
+        n_settle=int(math.ceil(SETTLE_REVS * per_rev)), n_window=int(math.ceil(MODEL_REVS * per_rev)) + 4,
+        n_profile_settle=int(math.ceil(PROFILE_SETTLE_REVS * per_rev)), n_cold=int(math.ceil(COLD_START_S * fs)),
+        iterations=iterations,
+    )
+    return Problem(
+        settings=settings, feature_names=tuple(names), measured=np.concatenate(meas), sigma=np.concatenate(sig),
+        shaft=np.asarray(shaft, dtype=np.float64), fixed=np.array([base[n] for n in PARAMETERS]),
+        lo=np.array([b[n][0] for n in PARAMETERS]), hi=np.array([b[n][1] for n in PARAMETERS]),
+        prior_mean=np.array([PRIORS.get(n, (0.0, np.inf))[0] for n in PARAMETERS]),
+        prior_sd=np.array([PRIORS.get(n, (0.0, np.inf))[1] for n in PARAMETERS]),
+    )
