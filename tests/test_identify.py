@@ -15,6 +15,7 @@ import numpy as np
 import pytest
 
 import railgear_jax as rg
+from railgear_jax._units import KMH
 from railgear_jax.identification import identify
 
 SETTLE_S = 0.5
@@ -35,7 +36,7 @@ def simulate_record(speed_kmh, length_mm, *, seed, duration=1.0, track=None, wid
     spall = rg.Spall(length_mm * 1e-3, width_mm * 1e-3, depth_mm * 1e-3, tooth=tooth) if length_mm > 0 else None
     ds = rg.simulate(
         rg.Vehicle(**truth),
-        ConstantSpeed(speed_kmh / 3.6, duration=duration + SETTLE_S),
+        ConstantSpeed(speed_kmh * KMH, duration=duration + SETTLE_S),
         spall,
         dt=1e-5,
         points_per_mesh=128,
@@ -68,7 +69,7 @@ def simulate_records(speeds_kmh, lengths_mm, *, seed, duration=1.0):
     L = np.asarray(lengths_mm, dtype=float) * 1e-3
     ds = rg.simulate(
         rg.Vehicle(**{k: np.asarray(v) for k, v in truth.items()}),
-        ConstantSpeed(np.asarray(speeds_kmh, dtype=float) / 3.6, duration=duration + SETTLE_S),
+        ConstantSpeed(np.asarray(speeds_kmh, dtype=float) * KMH, duration=duration + SETTLE_S),
         rg.Spall(L, np.full(n, 4e-3), np.full(n, 4e-3), tooth=tooth),
         dt=1e-5,
         points_per_mesh=128,

@@ -12,12 +12,13 @@ import numpy as np
 import pytest
 
 import railgear_jax as rg
+from railgear_jax._units import KMH
 from railgear_jax.identification import RecordError, check_record, read_record_csv, record_from_arrays
 from railgear_jax.identification import _features as F
 from railgear_jax.identification._record import mesh_line
 
 VEH = rg.Vehicle()
-V = 60.0 / 3.6
+V = 60.0 * KMH
 FS = 10_000.0
 
 

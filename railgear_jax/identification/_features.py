@@ -41,9 +41,10 @@ SAMPLES_PER_REV = 256
 """Angular samples per pinion revolution: order Nyquist 128, above 5 mesh harmonics."""
 
 MODEL_ERROR = 0.01
-"""Relative model-error floor f of every feature's standard deviation: the identification's
-discretisation (step 2e-5 s, 64 points per mesh) against a finer one changes the TSA
-amplitudes by ~0.1-0.5 % (measured); 1 % keeps the mesh-harmonic features from dominating."""
+"""Relative model-error floor f of every feature's standard deviation: above the change of the
+TSA amplitudes between the identification's discretisation (step 2e-5 s, 64 points per mesh)
+and a finer one (docs/identification.md, "Likelihood"); it keeps the mesh-harmonic features
+from dominating."""
 
 
 def default_orders(pinion_teeth: int, highest: int = 48) -> np.ndarray:

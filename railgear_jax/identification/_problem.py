@@ -15,7 +15,7 @@ from ._forward import PARAMETERS
 from ._priors import NUISANCE, PHASE_STARTS, PRIORS, UNKNOWNS, parameter_bounds, to_coordinate, to_physical
 from ._record import ACC_UNITS, MIN_REVOLUTIONS, RecordError, _units, check_record, mesh_line
 
-MODEL_REVS = 8  # revolutions in each model window's TSA (4: intervals 1.7x wider, measured)
+MODEL_REVS = 8  # revolutions in each model window's TSA (docs/identification.md, "Optimiser")
 SETTLE_REVS = 1  # revolutions run before each window (the state is continued)
 PROFILE_SETTLE_REVS = 8  # a profile point moves far from the anchor: settle longer
 COLD_START_S = 0.5  # s from the quiet start before the first window (slowest mode ~0.1 s)

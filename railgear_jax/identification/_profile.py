@@ -47,7 +47,7 @@ def profile_grid(problem, best: LMState, n_grid: int) -> np.ndarray:
 
 def _profile_one(settings: Settings, vehicle, problem, best: LMState, speed, drift, grid):
     # in float64 whatever the fit's precision: float32 rounding in the model's features
-    # moves the profile's minimum by more than a millimetre (measured), the fit's far less
+    # moves the profile's minimum far more than the fit's (docs/identification.md, "Precision")
     f = residual_fn(problem, vehicle, speed, drift, n_settle=settings.n_profile_settle)
 
     def at(L):

@@ -20,6 +20,8 @@ import math
 
 import numpy as np
 
+from .._units import KMH
+
 MIN_REVOLUTIONS = 8
 """Fewest whole pinion revolutions a record must hold: the TSA's noise is estimated from
 the revolution-to-revolution scatter (n - 1 degrees of freedom per order)."""
@@ -188,13 +190,13 @@ def check_record(record, vehicle, wheelset: int) -> CheckedRecord:
     f_mesh = vehicle.gear.gear_teeth * v_max / (2 * math.pi * r_w)
     if fs < 2 * f_mesh:
         raise RecordError(
-            f"sample rate {fs:.6g} Hz is below twice the mesh frequency ({f_mesh:.1f} Hz at {v_max * 3.6:.1f} km/h); "
+            f"sample rate {fs:.6g} Hz is below twice the mesh frequency ({f_mesh:.1f} Hz at {v_max / KMH:.1f} km/h); "
             f"at least {2 * f_mesh:.0f} Hz is needed"
         )
     revs = float(np.mean(v)) * (t[-1] - t[0]) * vehicle.ratio / (2 * math.pi * r_w)
     if revs < MIN_REVOLUTIONS:
         raise RecordError(
-            f"the record holds {revs:.1f} pinion revolutions ({t[-1] - t[0]:.4g} s at {np.mean(v) * 3.6:.1f} km/h); "
+            f"the record holds {revs:.1f} pinion revolutions ({t[-1] - t[0]:.4g} s at {np.mean(v) / KMH:.1f} km/h); "
             f"at least {MIN_REVOLUTIONS} are needed"
         )
     rel = (v.max() - v.min()) / v.mean()
