@@ -197,7 +197,7 @@ def phase_study() -> None:
     from railgear_jax import Vehicle
     from railgear_jax.identification import NUISANCE
     from railgear_jax.identification import _residuals as R
-    from railgear_jax.identification._forward import PARAMETERS
+    from railgear_jax.identification._priors import to_coordinate
     from railgear_jax.identification._problem import build_problem
 
     print(f"CPU: {cpu_name()}")
@@ -209,10 +209,10 @@ def phase_study() -> None:
             "eccentricity": truth["eccentricity_error"], "manufacturing": truth["manufacturing_error"],
             "eccentricity_phase": math.pi}
 
+    idx = jnp.asarray(problem.settings.index)
+
     def theta_of(values):
-        x = [(values[n] - lo[PARAMETERS.index(n)]) / (hi[PARAMETERS.index(n)] - lo[PARAMETERS.index(n)])
-             for n in problem.settings.free]
-        return jnp.log(jnp.asarray(x)) - jnp.log1p(-jnp.asarray(x))
+        return to_coordinate(jnp.asarray([values[n] for n in problem.settings.free]), lo[idx], hi[idx], margin=0.0)
 
     th0 = theta_of(true)
     cold = jax.jit(lambda th: R.speed_and_cold_state(problem, veh, problem.physical(th)))
