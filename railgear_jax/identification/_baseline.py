@@ -39,7 +39,8 @@ def indicator_information(record, vehicle=None, *, wheelset: int = 1, length: fl
     from ..vehicle._vehicle import Vehicle
     from ._forward import PARAMETERS
     from ._problem import build_problem
-    from ._residuals import model, speed_and_cold_state
+    from ._residuals import model as forward_model
+    from ._residuals import speed_and_cold_state
 
     vehicle = Vehicle() if vehicle is None else vehicle
     problem = build_problem(record, vehicle, wheelset=wheelset, nuisance=NUISANCE[:3], channels=("gearbox_acc_z",))
@@ -60,7 +61,7 @@ def indicator_information(record, vehicle=None, *, wheelset: int = 1, length: fl
     blocks = indicators(jnp.asarray(x[: nb * per].reshape(nb, per)))
     sd = {k: float(np.std(np.asarray(v), ddof=1) / math.sqrt(nb)) for k, v in blocks.items()}
 
-    fm = model(problem, vehicle)
+    fm = forward_model(problem, vehicle)
     # the model's state at the record's start as `identify` makes it
     cold = problem.replace(n_cold=int(math.ceil(settle_s * fs)))
     free = ("length",) + NUISANCE[:3]
