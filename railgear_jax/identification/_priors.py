@@ -63,7 +63,8 @@ def parameter_bounds(vehicle) -> dict:
 def sigmoid(x):
     """1 / (1 + exp(-x)): numpy for numpy arrays and Python numbers, jax otherwise (traced)."""
     if isinstance(x, (np.ndarray, np.generic, float, int)):
-        return 1.0 / (1.0 + np.exp(-x))
+        with np.errstate(over="ignore"):  # exp(-x) = inf for x << 0: the limit 0 is exact
+            return 1.0 / (1.0 + np.exp(-x))
     import jax
 
     return jax.nn.sigmoid(x)
