@@ -1,40 +1,99 @@
 """railgear_jax: a JAX-accelerated, differentiable simulator of a railway vehicle with
 its traction gear drive, for studying tooth spalling on the traction gear.
 
-Importing the package changes no global setting. The model computes in float64 (mesh
-deflections are micrometres against stiffnesses of 1e9 N/m): enable it once per process,
-``jax.config.update("jax_enable_x64", True)``; the entry points say so when it is off.
-The `railgear` command enables it itself.
-"""
+The top level holds the entry points a user starts from; the building blocks live in the
+subpackages, each of which lists its own public names in its ``__init__``:
+`railgear_jax.gear` (geometry, spalls, mesh stiffness), `.track` (irregularity spectra and
+profiles), `.vehicle` (bodies, elements, forces, scenarios, vector field), `.simulation`
+(validation, integrators, batching), `.signal` (filters, spectra, order tracking,
+indicators), `.study` (sweeps, the paper's study) and `.identification`.
 
-import ast as _ast
-import pathlib as _pathlib
+Importing the package changes no global setting and starts no JAX: each name below is
+imported on first use (PEP 562). The model computes in float64: enable it once per
+process, ``jax.config.update("jax_enable_x64", True)``; the entry points say so when it is
+off. The `railgear` command enables it itself.
+"""
 
 from ._lazy import lazy_getattr as _lazy_getattr
 
 __version__ = "0.1.0"
 
-
-def _public_names() -> dict[str, str]:
-    """name -> defining module (relative), from the `from .x import Y as Y` lines of __init__.pyi."""
-    tree = _ast.parse(_pathlib.Path(__file__).with_suffix(".pyi").read_text(encoding="utf-8"))
-    return {
-        alias.asname or alias.name: "." * node.level + (node.module or "")
-        for node in tree.body
-        if isinstance(node, _ast.ImportFrom)
-        for alias in node.names
-    }
-
-
-# Names are imported on first use (PEP 562), so that `import railgear_jax` and the `railgear`
-# command's argument parsing cost no more than they need: JAX, diffrax and SciPy load when a
-# name that needs them is first touched.
-_PUBLIC = _public_names()
+# name -> the public module it comes from (relative to this package): the one list of the
+# top-level API.
+_PUBLIC: dict[str, str] = {
+    # model inputs
+    "GearPair": ".gear",
+    "Spall": ".gear",
+    "Vehicle": ".vehicle",
+    "ConstantSpeed": ".vehicle",
+    "TractionRun": ".vehicle",
+    "TrackProfile": ".track",
+    "TRACK_SPECTRA": ".track",
+    "DEFAULT_TRACK": ".track",
+    "sample_track": ".track",
+    "track_spectrum": ".track",
+    # mesh stiffness
+    "mesh_stiffness": ".gear",
+    "stiffness_table": ".gear",
+    "MeshStiffnessTable": ".gear",
+    "spall_bounds": ".gear",
+    # simulation
+    "simulate": ".simulation",
+    "max_stable_step": ".simulation",
+    "natural_frequencies": ".simulation",
+    "SIGNALS": ".simulation",
+    "Status": "._status",
+    "STATUS_MEANING": "._status",
+    "status_message": "._status",
+    # signal processing and indicators
+    "ButterworthFilter": ".signal",
+    "rms": ".signal",
+    "variance": ".signal",
+    "kurtosis": ".signal",
+    "crest_factor": ".signal",
+    "paper_indicators": ".signal",
+    "relative_change": ".signal",
+    "INDICATORS": ".signal",
+    "PAPER_INDICATORS": ".signal",
+    "Indicator": ".signal",
+    "register_indicator": ".signal",
+    # studies
+    "reproduce": ".study.reproduce",
+    "SweepSpec": ".study.sweep",
+    "load_sweep_spec": ".study.sweep",
+    "run_sweep": ".study.sweep",
+    "open_sweep": ".study.sweep",
+    "SweepSpecError": ".study.sweep",
+    "SweepStoreError": ".study.sweep",
+    # identification
+    "identify": ".identification",
+    "Identification": ".identification",
+    "record_from_arrays": ".identification",
+    "read_record_csv": ".identification",
+    "RecordError": ".identification",
+    # the parameters the paper does not give; float64
+    "ASSUMPTIONS": "._assumptions",
+    "Assumption": "._assumptions",
+    "assumptions_table": "._assumptions",
+    "require_x64": "._precision",
+    # unit factors of the edges (SI inside)
+    "KMH": "._units",
+    "MM": "._units",
+}
 __all__ = sorted(_PUBLIC)
 
+_SUBPACKAGES = ("gear", "track", "vehicle", "simulation", "signal", "study", "identification")
 
-__getattr__ = _lazy_getattr(__name__, _PUBLIC, globals())
+_name_getattr = _lazy_getattr(__name__, _PUBLIC, globals())
+
+
+def __getattr__(name: str):
+    if name in _SUBPACKAGES:  # `railgear_jax.signal.sosfilt` without importing the subpackage first
+        import importlib
+
+        return importlib.import_module(f".{name}", __name__)
+    return _name_getattr(name)
 
 
 def __dir__() -> list[str]:
-    return sorted(set(globals()) | set(_PUBLIC))
+    return sorted(set(globals()) | set(_PUBLIC) | set(_SUBPACKAGES))
