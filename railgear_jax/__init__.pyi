@@ -121,11 +121,12 @@ from .simulation._simulate import Prepared as Prepared
 
 # ---- sweeps ----------------------------------------------------------------------------
 from .study.sweep._spec import SweepSpec as SweepSpec
-from .study.sweep._specfile import load_sweep_spec as load_sweep_spec
-from .study.sweep._specfile import spec_from_flags as spec_from_flags
+from .study.sweep._spec import load_sweep_spec as load_sweep_spec
+from .study.sweep._spec import spec_from_flags as spec_from_flags
 from .study.sweep._runner import run_sweep as run_sweep
 from .study.sweep._open import open_sweep as open_sweep
-from .study.sweep._spec import SweepSpecError as SweepSpecError
+from .study.sweep._schema import SweepSpecError as SweepSpecError
+from .study.sweep._schema import SweepSettings as SweepSettings
 from .study.sweep._store import SweepStoreError as SweepStoreError
 from .study.sweep._runner import SweepInterrupted as SweepInterrupted
 from .study.sweep._runner import SweepReport as SweepReport

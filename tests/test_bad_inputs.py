@@ -600,7 +600,7 @@ def test_sweep_size_is_counted_not_materialised():
     assert spec.n_cases == 10**10
     assert w.wall < FAST_S
     first = spec.chunk(0)
-    assert len(first) == spec.s["chunk_size"]
+    assert len(first) == spec.settings.chunk_size
 
 
 # ---- stores and statuses after the run ---------------------------------------------------------

@@ -49,7 +49,7 @@ def test_a_new_indicator_is_one_entry(monkeypatch):
     spec = SweepSpec.from_dict(
         {"sweep": {"duration_s": 0.05, "indicators": ["rms", "impulse_factor"]}, "grid": {"speed_kmh": [40.0]}}
     )
-    assert tuple(spec.s["indicators"]) == ("rms", "impulse_factor")
+    assert spec.settings.indicators == ("rms", "impulse_factor")
     x = np.random.default_rng(0).standard_normal((2, 1, 1, 500))
     ind, finite = _compute.analysis_program(("rms", "impulse_factor"), 400)(jnp.asarray(x), None)
     w = x[..., -400:]

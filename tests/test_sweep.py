@@ -162,7 +162,7 @@ def test_cli_flags_make_a_spec():
     d = spec_from_flags(grid=["spall_length_mm=0,4,8", "track=none,fra6"], fixed=["spall_width_mm=3.5", "speed_kmh=50"], settings=["duration_s=0.1", "signals=[\"dte\"]"])
     spec = SweepSpec.from_dict(d)
     assert dict(spec.axes) == {"spall_length_mm": (0.0, 4.0, 8.0), "track": ("none", "fra6")}
-    assert spec.s["signals"] == ("dte",) and spec.s["duration_s"] == 0.1
+    assert spec.settings.signals == ("dte",) and spec.settings.duration_s == 0.1
     assert dict(spec.fixed) == {"spall_width_mm": 3.5, "speed_kmh": 50.0}
 
 
@@ -221,7 +221,7 @@ def test_store_values_equal_a_direct_simulation(reference, spec_file):
     two = lambda v: jnp.full(2, v)
     veh = eqx.tree_at(lambda v: v.kb, Vehicle(), two(1e8))
     spall = Spall(two(16e-3), two(4e-3), two(4e-3), None, jnp.zeros(2, dtype=int))
-    solver = load_sweep_spec(spec_file).s["solver"]
+    solver = load_sweep_spec(spec_file).settings.solver
     assert solver == rg.DEFAULT_SOLVER  # the sweep runs the simulator's default integrator
     sim = simulate(veh, SCENARIOS["constant"].from_settings(two(60 / 3.6), {"duration": 0.05}), spall, track=None, solver=solver, progress=False)
     ds = open_sweep(reference).sel(spall_length_mm=16, speed_kmh=60).isel({"vehicle.kb": 0})
@@ -391,8 +391,8 @@ def test_store_lock(reference, spec_file, tmp_path):
 
 
 def test_dtype_setting_is_checked():
-    assert SweepSpec.from_dict(_base(dtype="float32") | {"grid": {"spall_length_mm": [4.0], "speed_kmh": [40.0]}}).s["dtype"] == "float32"
-    with pytest.raises(SweepSpecError, match="dtype must be one of"):
+    assert SweepSpec.from_dict(_base(dtype="float32") | {"grid": {"spall_length_mm": [4.0], "speed_kmh": [40.0]}}).settings.dtype == "float32"
+    with pytest.raises(SweepSpecError, match=r"\[sweep\]: dtype must be jnp.float32 or jnp.float64, got 'float16'"):
         SweepSpec.from_dict(_base(dtype="float16") | {"grid": {"spall_length_mm": [4.0], "speed_kmh": [40.0]}})
 
 

@@ -288,12 +288,12 @@ def test_record_shorter_than_the_indicator_minimum_is_refused():
 
 def test_a_non_finite_indicator_never_has_status_ok():
     """A constant signal has a finite record but a 0/0 kurtosis: the case gets NONFINITE."""
-    s = SweepSpec.from_dict({"sweep": {"duration_s": 0.05}, "grid": {"speed_kmh": [40]}}).s
+    s = SweepSpec.from_dict({"sweep": {"duration_s": 0.05}, "grid": {"speed_kmh": [40]}}).settings
     x = np.ones((2, 2, 1, 64))
     x[1] += np.sin(np.arange(64))
-    ind, finite = _compute.analysis_program(tuple(s["indicators"]), 32)(x, None)
+    ind, finite = _compute.analysis_program(s.indicators, 32)(x, None)
     ind = np.asarray(ind)
-    assert bool(np.all(np.asarray(finite))) and np.isnan(ind[0, list(s["indicators"]).index("kurtosis")]).all()
+    assert bool(np.all(np.asarray(finite))) and np.isnan(ind[0, list(s.indicators).index("kurtosis")]).all()
     code, msg = _compute._case_status(s, 0, True, ind[0], {})
     assert code == rg.Status.NONFINITE and "kurtosis" in msg
     assert _compute._case_status(s, 0, True, ind[1], {}) == (rg.Status.OK, "")
@@ -355,7 +355,7 @@ def test_track_extent_is_one_per_group_and_covers_every_case():
     assert len(extents) == 1
     (length, start), = extents
     members = [i for k in fra6 for i in spec.chunk(k)]
-    veh, scen, _, _ = _compute.build_inputs(spec.s, spec.cases(members), {"scenario": "constant"}, frozenset())
+    veh, scen, _, _ = _compute.build_inputs(spec.settings, spec.cases(members), {"scenario": "constant"}, frozenset())
     assert (length, start) == track_extent(veh, scen)  # the fastest case (100 km/h) sets it
-    slow, _ = track_extent(*_compute.build_inputs(spec.s, spec.cases(members[:2]), {"scenario": "constant"}, frozenset())[:2])
+    slow, _ = track_extent(*_compute.build_inputs(spec.settings, spec.cases(members[:2]), {"scenario": "constant"}, frozenset())[:2])
     assert length > slow

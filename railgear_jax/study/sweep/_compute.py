@@ -18,9 +18,8 @@ import jax.numpy as jnp
 import numpy as np
 
 from ..._status import Status, status_message
-from ._spec import _PARAMS, _VEHICLE_PREFIX, SweepSpec, _build_scenario, channel_units
-
-__all__ = ["STATUS_DOC", "ChunkContext", "case_message", "compute_chunk"]
+from ._schema import PARAMS, VEHICLE_PREFIX, SweepSettings, channel_units
+from ._spec import SweepSpec
 
 #: Cases per block when the track extent of a group is found (bounds the memory of that pass).
 _EXTENT_BLOCK = 4096
@@ -34,7 +33,7 @@ def case_message(code: int) -> str:
 
 
 # ---- inputs -------------------------------------------------------------------------------------
-def build_inputs(s: Mapping, cols: Mapping[str, np.ndarray], static: Mapping[str, str], swept: frozenset = frozenset()):
+def build_inputs(s: SweepSettings, cols: Mapping[str, np.ndarray], static: Mapping[str, str], swept: frozenset = frozenset()):
     """(vehicle, scenario, spalls, track name) for a batch of cases given as SI columns (B,).
 
     Speed and the spall sizes always carry the batch axis (so every sweep is a batch); a
@@ -45,15 +44,15 @@ def build_inputs(s: Mapping, cols: Mapping[str, np.ndarray], static: Mapping[str
     from ...vehicle._vehicle import Vehicle
 
     vehicle = Vehicle()
-    vpaths = [k for k in cols if k.startswith(_VEHICLE_PREFIX)]
+    vpaths = [k for k in cols if k.startswith(VEHICLE_PREFIX)]
     if vpaths:
         # a swept leaf has the batch axis in every chunk (even one whose values happen to be
         # equal), so one compiled program serves the sweep
-        vals = {k[len(_VEHICLE_PREFIX) :]: jnp.asarray(cols[k], dtype=float) if k in swept else jnp.asarray(float(cols[k][0])) for k in vpaths}
+        vals = {k[len(VEHICLE_PREFIX) :]: jnp.asarray(cols[k], dtype=float) if k in swept else jnp.asarray(float(cols[k][0])) for k in vpaths}
         vehicle = vehicle.replace(vals)
     speed = jnp.asarray(cols["speed"], dtype=float)
     torque = jnp.asarray(cols["motor_torque"], dtype=float) if "motor_torque" in cols else None
-    scenario = _build_scenario(s, static.get("scenario", "constant"), speed, torque)
+    scenario = s.scenario(static.get("scenario", "constant"), speed, torque)
     spalls = None
     if "spall_length" in cols:
         spalls = Spall(
@@ -67,7 +66,7 @@ def build_inputs(s: Mapping, cols: Mapping[str, np.ndarray], static: Mapping[str
     return vehicle, scenario, spalls, static.get("track", "none")
 
 
-def validate_batch(s: Mapping, cols, static, swept) -> None:
+def validate_batch(s: SweepSettings, cols, static, swept) -> None:
     """The simulation layer's own input checks on a batch of cases (raises ValueError/TypeError)."""
     from ...simulation import validate_inputs
 
@@ -76,10 +75,10 @@ def validate_batch(s: Mapping, cols, static, swept) -> None:
         vehicle,
         scenario,
         spalls,
-        sample_rate=s["sample_rate_hz"],
-        dt=s["dt_s"],
-        spall_wheelset=s["spall_wheelset"],
-        points_per_mesh=s["points_per_mesh"],
+        sample_rate=s.sample_rate_hz,
+        dt=s.dt_s,
+        spall_wheelset=s.spall_wheelset,
+        points_per_mesh=s.points_per_mesh,
     )
 
 
@@ -106,9 +105,9 @@ class ChunkContext:
 
     def __init__(self, spec: SweepSpec):
         self.spec = spec
-        self.s = spec.s
-        self.swept = frozenset(k for k in spec.swept_keys if k.startswith(_VEHICLE_PREFIX))
-        self.static_names = [p.name for p in _PARAMS.values() if p.static]
+        self.s = spec.settings
+        self.swept = frozenset(k for k in spec.swept_keys if k.startswith(VEHICLE_PREFIX))
+        self.static_names = [p.name for p in PARAMS.values() if p.static]
         self._extent: dict[tuple, tuple[float, float]] = {}
 
     def take(self, idx) -> dict[str, np.ndarray]:
@@ -141,7 +140,7 @@ class ChunkContext:
 
 
 # ---- the simulator and the analysis programs ---------------------------------------------------
-def simulate_batch(s: Mapping, cols, static, swept, extent) -> tuple[dict[str, np.ndarray], np.ndarray, float]:
+def simulate_batch(s: SweepSettings, cols, static, swept, extent) -> tuple[dict[str, np.ndarray], np.ndarray, float]:
     """Simulate a batch of B cases: ({signal: (B, time, 4)}, status (B,), output rate Hz)."""
     from ...simulation import simulate
     from ...track import sample_track
@@ -157,15 +156,15 @@ def simulate_batch(s: Mapping, cols, static, swept, extent) -> tuple[dict[str, n
         scenario,
         spalls,
         track=profile,
-        sample_rate=s["sample_rate_hz"],
-        dt=s["dt_s"],
-        spall_wheelset=s["spall_wheelset"],
-        points_per_mesh=s["points_per_mesh"],
-        solver=s["solver"],
-        dtype=s["dtype"],
+        sample_rate=s.sample_rate_hz,
+        dt=s.dt_s,
+        spall_wheelset=s.spall_wheelset,
+        points_per_mesh=s.points_per_mesh,
+        solver=s.solver,
+        dtype=s.dtype,
         progress=False,
     )
-    names = set(s["channels"]) | set(s["signals"])
+    names = set(s.channels) | set(s.signals)
     sig = {n: ds[n].transpose("case", "time", "wheelset").values for n in names}
     return sig, ds["status"].values.astype(np.int64), float(ds.attrs["sample_rate_hz"])
 
@@ -208,9 +207,9 @@ class _ChunkResult:
     """The per-case arrays of one chunk, filled by the steps of `compute_chunk`."""
 
     def __init__(self, s, cases, window, n_sig, invalid):
-        n, i_, c_, w_ = len(cases), len(s["indicators"]), len(s["channels"]), len(s["wheelsets"])
+        n, i_, c_, w_ = len(cases), len(s.indicators), len(s.channels), len(s.wheelsets)
         self.ind = np.full((n, i_, c_, w_), np.nan)
-        self.sigs = {name: np.full((n, n_sig, w_), np.nan) for name in s["signals"]}
+        self.sigs = {name: np.full((n, n_sig, w_), np.nan) for name in s.signals}
         self.status = np.full(n, int(Status.INVALID_INPUT), dtype=np.int64)
         self.message = np.array([invalid.get(i, "") for i in cases], dtype=object)
 
@@ -219,18 +218,18 @@ def _analyse(s, out, window, stride, fs_out):
     """(indicators (B, I, C, W), stored signals {name: (B, n_sig, W)}, finite (B,)) of a batch."""
     from ...signal._filters import ButterworthFilter
 
-    wi = np.asarray(s["wheelsets"]) - 1
-    x = np.moveaxis(np.stack([out[c][:, :, wi] for c in s["channels"]], axis=1), 2, -1)  # (B, C, W, T)
+    wi = np.asarray(s.wheelsets) - 1
+    x = np.moveaxis(np.stack([out[c][:, :, wi] for c in s.channels], axis=1), 2, -1)  # (B, C, W, T)
     filt = None
-    if s["highpass_hz"] is not None:
-        filt = ButterworthFilter(s["highpass_order"], s["highpass_hz"], fs_out, btype="highpass")
-    ind, finite = analysis_program(tuple(s["indicators"]), window)(jnp.asarray(x), filt)
+    if s.highpass_hz is not None:
+        filt = ButterworthFilter(s.highpass_order, s.highpass_hz, fs_out, btype="highpass")
+    ind, finite = analysis_program(tuple(s.indicators), window)(jnp.asarray(x), filt)
     stored = {}
-    if s["signals"]:
-        y = np.moveaxis(np.stack([out[c][:, :, wi] for c in s["signals"]], axis=1), 2, -1)  # (B, S, W, T)
+    if s.signals:
+        y = np.moveaxis(np.stack([out[c][:, :, wi] for c in s.signals], axis=1), 2, -1)  # (B, S, W, T)
         raw, fin2 = window_program(window, stride)(jnp.asarray(y))
         finite = jnp.logical_and(finite, fin2)
-        stored = {c: np.moveaxis(np.asarray(raw[:, k]), -1, 1) for k, c in enumerate(s["signals"])}
+        stored = {c: np.moveaxis(np.asarray(raw[:, k]), -1, 1) for k, c in enumerate(s.signals)}
     return np.asarray(ind), stored, np.asarray(finite)
 
 
@@ -244,7 +243,7 @@ def _case_status(s, sim_code: int, finite: bool, ind: np.ndarray, stored: Mappin
         return sim_code, case_message(sim_code)
     if not finite:
         return int(Status.NONFINITE), case_message(Status.NONFINITE) + " (non-finite signal samples)"
-    bad = [name for k, name in enumerate(s["indicators"]) if not np.all(np.isfinite(ind[k]))]
+    bad = [name for k, name in enumerate(s.indicators) if not np.all(np.isfinite(ind[k]))]
     bad += [name for name, v in stored.items() if not np.all(np.isfinite(v))]
     if bad:
         return int(Status.NONFINITE), case_message(Status.NONFINITE) + f" (non-finite {', '.join(bad)} of finite signals)"
@@ -265,9 +264,9 @@ def compute_chunk(ctx: ChunkContext, chunk_id: int):
     invalid: dict[int, str] = {}
     find_invalid(s, lambda m: ctx.take(m), list(cases), static, ctx.swept, invalid)
     valid = [i for i in cases if i not in invalid]
-    fs = s["sample_rate_hz"]
-    window = int(round((s["window_s"] if s["window_s"] is not None else ctx.record_s(static)) * fs))
-    stride = int(round(fs / (s["signal_rate_hz"] or fs)))
+    fs = s.sample_rate_hz
+    window = int(round((s.window_s if s.window_s is not None else ctx.record_s(static)) * fs))
+    stride = s.stride
     n_sig = len(range(0, window, stride))
     res = _ChunkResult(s, cases, window, n_sig, invalid)
     if valid:
@@ -290,7 +289,7 @@ def compute_chunk(ctx: ChunkContext, chunk_id: int):
             res.status[j], res.message[j] = code, msg
             if code == Status.OK:
                 res.ind[j] = ind[j]
-                for c in s["signals"]:
+                for c in s.signals:
                     res.sigs[c][j] = stored[c][j]
     return _chunk_dataset(s, chunk_id, cases, res, window, stride, n_sig)
 
@@ -300,28 +299,28 @@ def _chunk_dataset(s, chunk_id, cases, res: _ChunkResult, window, stride, n_sig)
 
     from ...signal._registry import indicator_unit
 
-    fs = s["sample_rate_hz"]
+    fs = s.sample_rate_hz
     units = channel_units()
     data = {}
-    after = f" after a {s['highpass_hz']:g} Hz high-pass" if s["highpass_hz"] else ""
-    for k, name in enumerate(s["indicators"]):
-        unit = {c: indicator_unit(name, units[c]) for c in s["channels"]}
+    after = f" after a {s.highpass_hz:g} Hz high-pass" if s.highpass_hz else ""
+    for k, name in enumerate(s.indicators):
+        unit = {c: indicator_unit(name, units[c]) for c in s.channels}
         data[name] = xr.Variable(
             ("case", "channel", "wheelset"),
             res.ind[:, k],
             attrs={"long_name": f"{name} over the last {window / fs:g} s{after}", "units_by_channel": json.dumps(unit)},
         )
-    for c in s["signals"]:
+    for c in s.signals:
         data[c] = xr.Variable(("case", "signal_time", "wheelset"), res.sigs[c], attrs={"units": units[c]})
     data["status"] = xr.Variable(("case",), res.status, attrs={"meaning": STATUS_DOC})
     data["message"] = xr.Variable(("case",), res.message.astype(str))
     data["chunk"] = xr.Variable(("case",), np.full(len(cases), chunk_id, dtype=np.int64))
     coords = {
         "case": ("case", np.asarray(cases, dtype=np.int64)),
-        "channel": ("channel", np.asarray(s["channels"], dtype=str)),
-        "wheelset": ("wheelset", np.asarray(s["wheelsets"], dtype=np.int64)),
+        "channel": ("channel", np.asarray(s.channels, dtype=str)),
+        "wheelset": ("wheelset", np.asarray(s.wheelsets, dtype=np.int64)),
     }
-    if s["signals"]:
+    if s.signals:
         t = (np.arange(n_sig) * stride - (n_sig - 1) * stride) / fs
         coords["signal_time"] = ("signal_time", t, {"units": "s", "long_name": "time from the end of the record"})
     return xr.Dataset(data, coords=coords)

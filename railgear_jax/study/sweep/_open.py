@@ -1,4 +1,4 @@
-"""Reading a store: `open_sweep` assembles the labelled dataset, lazily, from the verified chunk files."""
+"""Reading a store: `open_sweep` assembles the labelled dataset, lazily, from the chunk files that prove themselves."""
 
 from __future__ import annotations
 
@@ -11,37 +11,44 @@ import numpy as np
 
 from ..._status import Status
 from ._compute import STATUS_DOC, case_message
-from ._spec import FORMAT, SweepSpec, param_unit, parse_key
-from ._specfile import spec_dict_from_canonical
+from ._spec import FORMAT, SweepSpec
+from ._schema import parse_key
 from ._store import Store, SweepStoreError
 
-__all__ = ["SweepStoreWarning", "open_sweep"]
+#: max_cases of a spec read back from a store: its size was accepted when it was run.
+_NO_LIMIT = 2**62
 
 
 class SweepStoreWarning(UserWarning):
     """A chunk of the store is missing or damaged; its cases read as not computed."""
 
 
-def _verify_chunks(st: Store, m: dict) -> tuple[dict[int, pathlib.Path], dict[int, str]]:
-    """{chunk: file} of the chunks whose file matches its recorded size and sha256, and
-    {chunk: what is wrong} for the other listed ones (warned about)."""
-    good, damaged = {}, {}
-    for cid in sorted(int(k) for k in m["chunks"]):
-        path = st.chunk_path(cid)
-        reason = st.verify(path, m["chunks"][str(cid)])
-        if reason is None:
+def _check_chunks(st: Store, spec: SweepSpec, allow_partial: bool) -> dict[int, pathlib.Path]:
+    """{chunk: file} of the chunks whose file is whole chunk k of `spec`. A chunk missing or
+    damaged raises SweepStoreError naming it, or (allow_partial) is warned about."""
+    good, bad = {}, {}
+    for cid, path in st.chunk_files().items():
+        problem, _ = st.check_chunk(spec, cid, path)
+        if problem is None:
             good[cid] = path
-        else:
-            damaged[cid] = reason
-    if damaged:
-        listing = ", ".join(f"{c} ({r})" for c, r in damaged.items())
+        elif 0 <= cid < spec.n_chunks:
+            bad[cid] = problem
+    missing = [k for k in range(spec.n_chunks) if k not in good and k not in bad]
+    if bad or missing:
+        listing = ", ".join([f"{c} ({r})" for c, r in sorted(bad.items())[:10]] + [f"{c} (missing)" for c in missing[:10]])
+        more = len(bad) + len(missing) - min(len(bad), 10) - min(len(missing), 10)
+        what = f"{st.root}: chunk(s) {listing}{f' and {more} more' if more > 0 else ''} are missing or damaged"
+        if not allow_partial:
+            raise SweepStoreError(
+                f"{what}; run the same `railgear sweep` (same spec, same --out) again to compute or repair them, "
+                "or open_sweep(..., allow_partial=True) to read the intact chunks"
+            )
         warnings.warn(
-            f"{st.root}: chunk(s) {listing} are missing or damaged: their cases read as not computed "
-            f"(status {int(Status.NOT_COMPUTED)}); run the sweep again to recompute them",
+            f"{what}: their cases read as not computed (status {int(Status.NOT_COMPUTED)}); run the sweep again to compute them",
             SweepStoreWarning,
             stacklevel=3,
         )
-    return good, damaged
+    return good
 
 
 def _schema(path: pathlib.Path):
@@ -123,10 +130,10 @@ def _label_grid(spec: SweepSpec, full: dict, coords: dict):
     dims = tuple(k for k, _ in spec.axes)
     data = {name: (dims + tuple(vdims[1:]), arr.reshape(shape + arr.shape[1:]), attrs) for name, (vdims, arr, attrs) in full.items()}
     for k, vals in spec.axes:
-        pname, factor, unit = parse_key(k)
+        p, factor, unit = parse_key(k)
         coords[k] = (k, np.asarray(vals), {"units": unit} if unit else {})
-        if pname != k:
-            coords[pname] = (k, np.asarray(vals, dtype=float) * factor, {"units": param_unit(pname)})
+        if p.name != k:
+            coords[p.name] = (k, np.asarray(vals, dtype=float) * factor, {"units": p.unit})
     return xr.Dataset(data, coords=coords)
 
 
@@ -136,15 +143,15 @@ def _label_list(spec: SweepSpec, full: dict, coords: dict, n: int):
     ds = xr.Dataset(full, coords=coords).assign_coords(case=np.arange(n))
     values, cols = spec.case_values(), spec.cases()
     for k in spec.swept_keys:
-        pname, _, unit = parse_key(k)
+        p, _, unit = parse_key(k)
         ds = ds.assign_coords({k: ("case", np.asarray(list(values[k])), {"units": unit} if unit else {})})
-        if pname != k:
-            ds = ds.assign_coords({pname: ("case", cols[pname], {"units": param_unit(pname)})})
+        if p.name != k:
+            ds = ds.assign_coords({p.name: ("case", cols[p.name], {"units": p.unit})})
     return ds
 
 
-def open_sweep(store: str | os.PathLike):
-    """The sweep's labelled dataset, assembled from the completed chunks of `store`.
+def open_sweep(store: str | os.PathLike, *, allow_partial: bool = False):
+    """The sweep's labelled dataset, assembled from the chunk files of `store`.
 
     A grid has one dimension per swept key, named and valued as in the spec (e.g.
     ``spall_length_mm``, ``speed_kmh``, ``vehicle.kzp``), with the SI value as a second
@@ -155,14 +162,21 @@ def open_sweep(store: str | os.PathLike):
     dims, signal_time, wheelset), the unfiltered window, signal_time counted back from the
     end of the record); ``case_index`` (the stable case index) and ``chunk``.
 
-    The variables are dask arrays with one block per sweep chunk, read from its chunk file
-    (h5py) only when its values are asked for (`.values`, `.load()`, `.compute()`), so a
-    store of many chunks opens in the time of its checksums and reading one indicator
-    reads only that variable of each file. Every chunk file is checked against the size
-    and sha256 the manifest records when the store is opened. Cases not
-    computed yet, and those of a missing or damaged chunk (a `SweepStoreWarning` names
-    them), have status NOT_COMPUTED (-11) and NaN values. attrs carry the spec hash, the spec
-    (JSON) and whether the sweep is complete.
+    Every chunk file is held to the spec when the store is opened (its spec hash, chunk
+    number, case indices and data checksum). The variables are dask arrays with one block
+    per chunk, read from its file (h5py) only when its values are asked for (`.values`,
+    `.load()`, `.compute()`). attrs carry the spec hash, the spec (JSON) and whether the
+    sweep is complete.
+
+    Args:
+        allow_partial: with chunks missing (not computed yet) or damaged, return the intact
+            ones, the other cases with status NOT_COMPUTED (-11) and NaN values, and warn
+            (`SweepStoreWarning`) naming them; without it, such a store raises.
+
+    Raises:
+        SweepStoreError: `store` is not a store, its manifest.json is damaged, or (unless
+            `allow_partial`) a chunk is missing or damaged: the message names them and says
+            how to repair them (run the same `railgear sweep` again).
     """
     from dask.base import tokenize
 
@@ -172,28 +186,32 @@ def open_sweep(store: str | os.PathLike):
     m = st.read_manifest()
     if m is None:
         raise SweepStoreError(f"{st.root} is not a sweep store (no manifest.json)")
-    spec = SweepSpec.from_dict(spec_dict_from_canonical(m["spec"], max_cases=m["n_cases"]))
-    n = m["n_cases"]
-    good, damaged = _verify_chunks(st, m)
-    # the arrays' dask names: the same stored bytes give the same names (and cached reads)
-    token = tokenize(str(st.root.resolve()), m["spec_hash"], sorted((k, m["chunks"][str(k)]["sha256"]) for k in good))
+    try:
+        spec = SweepSpec.from_canonical(m["spec"], max_cases=_NO_LIMIT)
+    except (KeyError, TypeError, ValueError) as e:
+        raise SweepStoreError(f"{st.manifest_path} is damaged (its spec cannot be read: {e}); it can be written anew by running the same spec again") from None
+    if spec.hash != m["spec_hash"]:
+        raise SweepStoreError(f"{st.manifest_path} is damaged (its spec does not give its spec_hash); it can be written anew by running the same spec again")
+    n = spec.n_cases
+    good = _check_chunks(st, spec, allow_partial)
+    # the arrays' dask names: the same stored files give the same names (and cached reads)
+    token = tokenize(str(st.root.resolve()), spec.hash, sorted((k, p.stat().st_mtime_ns, p.stat().st_size) for k, p in good.items()))
     full, coords = _lazy_case_arrays(spec, good, n, token)
     full["case_index"] = (("case",), np.arange(n, dtype=np.int64), {"long_name": "stable case index"})
     ds = _label_grid(spec, full, coords) if spec.mode == "grid" else _label_list(spec, full, coords, n)
-    s = spec.s
+    s = spec.settings
     for k, v in spec.fixed:
         ds.attrs[f"fixed.{k}"] = v
-    n_read = sum(len(spec.chunk(k)) for k in good)
     ds.attrs.update(
         format=FORMAT,
-        spec_hash=m["spec_hash"],
+        spec_hash=spec.hash,
         spec=json.dumps(m["spec"]),
-        complete=int(len(m["chunks"]) == m["n_chunks"] and not damaged),
+        complete=int(len(good) == spec.n_chunks),
         n_cases=n,
-        n_done=n_read,
-        sample_rate_hz=s["sample_rate_hz"],
-        window_s=s["window_s"] if s["window_s"] is not None else s["duration_s"],
-        highpass_hz=s["highpass_hz"] if s["highpass_hz"] is not None else 0.0,
+        n_done=sum(len(spec.chunk(k)) for k in good),
+        sample_rate_hz=s.sample_rate_hz,
+        window_s=s.window_s if s.window_s is not None else s.duration_s,
+        highpass_hz=s.highpass_hz if s.highpass_hz is not None else 0.0,
         status_meaning=STATUS_DOC,
     )
     return ds

@@ -1,15 +1,21 @@
-"""The store directory: manifest, chunk files with checksums, event log, lock, atomic writes.
+"""The store directory: chunk files that prove themselves, the description, log, lock, atomic writes.
 
-Layout: ``manifest.json`` (spec, spec hash, and per completed chunk its file, size and
-sha256), ``log.jsonl`` (one JSON line per event), ``chunks/chunk_NNNNNN.nc`` (one netCDF
-file per chunk), ``sweep.nc`` (the assembled dataset, once complete), ``quarantine/``
-(damaged or foreign files moved aside, never deleted) and ``.lock`` (pid, host, time of
-the process that runs the sweep). Every file is written to a temporary name in its folder
-and moved into place with `os.replace`, so a file is either complete or absent.
+Layout: ``chunks/chunk_NNNNNN.nc`` (one netCDF file per chunk), ``manifest.json`` (the spec,
+its text and its hash: a description, written once), ``log.jsonl`` (one JSON line per
+event), ``sweep.nc`` (the assembled dataset, once complete), ``quarantine/`` (damaged or
+foreign files moved aside, never deleted) and ``.lock`` (pid, host, time of the process that
+runs the sweep). Every file is written to a temporary name in its folder and moved into
+place with `os.replace`, so a file is either complete or absent.
+
+A chunk file is its own record: its attributes give the format, the spec hash, the chunk
+number and a checksum of its data (`data_checksum`), its ``case`` coordinate the case
+indices. `Store.check_chunk` holds a file to the spec: nothing about a chunk is taken from
+anywhere else.
 """
 
 from __future__ import annotations
 
+import dataclasses
 import datetime as _dt
 import errno
 import hashlib
@@ -20,14 +26,13 @@ import socket
 import time
 from collections.abc import Callable
 
+import numpy as np
+
+from ..._status import Status
 from ._spec import FORMAT
 
-__all__ = ["Store", "SweepClusterError", "SweepStoreError", "atomic_write", "file_digest"]
-
-#: Bytes read at a time when a file's checksum is taken.
-_DIGEST_BLOCK = 1 << 20
 #: An unreadable (e.g. empty) lock younger than this may be another process's lock being
-#: written by an older version of this package; older, it is stale.
+#: written; older, it is stale.
 LOCK_GRACE_S = 10.0
 
 
@@ -44,8 +49,8 @@ def now() -> str:
     return _dt.datetime.now(_dt.UTC).isoformat(timespec="milliseconds")
 
 
-def _tmp_name(path: pathlib.Path) -> pathlib.Path:
-    return path.with_name(f".{path.name}.{os.getpid()}.tmp")
+def is_disk_full(e: OSError) -> bool:
+    return e.errno in (errno.ENOSPC, errno.EDQUOT)
 
 
 def atomic_write(path: pathlib.Path, write: Callable[[pathlib.Path], None]) -> None:
@@ -54,7 +59,7 @@ def atomic_write(path: pathlib.Path, write: Callable[[pathlib.Path], None]) -> N
     A failure (e.g. ENOSPC, disk full) removes the temporary file and raises OSError; the
     previous file at `path`, if any, is untouched.
     """
-    tmp = _tmp_name(path)
+    tmp = path.with_name(f".{path.name}.{os.getpid()}.tmp")
     try:
         write(tmp)
         fd = os.open(tmp, os.O_RDONLY)
@@ -68,20 +73,11 @@ def atomic_write(path: pathlib.Path, write: Callable[[pathlib.Path], None]) -> N
         raise
 
 
-def write_bytes(path: pathlib.Path, data: bytes) -> None:
-    atomic_write(path, lambda tmp: tmp.write_bytes(data))
-
-
-def write_netcdf(path: pathlib.Path, ds) -> None:
-    atomic_write(path, lambda tmp: ds.to_netcdf(tmp, engine="h5netcdf"))
-
-
 def file_digest(path: pathlib.Path) -> tuple[str, int]:
     """(sha256 hex, size in bytes) of a file."""
-    h = hashlib.sha256()
-    size = 0
+    h, size = hashlib.sha256(), 0
     with open(path, "rb") as f:
-        while block := f.read(_DIGEST_BLOCK):
+        while block := f.read(1 << 20):
             h.update(block)
             size += len(block)
     return h.hexdigest(), size
@@ -95,6 +91,76 @@ def _alive(pid: int) -> bool:
     except PermissionError:
         return True
     return True
+
+
+def _text(a: np.ndarray) -> list[str]:
+    return [x.decode() if isinstance(x, bytes) else str(x) for x in np.asarray(a).reshape(-1)]
+
+
+def _attr(v):
+    """An HDF5 attribute as Python: netCDF keeps a number as an array of one."""
+    v = v.item() if isinstance(v, np.ndarray) and v.size == 1 else v
+    return v.decode() if isinstance(v, bytes) else v
+
+
+def data_checksum(f) -> str:
+    """sha256 over every variable of an open HDF5 (netCDF) file: name, dtype, shape, values."""
+    import h5py
+
+    h = hashlib.sha256()
+    for name in sorted(f):
+        if not isinstance(f[name], h5py.Dataset):
+            continue
+        a = f[name][()]
+        h.update(f"{name}\0{a.dtype.str}\0{np.shape(a)}\0".encode())
+        h.update(b"\0".join(s.encode() for s in _text(a)) if a.dtype.kind in "OSU" else np.ascontiguousarray(a).tobytes())
+    return h.hexdigest()
+
+
+def write_netcdf(path: pathlib.Path, ds, **attrs) -> None:
+    """Write `ds` (with `attrs`) atomically, its `checksum` attribute taken from the file as written."""
+    import h5py
+
+    def write(tmp):
+        ds.assign_attrs(**attrs).to_netcdf(tmp, engine="h5netcdf")
+        with h5py.File(tmp, "r+") as f:
+            f.attrs["checksum"] = data_checksum(f)
+
+    atomic_write(path, write)
+
+
+@dataclasses.dataclass
+class ChunkSummary:
+    """What a chunk's cases came to: cases, failed (status != 0), invalid, the first refusal."""
+
+    n: int
+    n_failed: int
+    n_invalid: int
+    first_invalid: str
+
+    @classmethod
+    def of(cls, status, message) -> ChunkSummary:
+        status, invalid = np.asarray(status), np.asarray(status) == Status.INVALID_INPUT
+        first = str(np.asarray(message).reshape(-1)[np.argmax(invalid)]) if invalid.any() else ""
+        return cls(int(status.size), int(np.sum(status != Status.OK)), int(np.sum(invalid)), first)
+
+
+def read_checked(path: pathlib.Path, spec_hash: str) -> tuple[str | None, dict]:
+    """(None, the file's attributes and case, status, message) for a whole file of spec
+    `spec_hash` whose data match its checksum; else (what is wrong, what was read)."""
+    import h5py
+
+    try:
+        with h5py.File(path, "r") as f:
+            attrs = {k: _attr(v) for k, v in f.attrs.items()}
+            if attrs.get("format") != FORMAT or attrs.get("spec_hash") != spec_hash:
+                return f"made by another spec (hash {str(attrs.get('spec_hash'))[:12]}..., format {attrs.get('format')})", attrs
+            if attrs.get("checksum") != data_checksum(f):
+                return "its data do not match its checksum", attrs
+            rec = {**attrs, "case": f["case"][()] if "case" in f else None, "status": f["status"][()], "message": _text(f["message"][()])}
+    except Exception as e:  # noqa: BLE001 - any unreadable file is damaged
+        return f"unreadable: {type(e).__name__}", {}
+    return None, rec
 
 
 class Store:
@@ -111,6 +177,16 @@ class Store:
 
     def chunk_path(self, chunk_id: int) -> pathlib.Path:
         return self.chunk_dir / f"chunk_{chunk_id:06d}.nc"
+
+    def chunk_files(self) -> dict[int, pathlib.Path]:
+        """{chunk number: path} of the chunk files present (-1 - i for a name without a number)."""
+        out = {}
+        for i, p in enumerate(sorted(self.chunk_dir.glob("chunk_*.nc"))):
+            try:
+                out[int(p.stem.split("_", 1)[1])] = p
+            except ValueError:
+                out[-1 - i] = p
+        return out
 
     # -- the place --------------------------------------------------------------------------------
     def check_place(self) -> None:
@@ -133,25 +209,28 @@ class Store:
     def is_store(self) -> bool:
         return self.manifest_path.exists() or self.chunk_dir.is_dir()
 
-    # -- manifest ---------------------------------------------------------------------------------
+    # -- the description --------------------------------------------------------------------------
     def read_manifest(self) -> dict | None:
+        """The store's description (format, spec, spec hash), or None when there is none."""
         if not self.manifest_path.exists():
             return None
         try:
             m = json.loads(self.manifest_path.read_text())
-            if not isinstance(m, dict) or not isinstance(m.get("chunks"), dict):
+            if not isinstance(m, dict) or not isinstance(m.get("spec"), dict) or not isinstance(m.get("spec_hash"), str):
                 raise ValueError("not a manifest object")
         except (OSError, ValueError) as e:
             raise SweepStoreError(
                 f"{self.manifest_path} is damaged ({e}); it is always written atomically, so something else changed it. "
-                "Nothing was touched: move it aside and run the same spec again to rebuild it from the chunk files"
+                "Nothing was touched: move it aside and run the same spec again to write it anew"
             ) from None
         if m.get("format") != FORMAT:
             raise SweepStoreError(f"{self.root} is not a {FORMAT} store (format {m.get('format')!r}); use a new --out directory")
         return m
 
-    def write_manifest(self, m: dict) -> None:
-        write_bytes(self.manifest_path, json.dumps(m, indent=1).encode())
+    def write_manifest(self, spec) -> None:
+        m = {"format": FORMAT, "spec_hash": spec.hash, "spec": spec.canonical(), "spec_source": spec.source,
+             "name": spec.settings.name, "created": now()}
+        atomic_write(self.manifest_path, lambda tmp: tmp.write_bytes(json.dumps(m, indent=1).encode()))
 
     # -- log --------------------------------------------------------------------------------------
     def log(self, event: str, **fields) -> None:
@@ -164,35 +243,32 @@ class Store:
     def events(self) -> list[dict]:
         """The log's events (a torn last line from a kill is skipped)."""
         out = []
-        if self.log_path.exists():
-            for line in self.log_path.read_text().splitlines():
-                try:
-                    out.append(json.loads(line))
-                except json.JSONDecodeError:
-                    pass
+        for line in self.log_path.read_text().splitlines() if self.log_path.exists() else ():
+            try:
+                out.append(json.loads(line))
+            except json.JSONDecodeError:
+                pass
         return out
 
     # -- chunk files --------------------------------------------------------------------------------
-    def write_chunk(self, chunk_id: int, ds) -> dict:
-        """Write a chunk file atomically; its manifest entry (file, size, sha256)."""
-        path = self.chunk_path(chunk_id)
-        write_netcdf(path, ds)
-        digest, size = file_digest(path)
-        return {"file": path.name, "size": size, "sha256": digest}
+    def write_chunk(self, spec, chunk_id: int, ds) -> None:
+        """Write chunk `chunk_id` of `spec` atomically, with its record (format, spec hash, chunk, checksum)."""
+        write_netcdf(self.chunk_path(chunk_id), ds, format=FORMAT, spec_hash=spec.hash, chunk=chunk_id)
 
-    def verify(self, path: pathlib.Path, entry: dict) -> str | None:
-        """None if `path` is the file `entry` records (size, sha256); else what is wrong."""
+    def check_chunk(self, spec, chunk_id: int, path: pathlib.Path | None = None) -> tuple[str | None, ChunkSummary | None]:
+        """(None, its summary) if `path` (default: chunk `chunk_id`'s file) is whole chunk
+        `chunk_id` of `spec`; else (what is wrong, None)."""
+        path = self.chunk_path(chunk_id) if path is None else path
+        if not 0 <= chunk_id < spec.n_chunks:
+            return f"chunk number {chunk_id} is not in 0..{spec.n_chunks - 1}", None
         if not path.exists():
-            return "missing"
-        size = path.stat().st_size
-        if "size" not in entry or "sha256" not in entry:
-            return "no checksum recorded"
-        if size != entry["size"]:
-            return f"size {size} B, recorded {entry['size']} B"
-        digest, _ = file_digest(path)
-        if digest != entry["sha256"]:
-            return f"sha256 {digest[:12]}..., recorded {entry['sha256'][:12]}..."
-        return None
+            return "missing", None
+        problem, rec = read_checked(path, spec.hash)
+        if problem is None and int(rec.get("chunk", -1)) != chunk_id:
+            problem = f"it holds chunk {rec.get('chunk')}, not {chunk_id}"
+        if problem is None and (rec["case"] is None or list(rec["case"]) != list(spec.chunk(chunk_id))):
+            problem = "its cases are not this chunk's"
+        return (problem, None) if problem else (None, ChunkSummary.of(rec["status"], rec["message"]))
 
     def quarantine(self, path: pathlib.Path, reason: str) -> pathlib.Path | None:
         """Move a damaged or foreign file aside (never delete a user's bytes); its new path."""
@@ -278,7 +354,3 @@ class Store:
                 self.lock_path.unlink()
         except (OSError, IndexError):
             pass
-
-
-def is_disk_full(e: OSError) -> bool:
-    return e.errno in (errno.ENOSPC, errno.EDQUOT)
