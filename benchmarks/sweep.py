@@ -17,8 +17,8 @@ depth 2..5 mm (4) x speed 30..70 km/h (5) x track seed 0..4 (5 samples of the tr
 spectrum), width 4 mm, each case `--duration` s of simulated time from the steady state,
 indicators (RMS, kurtosis, crest factor, variance of the first gearbox housing's vertical
 and longitudinal acceleration) over the last `--window` s. It runs through `run_sweep`
-exactly as `railgear sweep` does (chunked vmapped simulate calls, one netCDF file per chunk,
-manifest), so the figures include the store's I/O.
+exactly as `railgear sweep` does (chunked vmapped simulate calls, one netCDF file per chunk
+with its record), so the figures include the store's I/O.
 
 Reports: wall time, cases per hour (whole run, and steady state without the first chunk,
 which compiles), CPU time and cases per CPU-hour (less sensitive to other jobs on a shared
@@ -78,7 +78,7 @@ def write_synthetic_store(store: pathlib.Path, spec_dict: dict, seed: int = 0) -
     """A complete store of `spec_dict` whose chunks hold random indicators (no simulation).
 
     Each chunk is the dataset `compute_chunk` would return (built by the same code) and is
-    entered by the runner's own writer (`take_result`: chunk file, checksum, log, manifest),
+    entered by the runner's own writer (`take_result`: the chunk file with its record, the log),
     so the store is laid out exactly as a real run leaves it.
     """
     import numpy as np
@@ -95,10 +95,10 @@ def write_synthetic_store(store: pathlib.Path, spec_dict: dict, seed: int = 0) -
     try:
         with R._Interrupts() as intr:
             run = R._Run(spec, st, intr, progress=False)
-            run.open_manifest()
+            run.open()
             run.compute_pending(0)  # sets up the bookkeeping; computes nothing
-            s = spec.s
-            window = int(round(s["window_s"] * s["sample_rate_hz"]))
+            s = spec.settings
+            window = int(round(s.window_s * s.sample_rate_hz))
             rng = np.random.default_rng(seed)
             for cid in range(spec.n_chunks):
                 cases = spec.chunk(cid)
@@ -273,11 +273,13 @@ def main() -> None:
     wall = time.perf_counter() - t0
     ru1 = resource.getrusage(resource.RUSAGE_SELF)
     cpu = (ru1.ru_utime - ru0.ru_utime) + (ru1.ru_stime - ru0.ru_stime)
-    m = json.loads((store / "manifest.json").read_text())
-    walls = [m["chunks"][str(c)]["wall_s"] for c in rep.computed]
-    cases = [m["chunks"][str(c)]["n"] for c in rep.computed]
+    from railgear_jax.study.sweep._store import Store
+
+    done = {e["chunk"]: e for e in Store(store).events() if e["event"] == "chunk_done"}
+    walls = [done[c]["wall_s"] for c in rep.computed]
+    cases = [done[c]["n"] for c in rep.computed]
     steady = (sum(cases[1:]) / sum(walls[1:]) * 3600.0) if len(walls) > 1 else float("nan")
-    ds = open_sweep(store)
+    ds = open_sweep(store, allow_partial=True)
     peak_kb = resource.getrusage(resource.RUSAGE_SELF).ru_maxrss  # KiB on Linux
     out = {
         "n_cases_sweep": spec.n_cases,
@@ -286,9 +288,9 @@ def main() -> None:
         "simulated_s_per_case": args.duration,
         "window_s": args.window,
         "track": args.track,
-        "solver": spec.s["solver"],
-        "dt_s": spec.s["dt_s"],
-        "sample_rate_hz": spec.s["sample_rate_hz"],
+        "solver": spec.settings.solver,
+        "dt_s": spec.settings.dt_s,
+        "sample_rate_hz": spec.settings.sample_rate_hz,
         "cases_computed": rep.cases_computed,
         "chunks_computed": len(rep.computed),
         "wall_s": wall,

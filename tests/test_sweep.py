@@ -308,14 +308,12 @@ def test_killed_sweep_resumes_to_the_same_store(spec_file, reference, tmp_path, 
     )
     cmd = [sys.executable, "-m", "railgear_jax.cli", "sweep", str(spec_file), "--out", str(store)]
     proc = subprocess.Popen(cmd, env=env, cwd=REPO, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
-    manifest = store / "manifest.json"
+    chunks = store / "chunks"
     t0 = time.monotonic()
     try:
         while True:
-            if manifest.exists():
-                m = json.loads(manifest.read_text())  # written atomically: always whole
-                if m["chunks"]:
-                    break
+            if list(chunks.glob("chunk_*.nc")):  # written atomically: each one whole
+                break
             assert proc.poll() is None, proc.communicate()
             assert time.monotonic() - t0 < 240, "no chunk completed in time"
             time.sleep(0.02)
@@ -325,7 +323,7 @@ def test_killed_sweep_resumes_to_the_same_store(spec_file, reference, tmp_path, 
         if proc.poll() is None:
             proc.kill()
     assert proc.returncode == 128 + signal.SIGTERM, err
-    done_before = sorted(int(k) for k in json.loads(manifest.read_text())["chunks"])
+    done_before = sorted(int(p.stem.split("_")[1]) for p in chunks.glob("chunk_*.nc"))
     assert 1 <= len(done_before) < 4, f"the kill should land part-way; stored {done_before}"
     assert "interrupted" in err
     assert not (store / ".lock").exists()
@@ -335,9 +333,8 @@ def test_killed_sweep_resumes_to_the_same_store(spec_file, reference, tmp_path, 
 
     ev = _events(store)
     done = collections.Counter(e["chunk"] for e in ev if e["event"] == "chunk_done")
-    adopted = [e["chunk"] for e in ev if e["event"] == "chunk_adopted"]
     assert sorted(done) == [0, 1, 2, 3] and set(done.values()) == {1}, done  # no chunk computed twice
-    assert adopted == []
+    assert [e for e in ev if e["event"] == "chunk_damaged"] == []
     starts = [e for e in ev if e["event"] == "run_start"]
     assert [s["n_done"] for s in starts] == [0, len(done_before)]
     assert [e["signal"] for e in ev if e["event"] == "interrupted"] == [signal.SIGTERM]
@@ -358,22 +355,31 @@ def test_killed_sweep_resumes_to_the_same_store(spec_file, reference, tmp_path, 
         np.testing.assert_array_equal(got[name].values, want[name].values, err_msg=name)
 
 
-def test_written_but_unrecorded_chunk_is_adopted_not_recomputed(reference, spec_file, tmp_path):
-    """A kill between a chunk file's os.replace and the manifest update leaves a complete
-    file that the manifest does not list: the restart enters it without recomputing."""
+@pytest.mark.parametrize("edit", ["chunk_entry_removed", "n_chunks_lowered", "assembled_deleted"])
+def test_edited_manifest_does_not_hide_chunks(reference, spec_file, tmp_path, edit):
+    """What is done is read from the chunk files, never from counts in manifest.json: an
+    edited manifest (a chunk entry removed, n_chunks lowered) or a deleted sweep.nc neither
+    hides a chunk file (its cases NaN) nor makes a rerun compute it again."""
     import shutil
 
     store = tmp_path / "store"
     shutil.copytree(reference, store)
     m = json.loads((store / "manifest.json").read_text())
-    del m["chunks"]["3"]
+    if edit == "chunk_entry_removed":
+        m.setdefault("chunks", {}).pop("3", None)
+    elif edit == "n_chunks_lowered":
+        m["n_chunks"], m["n_cases"] = 3, 6
     (store / "manifest.json").write_text(json.dumps(m))
     (store / "sweep.nc").unlink()
+    got, want = open_sweep(store), open_sweep(reference)
+    assert got.attrs["complete"] == 1 and np.all(got["status"].values == 0)
+    for name in want.data_vars:
+        np.testing.assert_array_equal(got[name].values, want[name].values, err_msg=name)
     (store / "chunks" / ".chunk_000002.nc.999.tmp").write_bytes(b"torn")  # a kill mid-write
     rep = run_sweep(load_sweep_spec(spec_file), store, progress=False)
-    assert rep.adopted == [3] and rep.computed == [] and rep.complete
+    assert rep.computed == [] and rep.skipped == [0, 1, 2, 3] and rep.complete and (store / "sweep.nc").exists()
     assert not list((store / "chunks").glob(".*.tmp"))
-    np.testing.assert_array_equal(open_sweep(store)["rms"].values, open_sweep(reference)["rms"].values)
+    np.testing.assert_array_equal(open_sweep(store)["rms"].values, want["rms"].values)
 
 
 def test_store_lock(reference, spec_file, tmp_path):

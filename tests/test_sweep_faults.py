@@ -79,9 +79,12 @@ def test_damaged_listed_chunk_is_detected_reported_and_recomputed(copy, referenc
     else:  # another chunk's (valid netCDF) file in its place
         shutil.copy(copy / "chunks" / "chunk_000000.nc", chunk)
     (copy / "sweep.nc").unlink()
-    # reading the damaged store warns and marks the chunk's cases not computed; it never raises
+    # reading the damaged store raises, naming the chunk and the repair
+    with pytest.raises(SweepStoreError, match=r"chunk\(s\) 1 \(.*\) are missing or damaged; run the same `railgear sweep`"):
+        open_sweep(copy)
+    # or, asked for, returns the intact chunks, warns, and marks the chunk's cases not computed
     with pytest.warns(SweepStoreWarning, match="chunk"):
-        ds = open_sweep(copy)
+        ds = open_sweep(copy, allow_partial=True)
     assert ds.attrs["complete"] == 0
     lost = ds["status"].values.reshape(-1)[2:4]
     assert np.all(lost == rg.Status.NOT_COMPUTED) and np.all(np.isnan(ds["rms"].values.reshape(6, -1)[2:4]))
@@ -96,12 +99,9 @@ def test_damaged_listed_chunk_is_detected_reported_and_recomputed(copy, referenc
     _same_as_reference(copy, reference)
 
 
-def test_unlisted_foreign_chunk_file_is_set_aside_not_adopted(copy, reference, capsys):
+def test_foreign_chunk_file_is_set_aside_and_recomputed(copy, reference, capsys):
     import xarray as xr
 
-    m = json.loads((copy / "manifest.json").read_text())
-    del m["chunks"]["2"]
-    (copy / "manifest.json").write_text(json.dumps(m))
     path = copy / "chunks" / "chunk_000002.nc"
     with xr.open_dataset(path, engine="h5netcdf") as ds:
         foreign = ds.load()
@@ -111,7 +111,7 @@ def test_unlisted_foreign_chunk_file_is_set_aside_not_adopted(copy, reference, c
     stray = copy / "chunks" / "chunk_000009.nc"  # a chunk number this sweep does not have
     shutil.copy(path, stray)
     rep = run_sweep(SPEC, copy, progress=False)
-    assert rep.adopted == [] and rep.computed == [2] and rep.complete
+    assert rep.repaired == [2] and rep.computed == [2] and rep.complete
     err = capsys.readouterr().err
     assert "chunk_000002.nc is not a chunk of this sweep (made by another spec" in err
     assert "chunk_000009.nc is not a chunk of this sweep (chunk number 9" in err
@@ -135,7 +135,7 @@ def test_missing_or_damaged_assembled_file_is_rewritten(copy, reference, capsys)
 
 
 # ---- the manifest -------------------------------------------------------------------------------
-def test_corrupt_manifest_is_refused_untouched_then_rebuilt_from_the_chunks(copy, reference, capsys):
+def test_corrupt_manifest_is_refused_untouched_then_rebuilt_from_the_spec(copy, reference, capsys):
     (copy / "manifest.json").write_text('{"format": "railgear-sweep/2", "chunks": {"0": ')  # torn by hand
     before = _digests(copy)
     with pytest.raises(SweepStoreError, match="manifest.json is damaged.*move it aside"):
@@ -145,8 +145,8 @@ def test_corrupt_manifest_is_refused_untouched_then_rebuilt_from_the_chunks(copy
     assert _digests(copy) == before and not (copy / ".lock").exists()
     os.replace(copy / "manifest.json", copy / "manifest.json.bad")
     rep = run_sweep(SPEC, copy, progress=False)
-    assert sorted(rep.adopted) == [0, 1, 2] and rep.computed == [] and rep.complete
-    assert "rebuilding it from the chunk files" in capsys.readouterr().err
+    assert rep.skipped == [0, 1, 2] and rep.computed == [] and rep.complete
+    assert "manifest.json is missing: rebuilding it" in capsys.readouterr().err
     _same_as_reference(copy, reference)
 
 
@@ -229,8 +229,9 @@ def test_full_disk_on_a_chunk_keeps_the_store_and_resumes(reference, tmp_path, m
     _failing_writer(monkeypatch, "chunk_000001.nc")
     with pytest.raises(SweepStoreError, match="cannot write chunk 1 .*No space left.*keeps its 1 completed chunk.*free disk space"):
         run_sweep(SPEC, store, progress=False)
-    m = json.loads((store / "manifest.json").read_text())
-    assert list(m["chunks"]) == ["0"] and _store.Store(store).verify(store / "chunks" / "chunk_000000.nc", m["chunks"]["0"]) is None
+    spec = SweepSpec.from_dict(SPEC)
+    assert sorted(p.name for p in (store / "chunks").iterdir()) == ["chunk_000000.nc"]
+    assert _store.Store(store).check_chunk(spec, 0) == (None, _store.ChunkSummary(2, 0, 0, ""))
     assert not list(store.rglob(".*.tmp")) and not (store / ".lock").exists()
     assert [e["chunk"] for e in _events(store, "write_failed")] == [1]
     monkeypatch.undo()
@@ -239,16 +240,77 @@ def test_full_disk_on_a_chunk_keeps_the_store_and_resumes(reference, tmp_path, m
     _same_as_reference(store, reference)
 
 
-def test_full_disk_on_the_manifest_loses_no_chunk(reference, tmp_path, monkeypatch):
+def test_full_disk_after_the_chunks_loses_no_chunk(reference, tmp_path, monkeypatch):
+    """The disk fills up writing sweep.nc after every chunk: the chunks are kept; a rerun
+    computes nothing and writes sweep.nc. The manifest, written before any work, is refused
+    before any work when it cannot be written."""
     store = tmp_path / "store"
-    _failing_writer(monkeypatch, "manifest.json", after=2)  # creation, chunk 0, then chunk 1 fails
-    with pytest.raises(SweepStoreError, match="cannot write .*manifest.json.*previous manifest is intact"):
+    _failing_writer(monkeypatch, "manifest.json")
+    with pytest.raises(SweepStoreError, match="cannot write .*manifest.json.*nothing was computed"):
         run_sweep(SPEC, store, progress=False)
-    assert list(json.loads((store / "manifest.json").read_text())["chunks"]) == ["0"]
+    assert not list((store / "chunks").glob("*")) if (store / "chunks").exists() else True
+    monkeypatch.undo()
+    _failing_writer(monkeypatch, "sweep.nc")
+    with pytest.raises(SweepStoreError, match="cannot write .*sweep.nc.*every chunk is stored"):
+        run_sweep(SPEC, store, progress=False)
+    assert len(list((store / "chunks").glob("chunk_*.nc"))) == 3 and not (store / "sweep.nc").exists()
     monkeypatch.undo()
     rep = run_sweep(SPEC, store, progress=False)
-    assert rep.adopted == [1] and rep.computed == [2]  # the written chunk file is not recomputed
+    assert rep.computed == [] and rep.skipped == [0, 1, 2] and (store / "sweep.nc").exists()
     _same_as_reference(store, reference)
+
+
+# ---- one record of what is done: the chunk files ------------------------------------------------
+def test_swapped_chunk_is_recomputed(copy, reference, capsys):
+    """Chunk 2's (whole, valid) file put in chunk 1's place, with any checksum recorded for
+    it copied along: its own record (chunk number, cases) gives it away; it is recomputed."""
+    shutil.copy(copy / "chunks" / "chunk_000002.nc", copy / "chunks" / "chunk_000001.nc")
+    m = json.loads((copy / "manifest.json").read_text())
+    if "chunks" in m:
+        m["chunks"]["1"] = dict(m["chunks"]["2"])
+        (copy / "manifest.json").write_text(json.dumps(m))
+    (copy / "sweep.nc").unlink()
+    with pytest.raises(SweepStoreError, match=r"chunk\(s\) 1 \(it holds chunk 2, not 1\)"):
+        open_sweep(copy)
+    rep = run_sweep(SPEC, copy, progress=False)
+    assert rep.repaired == [1] and rep.computed == [1]
+    assert "chunk 1 is damaged (it holds chunk 2, not 1)" in capsys.readouterr().err
+    _same_as_reference(copy, reference)
+
+
+def test_chunk_of_another_spec_hash_is_recomputed(copy, reference, capsys):
+    """A chunk file whose data are whole but whose spec hash is not this spec's (edited in
+    place, any recorded checksum updated along) is not this sweep's: set aside, recomputed."""
+    import h5py
+
+    path = copy / "chunks" / "chunk_000001.nc"
+    with h5py.File(path, "r+") as f:
+        f.attrs["spec_hash"] = "1" * 64
+    m = json.loads((copy / "manifest.json").read_text())
+    if "chunks" in m:
+        digest, size = _store.file_digest(path)
+        m["chunks"]["1"].update(sha256=digest, size=size)
+        (copy / "manifest.json").write_text(json.dumps(m))
+    with pytest.raises(SweepStoreError, match=r"chunk\(s\) 1 \(made by another spec \(hash 111111111111"):
+        open_sweep(copy)
+    rep = run_sweep(SPEC, copy, progress=False)
+    assert rep.repaired == [1] and rep.computed == [1]
+    assert "chunk_000001.nc is not a chunk of this sweep (made by another spec" in capsys.readouterr().err
+    assert [e["chunk"] for e in _events(copy, "chunk_damaged")] == [1]
+    _same_as_reference(copy, reference)
+
+
+def test_chunk_whose_data_do_not_match_its_checksum_is_recomputed(copy, reference):
+    """One stored number changed in place (the file stays valid netCDF): its checksum says so."""
+    import h5py
+
+    path = copy / "chunks" / "chunk_000000.nc"
+    with h5py.File(path, "r+") as f:
+        f["rms"][0, 0, 0] = 1.0
+    with pytest.raises(SweepStoreError, match=r"chunk\(s\) 0 \(its data do not match its checksum\)"):
+        open_sweep(copy)
+    assert run_sweep(SPEC, copy, progress=False).repaired == [0]
+    _same_as_reference(copy, reference)
 
 
 # ---- careless inputs ----------------------------------------------------------------------------

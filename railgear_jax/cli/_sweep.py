@@ -1,6 +1,6 @@
 """`railgear sweep SPEC --out STORE`: run or resume a sweep of cases into a store.
 
-The spec is a TOML file (see `railgear_jax.study.sweep` and examples/sweep_small.toml); flags
+The spec is a TOML file (see docs/sweeps.md and examples/sweep_small.toml); flags
 add to it or replace its entries, or make a whole spec without a file:
 
     railgear sweep examples/sweep_small.toml --out results/small
@@ -61,8 +61,8 @@ def register(subparsers) -> None:
 
 
 def check_arguments(args) -> None:
-    """The spec file, the spec itself and the store path; reading and checking a spec needs
-    no JAX (`study.sweep._spec`), so a refused spec answers before JAX starts."""
+    """The spec file, the spec itself (checked by the library's own validators, before
+    anything is compiled) and the store path."""
     if args.spec is not None:
         check_input_file(args.spec, "SPEC")
     _spec(args)
@@ -112,7 +112,7 @@ def run(args) -> int:
         state = "complete" if rep.complete else "incomplete (run again to continue)"
         print(
             f"railgear sweep: {state}; computed {len(rep.computed)} chunks, skipped {len(rep.skipped)} already done"
-            f"{f', adopted {len(rep.adopted)}' if rep.adopted else ''}; {rep.n_failed} failed case(s); "
+            f"{f', repaired {len(rep.repaired)}' if rep.repaired else ''}; {rep.n_failed} failed case(s); "
             f"{rep.wall_s:.1f} s -> {rep.store}",
             file=sys.stderr,
         )

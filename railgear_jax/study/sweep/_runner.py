@@ -10,6 +10,7 @@ a chunk is done when its file is whole and proves it is that chunk of this spec.
 from __future__ import annotations
 
 import dataclasses
+import math
 import os
 import pathlib
 import signal as _signal
