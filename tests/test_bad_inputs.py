@@ -535,7 +535,7 @@ SPEC_REFUSED = [
     A({"sweep": _B, "grid": {"speed_kmh": []}}, ("speed_kmh", "empty"), id="axis-empty"),
     A({"sweep": _B, "grid": {**_G, "spall_length_mm": [-1, 4]}}, ("spall_length_mm", ">= 0"), id="spall-length-negative"),
     A({"sweep": _B, "grid": {**_G, "spall_tooth": [1.5]}}, ("spall_tooth", "integer"), id="spall-tooth-float"),
-    A({"sweep": _B, "grid": {**_G, "seed": [-1]}}, ("seed", ">= 0"), id="seed-negative"),
+    A({"sweep": _B, "grid": {**_G, "seed": [-1]}}, ("seed", "0..4294967295", "-1"), id="seed-negative"),
     A({"sweep": _B, "grid": {**_G, "track": ["bogus"]}}, ("track", "'bogus'"), id="track-unknown"),
     A({"sweep": _B, "grid": {**_G, "scenario": ["braking"]}}, ("scenario", "'braking'"), id="scenario-unknown"),
     A({"sweep": _B, "grid": {**_G, "spall_on": ["wheel"], "spall_length_mm": [4]}}, ("spall_on", "'wheel'"), id="spall-on-unknown"),
@@ -634,8 +634,14 @@ def test_every_case_invalid_exits_non_zero_on_the_cli(tmp_path, capsys):
 
 
 def test_unstable_step_in_a_sweep_never_has_status_ok(tmp_path):
-    # the issue's sweep with dt_s = 1.5e-4 stored RMS 265 with status 0; now each case is refused as invalid
-    spec = SweepSpec.from_dict({"sweep": {**_B, "dt_s": 1.5e-4, "sample_rate_hz": 3333.3333333333}, "grid": _G})
+    # the issue's sweep with dt_s = 1.5e-4 stored RMS 265 with status 0. With one vehicle for
+    # every case the spec is refused by the simulator's step check, before anything is compiled;
+    # with a swept vehicle leaf each case is refused as invalid when its chunk runs
+    unstable = {**_B, "dt_s": 1.5e-4, "sample_rate_hz": 3333.3333333333}
+    with _Watch() as w, pytest.raises(SweepSpecError, match=r"\[sweep\] dt_s: dt 0.00015 s .* exceeds RK4's stability limit"):
+        SweepSpec.from_dict({"sweep": unstable, "grid": _G})
+    w.assert_nothing_compiled()
+    spec = SweepSpec.from_dict({"sweep": unstable, "grid": {**_G, "vehicle.kb": [1.0e8, 1.1e8]}})
     rep = run_sweep(spec, tmp_path / "s", progress=False)
     assert rep.all_invalid and "stability limit" in rep.first_invalid
     assert np.all(open_sweep(tmp_path / "s").status.values == Status.INVALID_INPUT)

@@ -224,20 +224,6 @@ JAX_FREE_REFUSALS = {
     "tvms tooth": (["tvms", "--spall-length-mm", "5", "--on", "gear", "--tooth", "133"], "--tooth"),
     "identify record": (["identify", "missing.nc", "--out", "r.json"], "does not exist"),
     "identify track": (["identify", "missing.nc", "--out", "r.json", "--track-class", "nosuch"], "--track-class"),
-    "sweep speed": (["sweep", "--set", "duration_s=0.1", "--grid", "speed_kmh=40,-40"], "speed_kmh must be > 0"),
-    "sweep vehicle leaf": (["sweep", "--set", "duration_s=0.1", "--grid", "speed_kmh=40", "--grid", "vehicle.kzpp=1e6,2e6"],
-                           "'vehicle.kzp'"),
-    "sweep vehicle static": (["sweep", "--set", "duration_s=0.1", "--grid", "speed_kmh=40", "--grid", "vehicle.gear.pinion_teeth=21,22"],
-                             "not a float leaf"),
-    "sweep indicator": (["sweep", "--set", "duration_s=0.1", "--set", "indicators=impulse", "--grid", "speed_kmh=40"], "impulse"),
-    "sweep channel": (["sweep", "--set", "duration_s=0.1", "--set", "channels=axle_acc", "--grid", "speed_kmh=40"], "axle_acc"),
-    "sweep track": (["sweep", "--set", "duration_s=0.1", "--set", "track=cobbles", "--grid", "speed_kmh=40"], "cobbles"),
-    "sweep scenario": (["sweep", "--set", "duration_s=0.1", "--set", "scenario=braking", "--grid", "speed_kmh=40"], "braking"),
-    "sweep traction window": (["sweep", "--set", "scenario=traction", "--set", "duration_s=9", "--set", "window_s=9",
-                               "--set", "traction_stable_s=1", "--set", "traction_time_s=2", "--grid", "spall_length_mm=0,4"],
-                              "longer than the simulated time 3 s"),
-    "sweep traction torque": (["sweep", "--set", "duration_s=0.1", "--set", "scenario=traction", "--grid", "motor_torque_nm=100,200"],
-                              "motor_torque_nm applies"),
 }
 
 
@@ -255,6 +241,62 @@ def test_argument_errors_are_refused_without_jax(argv, words, tmp_path):
     err = [ln for ln in p.stderr.splitlines() if ln.strip()]
     assert len(err) == 1 and words in err[0], p.stderr
     assert list(tmp_path.iterdir()) == []
+
+
+SWEEP_REFUSALS = {
+    "sweep speed": (["sweep", "--set", "duration_s=0.1", "--grid", "speed_kmh=40,-40"], "speed_kmh = -40.0: ConstantSpeed.speed must be finite and > 0"),
+    "sweep vehicle leaf": (["sweep", "--set", "duration_s=0.1", "--grid", "speed_kmh=40", "--grid", "vehicle.kzpp=1e6,2e6"],
+                           "'vehicle.kzp'"),
+    "sweep vehicle static": (["sweep", "--set", "duration_s=0.1", "--grid", "speed_kmh=40", "--grid", "vehicle.gear.pinion_teeth=21,22"],
+                             "not a float leaf"),
+    "sweep indicator": (["sweep", "--set", "duration_s=0.1", "--set", "indicators=impulse", "--grid", "speed_kmh=40"], "impulse"),
+    "sweep channel": (["sweep", "--set", "duration_s=0.1", "--set", "channels=axle_acc", "--grid", "speed_kmh=40"], "axle_acc"),
+    "sweep track": (["sweep", "--set", "duration_s=0.1", "--set", "track=cobbles", "--grid", "speed_kmh=40"], "cobbles"),
+    "sweep scenario": (["sweep", "--set", "duration_s=0.1", "--set", "scenario=braking", "--grid", "speed_kmh=40"], "braking"),
+    "sweep traction window": (["sweep", "--set", "scenario=traction", "--set", "duration_s=9", "--set", "window_s=9",
+                               "--set", "traction_stable_s=1", "--set", "traction_time_s=2", "--grid", "spall_length_mm=0,4"],
+                              "longer than the simulated time 3 s"),
+    "sweep traction torque": (["sweep", "--set", "duration_s=0.1", "--set", "scenario=traction", "--grid", "motor_torque_nm=100,200"],
+                              "motor_torque_nm applies"),
+}
+
+
+@pytest.mark.parametrize("argv,words", list(SWEEP_REFUSALS.values()), ids=list(SWEEP_REFUSALS))
+def test_sweep_spec_errors_are_refused_before_anything_is_compiled(argv, words, tmp_path):
+    """A bad sweep spec is refused by the library's own validators (so JAX may be imported)
+    before any program of the library is compiled (a fresh process): one line naming it,
+    exit 2, no store. Only op-by-op primitives may have been compiled, no function of the
+    library's source."""
+    import json
+    import pathlib
+    import re
+    import subprocess
+    import sys
+
+    import railgear_jax
+
+    probe = (
+        "import sys, jax, jax.numpy as jnp\n"
+        "names = []\n"
+        "jax.monitoring.register_event_duration_secs_listener(lambda e, d, **kw: names.append(str(kw.get('fun_name')))"
+        " if e == '/jax/core/compile/backend_compile_duration' else None)\n"
+        "from railgear_jax.cli import main\n"
+        "rc = main(sys.argv[1:])\n"
+        "print(rc, json.dumps([n.removeprefix('jit(').removesuffix(')') for n in names]))\n"
+    )
+    probe = probe.replace("import sys,", "import sys, json,")
+    t0 = time.perf_counter()
+    p = subprocess.run([sys.executable, "-c", probe, *argv, "--out", "store"], capture_output=True, text=True, timeout=120, cwd=tmp_path)
+    rc, compiled = p.stdout.split(" ", 1)
+    library = set()
+    for f in pathlib.Path(railgear_jax.__file__).parent.rglob("*.py"):
+        library.update(re.findall(r"^\s*def (\w+)", f.read_text(), flags=re.MULTILINE))
+    programs = [n for n in json.loads(compiled) if n in library or n == "<lambda>"]
+    assert rc == "2" and programs == [], (p.stdout, p.stderr)
+    err = [ln for ln in p.stderr.splitlines() if ln.strip()]
+    assert len(err) == 1 and words in err[0] and "spec error" in err[0], p.stderr
+    assert list(tmp_path.iterdir()) == []
+    assert time.perf_counter() - t0 < 60.0  # an interpreter and JAX's start; no simulation
 
 
 def test_the_cli_geometry_is_the_default_vehicles():

@@ -65,8 +65,8 @@ def check_arguments(args) -> None:
     anything is compiled) and the store path."""
     if args.spec is not None:
         check_input_file(args.spec, "SPEC")
-    _spec(args)
     check_output_dir(args.out, "--out")
+    _spec(args)
 
 
 def _spec(args):

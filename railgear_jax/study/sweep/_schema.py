@@ -193,16 +193,25 @@ class SweepSettings:
 
 # ---- parameters ---------------------------------------------------------------------------------
 def _spall(**kw):
+    """A Spall of the given field (a value or a batch) and the default others: its own checks."""
     from ...gear._spall import Spall
 
-    size = D.DEFAULT_SPALL_SIZE
-    return Spall(**{"length": 0.0, "width": size, "depth": size, **kw})
+    (value,) = kw.values()
+    shape, size = (np.shape(value) if not isinstance(value, str) else ()), D.DEFAULT_SPALL_SIZE
+    return Spall(**{"length": np.zeros(shape), "width": np.full(shape, size), "depth": np.full(shape, size), **kw})
 
 
 def _constant(**kw):
     from ...vehicle._scenario import ConstantSpeed
 
     return ConstantSpeed(**{"speed": 1.0, **kw})
+
+
+def _track_name(v: str) -> None:
+    from ...track._spectra import TRACK_SPECTRA
+
+    if v not in D.SMOOTH_TRACK_WORDS and v not in TRACK_SPECTRA:
+        raise ValueError(f"track {v!r} is unknown; allowed: {sorted({'none', *TRACK_SPECTRA})}")
 
 
 def _scenario_name(v: str) -> None:
@@ -239,17 +248,21 @@ PARAMS: dict[str, Param] = {
         Param("speed", "m/s", float, lambda v: _constant(speed=v), (("kmh", KMH), ("ms", 1.0))),
         Param("motor_torque", "N m", float, lambda v: _constant(motor_torque=v), (("nm", 1.0),)),
         Param("seed", "", int, V.check_seed, default=0),
-        Param("track", "", str, lambda v: V._check_track(v, None, None), static=True, default="none"),
+        Param("track", "", str, _track_name, static=True, default="none"),
         Param("scenario", "", str, _scenario_name, static=True, default="constant"),
     )
 }
 
 
 @functools.cache
-def vehicle_leaves() -> tuple[str, ...]:
+def default_vehicle():
     from ...vehicle._vehicle import Vehicle
 
-    return Vehicle().leaf_paths()
+    return Vehicle()
+
+
+def vehicle_leaves() -> tuple[str, ...]:
+    return default_vehicle().leaf_paths()
 
 
 def _vehicle_leaf(path: str) -> Param:
@@ -260,12 +273,7 @@ def _vehicle_leaf(path: str) -> Param:
             f"close names: {['vehicle.' + p for p in close]}; all: Vehicle.leaf_paths()"
         )
 
-    def check(v):
-        from ...vehicle._vehicle import Vehicle
-
-        Vehicle().replace({path: v})
-
-    return Param(VEHICLE_PREFIX + path, "SI", float, check)
+    return Param(VEHICLE_PREFIX + path, "SI", float, lambda v: default_vehicle().replace({path: v}))
 
 
 def _allowed_keys() -> str:

@@ -249,7 +249,7 @@ class SweepSpec:
         from ...simulation._validate import check_step
         from ...vehicle import SCENARIOS
         from ...vehicle._scenario import ConstantSpeed
-        from ...vehicle._vehicle import Vehicle
+        from ._schema import default_vehicle
 
         s, names = self.settings, self.scenario_names()
         if self._key_values("motor_torque") is not None:
@@ -282,7 +282,7 @@ class SweepSpec:
             # one vehicle for every case: its step limit is the spec's (else each case's, when it runs)
             leaves = {k[len(VEHICLE_PREFIX) :]: v for k, v in self.fixed if k.startswith(VEHICLE_PREFIX)}
             try:
-                check_step(Vehicle().replace(leaves) if leaves else Vehicle(), s.sample_rate_hz, s.dt_s, s.points_per_mesh)
+                check_step(default_vehicle().replace(leaves) if leaves else default_vehicle(), s.sample_rate_hz, s.dt_s, s.points_per_mesh)
             except ValueError as e:
                 raise refuse("[sweep] dt_s", e) from None
 
