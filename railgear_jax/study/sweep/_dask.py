@@ -1,17 +1,11 @@
 """Chunks as dask.distributed tasks: the worker set-up, the task, and the client's loop.
 
-The workers only compute: `chunk_task` runs `compute_chunk` and returns the chunk's dataset;
-the client (the process that holds the store's lock) writes every chunk file and the
-manifest, so there is one writer of the store. A worker lost mid-chunk (killed, out of
-memory, its node gone) loses only its task's result: the scheduler runs the task again on
-another worker (up to `distributed.scheduler.allowed-failures` times, then the sweep stops
-with the chunks done so far stored), and the client records each chunk once, when its
-result arrives.
-
-Each worker process runs one chunk at a time on one XLA thread pool (XLA_FLAGS below, set
-before JAX initialises its backend) and uses a persistent XLA compilation cache shared by
-all workers, so a program compiled by one worker is loaded, not compiled, by the others
-and by later runs.
+The workers only compute (`chunk_task` returns a chunk's dataset); the client, which holds
+the store's lock, writes every chunk file. A worker lost mid-chunk loses only its task's
+result: the scheduler runs the task again on another worker (up to
+`distributed.scheduler.allowed-failures` times), and the client records each chunk once.
+Each worker runs one chunk at a time on one XLA thread pool and shares a persistent XLA
+compilation cache with the others (docs/sweeps_cluster.md).
 """
 
 from __future__ import annotations
@@ -24,9 +18,6 @@ import time
 from distributed import WorkerPlugin
 
 from ._store import SweepClusterError
-
-__all__ = ["SINGLE_THREAD_XLA_FLAGS", "SweepClusterError", "WorkerSetup", "chunk_task", "local_cluster", "single_thread_env"]
-
 
 #: XLA flags that keep one worker process on one thread (one Eigen pool, no intra-op split),
 #: so N single-threaded workers use N cores without oversubscribing them.
@@ -44,13 +35,9 @@ def single_thread_env() -> dict[str, str]:
 
 
 class WorkerSetup(WorkerPlugin):
-    """Prepare a worker for sweep chunks: x64 as in the client, one XLA thread pool, the shared cache.
-
-    Registered by the client (`Client.register_plugin`), so it also runs on workers that
-    join later (e.g. a SLURM job that starts after the sweep). `setup` runs in the worker
-    process before any task; the XLA flags take effect if JAX's backend is not yet
-    initialised there (true for a fresh worker: nothing else imports JAX).
-    """
+    """Prepare a worker for sweep chunks: x64 as in the client, one XLA thread pool, the shared
+    cache. Registered by the client, so it also runs on workers that join later; the XLA flags
+    take effect where JAX's backend is not yet initialised (a fresh worker)."""
 
     name = "railgear-sweep-setup"
 
@@ -72,12 +59,9 @@ class WorkerSetup(WorkerPlugin):
 
 
 def local_cluster(n_workers: int, **kwargs):
-    """A LocalCluster of `n_workers` single-threaded worker processes (spawned, one XLA pool each).
-
-    Worker processes are started by `spawn` (distributed's default; never `fork` after JAX
-    has started its threads), each with `single_thread_env()`. Extra keyword arguments go
-    to `distributed.LocalCluster`.
-    """
+    """A LocalCluster of `n_workers` single-threaded worker processes, spawned (never forked
+    after JAX has started its threads), each with `single_thread_env()`; keyword arguments
+    go to `distributed.LocalCluster`."""
     import dask
     from distributed import LocalCluster
 

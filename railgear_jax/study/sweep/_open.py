@@ -51,7 +51,7 @@ def _check_chunks(st: Store, spec: SweepSpec, allow_partial: bool) -> dict[int, 
     return good
 
 
-def _schema(path: pathlib.Path):
+def _layout(path: pathlib.Path):
     """The variables of one chunk file (names, dims, dtypes, attrs) and its non-case coordinates, loaded."""
     import xarray as xr
 
@@ -99,7 +99,7 @@ def _lazy_case_arrays(spec: SweepSpec, good: dict[int, pathlib.Path], n: int, to
         full["status"] = (("case",), np.full(n, int(Status.NOT_COMPUTED), dtype=np.int64), {"meaning": STATUS_DOC})
         full["message"] = (("case",), np.full(n, pending, dtype=object), {})
         return full, {}
-    schema, coords = _schema(good[min(good)])
+    schema, coords = _layout(good[min(good)])
     order = [spec.chunk(k) for k in range(spec.n_chunks)]
     sizes = tuple(len(c) for c in order)
     perm = np.fromiter((i for c in order for i in c), dtype=np.int64, count=n)

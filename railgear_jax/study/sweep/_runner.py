@@ -9,6 +9,7 @@ a chunk is done when its file is whole and proves it is that chunk of this spec.
 
 from __future__ import annotations
 
+import contextlib
 import dataclasses
 import math
 import os
@@ -73,49 +74,37 @@ class SweepReport:
 
 
 class _Interrupts:
-    """SIGINT/SIGTERM raise SweepInterrupted, but never inside a `critical()` section.
-
-    Writing a chunk (file, log line, manifest) is short; a signal that arrives during it
-    is held until the section ends, so the store never records half of a chunk.
-    """
+    """SIGINT/SIGTERM raise SweepInterrupted, but never inside a `critical()` section: a
+    signal that arrives while a chunk is written is held until the file is whole."""
 
     def __init__(self):
-        self.pending: int | None = None
-        self.depth = 0
-        self.previous = {}
+        self.pending, self.depth, self.previous = None, 0, {}
 
     def __enter__(self):
         if threading.current_thread() is threading.main_thread():
-            for sig in (_signal.SIGINT, _signal.SIGTERM):
-                self.previous[sig] = _signal.signal(sig, self._handler)
+            self.previous = {sig: _signal.signal(sig, self._handler) for sig in (_signal.SIGINT, _signal.SIGTERM)}
         return self
 
     def __exit__(self, *exc):
         for sig, h in self.previous.items():
             _signal.signal(sig, h)
-        return False
 
     def _handler(self, signum, frame):
         if self.depth > 0:
             self.pending = signum
-            return
-        raise SweepInterrupted(signum)
+        else:
+            raise SweepInterrupted(signum)
 
+    @contextlib.contextmanager
     def critical(self):
-        outer = self
-
-        class _C:
-            def __enter__(self):
-                outer.depth += 1
-
-            def __exit__(self, *exc):
-                outer.depth -= 1
-                if outer.depth == 0 and outer.pending is not None and exc[0] is None:
-                    signum, outer.pending = outer.pending, None
-                    raise SweepInterrupted(signum)
-                return False
-
-        return _C()
+        self.depth += 1
+        try:
+            yield
+        finally:
+            self.depth -= 1
+        if self.depth == 0 and self.pending is not None:
+            signum, self.pending = self.pending, None
+            raise SweepInterrupted(signum)
 
 
 def _fmt_s(t: float) -> str:
@@ -333,37 +322,32 @@ def run_sweep(
     compilation_cache: str | os.PathLike | None = None,
     dtype=None,
 ) -> SweepReport:
-    """Run (or resume) a sweep into `store`, writing each chunk as it completes.
+    """Run (or resume) a sweep into `store`, writing each chunk as it completes (docs/sweeps.md).
 
     Args:
         spec: a `SweepSpec`, a parsed spec dict, or the path of a TOML spec.
-        store: the store directory (created if absent). A store made by another spec is
-            refused (SweepStoreError): the results would not belong together.
-        progress: print cases done / total, rate and ETA on stderr after each chunk
-            (damage found in the store is reported on stderr either way).
+        store: the store directory (created if absent); one of another spec is refused.
+        progress: cases done / total, rate and ETA on stderr after each chunk (damage found
+            in the store is reported on stderr either way).
         max_chunks: stop after computing this many chunks (None: all).
-        workers: compute the chunks as tasks on a dask.distributed LocalCluster of this many
-            single-threaded worker processes (None: in this process, one chunk after another).
-        scheduler: the address of an existing Dask scheduler (e.g. "tcp://node1:8786"), or
-            the path of its scheduler file, whose workers compute the chunks; not with `workers`.
-            The workers need this package importable and the store's file system is only
-            touched by this process.
-        compilation_cache: the persistent XLA compilation cache of the workers (default:
-            $JAX_COMPILATION_CACHE_DIR, else STORE/.jax_cache), shared by every worker so a
-            program is compiled once; used with `workers` or `scheduler` only.
-        dtype: jnp.float64 or jnp.float32 (or its name) for every case, in place of the
-            spec's `[sweep] dtype` (None: the spec's). The precision is part of the spec, so
-            a store made in one precision refuses a run in the other.
+        workers: compute the chunks on a dask.distributed LocalCluster of this many
+            single-threaded worker processes (None: here, one chunk after another).
+        scheduler: an existing Dask scheduler's address ("tcp://node1:8786") or scheduler
+            file, whose workers compute the chunks; not with `workers`.
+        compilation_cache: the workers' shared persistent XLA compilation cache (default:
+            $JAX_COMPILATION_CACHE_DIR, else STORE/.jax_cache); with workers or scheduler.
+        dtype: jnp.float64 or jnp.float32 (or its name) in place of the spec's [sweep] dtype;
+            part of the spec, so a store of one precision refuses a run in the other.
 
     Returns:
-        A `SweepReport`. Read the results with `open_sweep(store)`.
+        A `SweepReport`; read the results with `open_sweep(store)`.
 
     Raises:
-        SweepStoreError before any computation for a store path that is a file, cannot be
-        written, is not a store, is locked or holds another spec; and when a chunk cannot be
-        written (e.g. the disk is full), after which the store holds every earlier chunk.
-        SweepInterrupted (a KeyboardInterrupt) on SIGINT/SIGTERM, after recording every
-        chunk completed so far; a restart with the same spec resumes from there.
+        SweepStoreError: before any computation, for a store path that is a file, cannot be
+            written, is not a store, is locked or holds another spec; when a chunk cannot be
+            written (e.g. a full disk), with every earlier chunk kept.
+        SweepInterrupted: (a KeyboardInterrupt) on SIGINT/SIGTERM, every completed chunk
+            stored; a restart with the same spec resumes from there.
     """
     if isinstance(spec, Mapping):
         spec = SweepSpec.from_dict(spec)

@@ -19,6 +19,7 @@ import tomllib
 from collections.abc import Mapping, Sequence
 from typing import Any
 
+import jax
 import numpy as np
 
 from .._toml import flatten_table
@@ -278,8 +279,9 @@ class SweepSpec:
                 f"[sweep] {what} holds {n_win} samples at {s.sample_rate_hz:g} Hz, fewer than the indicators' "
                 f"minimum of {MIN_WINDOW_SAMPLES}: lengthen duration_s / window_s or raise sample_rate_hz"
             )
-        if not any(k.startswith(VEHICLE_PREFIX) for k in self.swept_keys):
-            # one vehicle for every case: its step limit is the spec's (else each case's, when it runs)
+        if jax.config.jax_enable_x64 and not any(k.startswith(VEHICLE_PREFIX) for k in self.swept_keys):
+            # one vehicle for every case: its step limit is the spec's (else each case's, when
+            # it runs; the limit is computed in float64, so a process without it checks it then)
             leaves = {k[len(VEHICLE_PREFIX) :]: v for k, v in self.fixed if k.startswith(VEHICLE_PREFIX)}
             try:
                 check_step(default_vehicle().replace(leaves) if leaves else default_vehicle(), s.sample_rate_hz, s.dt_s, s.points_per_mesh)
