@@ -18,7 +18,7 @@ import jax.numpy as jnp
 import numpy as np
 
 from ..._status import Status, status_message
-from ._schema import PARAMS, VEHICLE_PREFIX, SweepSettings, channel_units
+from ._schema import PARAMS, VEHICLE_PREFIX, SweepSettings, channel_units, default_vehicle
 from ._spec import SweepSpec
 
 #: Cases per block when the track extent of a group is found (bounds the memory of that pass).
@@ -41,29 +41,25 @@ def build_inputs(s: SweepSettings, cols: Mapping[str, np.ndarray], static: Mappi
     the batch, which keeps the vehicle's matrices one product for all cases.
     """
     from ...gear._spall import Spall
-    from ...vehicle._vehicle import Vehicle
 
-    vehicle = Vehicle()
+    col = lambda k: jnp.asarray(cols[k], dtype=float) if k in cols else None  # noqa: E731
+    vehicle = default_vehicle()
     vpaths = [k for k in cols if k.startswith(VEHICLE_PREFIX)]
     if vpaths:
         # a swept leaf has the batch axis in every chunk (even one whose values happen to be
         # equal), so one compiled program serves the sweep
-        vals = {k[len(VEHICLE_PREFIX) :]: jnp.asarray(cols[k], dtype=float) if k in swept else jnp.asarray(float(cols[k][0])) for k in vpaths}
-        vehicle = vehicle.replace(vals)
-    speed = jnp.asarray(cols["speed"], dtype=float)
-    torque = jnp.asarray(cols["motor_torque"], dtype=float) if "motor_torque" in cols else None
-    scenario = s.scenario(static.get("scenario", "constant"), speed, torque)
+        vehicle = vehicle.replace({k[len(VEHICLE_PREFIX) :]: col(k) if k in swept else jnp.asarray(float(cols[k][0])) for k in vpaths})
+    scenario = s.scenario(static.get("scenario", "constant"), col("speed"), col("motor_torque"))
     spalls = None
     if "spall_length" in cols:
-        spalls = Spall(
-            jnp.asarray(cols["spall_length"], dtype=float),
-            jnp.asarray(cols["spall_width"], dtype=float),
-            jnp.asarray(cols["spall_depth"], dtype=float),
-            None if "spall_position" not in cols else jnp.asarray(cols["spall_position"], dtype=float),
-            jnp.asarray(cols["spall_tooth"]),
-            static.get("spall_on", "pinion"),
-        )
+        on = static.get("spall_on", "pinion")
+        spalls = Spall(col("spall_length"), col("spall_width"), col("spall_depth"), col("spall_position"), jnp.asarray(cols["spall_tooth"]), on)
     return vehicle, scenario, spalls, static.get("track", "none")
+
+
+def _run_settings(s: SweepSettings) -> dict:
+    """The settings that `simulate` and `validate_inputs` both take."""
+    return {"sample_rate": s.sample_rate_hz, "dt": s.dt_s, "spall_wheelset": s.spall_wheelset, "points_per_mesh": s.points_per_mesh}
 
 
 def validate_batch(s: SweepSettings, cols, static, swept) -> None:
@@ -71,15 +67,7 @@ def validate_batch(s: SweepSettings, cols, static, swept) -> None:
     from ...simulation import validate_inputs
 
     vehicle, scenario, spalls, _ = build_inputs(s, cols, static, swept)
-    validate_inputs(
-        vehicle,
-        scenario,
-        spalls,
-        sample_rate=s.sample_rate_hz,
-        dt=s.dt_s,
-        spall_wheelset=s.spall_wheelset,
-        points_per_mesh=s.points_per_mesh,
-    )
+    validate_inputs(vehicle, scenario, spalls, **_run_settings(s))
 
 
 def find_invalid(s, cols_of, members: list[int], static, swept, out: dict[int, str]) -> None:
@@ -151,19 +139,7 @@ def simulate_batch(s: SweepSettings, cols, static, swept, extent) -> tuple[dict[
         length, start = extent
         keys = jax.vmap(jax.random.PRNGKey)(jnp.asarray(cols["seed"]))
         profile = jax.vmap(lambda k: sample_track(track, k, length, start=start))(keys)
-    ds = simulate(
-        vehicle,
-        scenario,
-        spalls,
-        track=profile,
-        sample_rate=s.sample_rate_hz,
-        dt=s.dt_s,
-        spall_wheelset=s.spall_wheelset,
-        points_per_mesh=s.points_per_mesh,
-        solver=s.solver,
-        dtype=s.dtype,
-        progress=False,
-    )
+    ds = simulate(vehicle, scenario, spalls, track=profile, **_run_settings(s), solver=s.solver, dtype=s.dtype, progress=False)
     names = set(s.channels) | set(s.signals)
     sig = {n: ds[n].transpose("case", "time", "wheelset").values for n in names}
     return sig, ds["status"].values.astype(np.int64), float(ds.attrs["sample_rate_hz"])

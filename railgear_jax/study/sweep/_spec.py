@@ -157,14 +157,9 @@ class SweepSpec:
         if ("grid" in d) == ("case" in d):
             raise SweepSpecError("a spec needs exactly one of [grid] (an outer product) or [[case]] (a list of cases)")
         grid = "grid" in d
-        spec = cls(
-            settings=settings,
-            fixed=tuple(fixed.items()),
-            mode="grid" if grid else "list",
-            axes=tuple(_read_grid(d["grid"], fixed, claim)) if grid else (),
-            case_list=() if grid else tuple(_read_cases(d["case"], fixed, claim, settings.max_cases)),
-            source=source,
-        )
+        axes = tuple(_read_grid(d["grid"], fixed, claim)) if grid else ()
+        case_list = () if grid else tuple(_read_cases(d["case"], fixed, claim, settings.max_cases))
+        spec = cls(settings, tuple(fixed.items()), "grid" if grid else "list", axes, case_list, source)
         spec._check_size()
         spec._check_combinations()
         return spec
@@ -321,26 +316,20 @@ class SweepSpec:
         cols.setdefault("speed", np.full(n, float(DEFAULT_START_SPEED)))
         return cols
 
-    # -- chunks: cases that share the compiled program --------------------------------------------
+    # -- chunks: cases that share the compiled program (`_chunks.ChunkPlan`) ------------------------
     @functools.cached_property
     def plan(self) -> ChunkPlan:
         return ChunkPlan(self)
 
-    @property
-    def n_chunks(self) -> int:
-        return self.plan.n_chunks
-
-    @property
-    def lanes(self) -> int:
-        """Lanes of the compiled program: the largest chunk (never more than chunk_size)."""
-        return self.plan.lanes
+    n_chunks = property(lambda self: self.plan.n_chunks, doc="The number of chunks.")
+    lanes = property(lambda self: self.plan.lanes, doc="Lanes of the compiled program: the largest chunk (<= chunk_size).")
 
     def chunk(self, k: int) -> tuple[int, ...]:
         """The case indices of chunk `k` (in case order)."""
         return self.plan.chunk(k)
 
     def group_chunks(self, k: int) -> Sequence[int]:
-        """The chunks whose cases share chunk `k`'s compiled program (its group), `k` included."""
+        """The chunks whose cases share chunk `k`'s compiled program, `k` included."""
         return self.plan.group_chunks(k)
 
     def chunks(self) -> list[tuple[int, ...]]:
