@@ -300,16 +300,20 @@ def test_chunk_of_another_spec_hash_is_recomputed(copy, reference, capsys):
     _same_as_reference(copy, reference)
 
 
-def test_chunk_whose_data_do_not_match_its_checksum_is_recomputed(copy, reference):
-    """One stored number changed in place (the file stays valid netCDF): its checksum says so."""
+def test_chunk_whose_data_do_not_match_its_checksum_is_recomputed(copy, reference, capsys):
+    """One stored number changed in place (the file stays valid netCDF): its variable's digest
+    says so when the variable is read, and the rerun's full check finds and recomputes it."""
     import h5py
 
     path = copy / "chunks" / "chunk_000000.nc"
     with h5py.File(path, "r+") as f:
         f["rms"][0, 0, 0] = 1.0
-    with pytest.raises(SweepStoreError, match=r"chunk\(s\) 0 \(its data do not match its checksum\)"):
-        open_sweep(copy)
+    ds = open_sweep(copy)  # the records are whole: the values are checked when read
+    np.testing.assert_array_equal(ds["kurtosis"].values, open_sweep(reference)["kurtosis"].values)
+    with pytest.raises(SweepStoreError, match=r"chunk_000000.nc: variable rms does not match its checksum.*railgear sweep"):
+        ds["rms"].values  # noqa: B018
     assert run_sweep(SPEC, copy, progress=False).repaired == [0]
+    assert "chunk 0 is damaged (its variable rms does not match its checksum)" in capsys.readouterr().err
     _same_as_reference(copy, reference)
 
 

@@ -13,7 +13,7 @@ from ..._status import Status
 from ._compute import STATUS_DOC, case_message
 from ._spec import FORMAT, SweepSpec
 from ._schema import parse_key
-from ._store import Store, SweepStoreError
+from ._store import DIGEST_ATTR, Store, SweepStoreError, read_variable
 
 #: max_cases of a spec read back from a store: its size was accepted when it was run.
 _NO_LIMIT = 2**62
@@ -28,7 +28,7 @@ def _check_chunks(st: Store, spec: SweepSpec, allow_partial: bool) -> dict[int, 
     damaged raises SweepStoreError naming it, or (allow_partial) is warned about."""
     good, bad = {}, {}
     for cid, path in st.chunk_files().items():
-        problem, _ = st.check_chunk(spec, cid, path)
+        problem, _ = st.check_chunk(spec, cid, path, full=False)
         if problem is None:
             good[cid] = path
         elif 0 <= cid < spec.n_chunks:
@@ -55,18 +55,21 @@ def _layout(path: pathlib.Path):
     """The variables of one chunk file (names, dims, dtypes, attrs) and its non-case coordinates, loaded."""
     import xarray as xr
 
+    plain = lambda v: {a: x for a, x in v.attrs.items() if a != DIGEST_ATTR}  # noqa: E731
     with xr.open_dataset(path, engine="h5netcdf") as ds:
-        coords = {k: ds.coords[k].load() for k in ds.coords if k != "case"}
-        return {name: (v.dims, v.shape[1:], v.dtype, dict(v.attrs)) for name, v in ds.data_vars.items()}, coords
+        coords = {}
+        for k in ds.coords:
+            if k != "case":
+                coords[k] = ds.coords[k].load()
+                coords[k].attrs = plain(coords[k])
+        return {name: (v.dims, v.shape[1:], v.dtype, plain(v)) for name, v in ds.data_vars.items()}, coords
 
 
 def _read_variable(path: str, name: str, dtype) -> np.ndarray:
-    """One variable of one chunk file, read with h5py (the netCDF file is HDF5; no decoding is needed:
-    floats keep their NaN, integers have no fill value, strings are variable-length UTF-8)."""
-    import h5py
-
-    with h5py.File(path, "r") as f:
-        a = f[name][...]
+    """One variable of one chunk file, read with h5py and checked against its digest (the netCDF
+    file is HDF5; no decoding is needed: floats keep their NaN, integers have no fill value,
+    strings are variable-length UTF-8)."""
+    a = read_variable(path, name)
     if dtype == object:
         a = np.array([x.decode() if isinstance(x, bytes) else str(x) for x in a.reshape(-1)], dtype=object).reshape(a.shape)
     elif a.dtype != dtype:
@@ -162,11 +165,11 @@ def open_sweep(store: str | os.PathLike, *, allow_partial: bool = False):
     dims, signal_time, wheelset), the unfiltered window, signal_time counted back from the
     end of the record); ``case_index`` (the stable case index) and ``chunk``.
 
-    Every chunk file is held to the spec when the store is opened (its spec hash, chunk
-    number, case indices and data checksum). The variables are dask arrays with one block
-    per chunk, read from its file (h5py) only when its values are asked for (`.values`,
-    `.load()`, `.compute()`). attrs carry the spec hash, the spec (JSON) and whether the
-    sweep is complete.
+    Every chunk file's record is held to the spec when the store is opened (its spec hash,
+    chunk number and case indices). The variables are dask arrays with one block per chunk,
+    read from its file (h5py) only when its values are asked for (`.values`, `.load()`,
+    `.compute()`), each checked against its digest then (SweepStoreError naming the file if
+    it changed). attrs carry the spec hash, the spec (JSON) and whether the sweep is complete.
 
     Args:
         allow_partial: with chunks missing (not computed yet) or damaged, return the intact

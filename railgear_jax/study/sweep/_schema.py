@@ -137,15 +137,15 @@ class SweepSettings:
         try:
             for k in ("duration_s", "sample_rate_hz", "dt_s", "window_s", "highpass_hz", "signal_rate_hz"):
                 if getattr(self, k) is not None:
-                    set_(k, V._real(f"[sweep] {k}", getattr(self, k)))
+                    set_(k, V._real(k, getattr(self, k)))
             for k in ("traction_stable_s", "traction_time_s", "traction_ramp_s"):
                 if getattr(self, k) is not None:  # the traction run checks them as its own
-                    set_(k, V._real(f"[sweep] {k}", getattr(self, k), positive=False))
-            V.check_int("[sweep] chunk_size", self.chunk_size, 1)
-            V.check_int("[sweep] max_cases", self.max_cases, 1)
-            V.check_int("[sweep] highpass_order", self.highpass_order, 1)
-            V.check_int("[sweep] spall_wheelset", self.spall_wheelset, 1, N_WHEELSETS)
-            V.check_int("[sweep] points_per_mesh", self.points_per_mesh, D.MIN_POINTS_PER_MESH, None,
+                    set_(k, V._real(k, getattr(self, k), positive=False))
+            V.check_int("chunk_size", self.chunk_size, 1)
+            V.check_int("max_cases", self.max_cases, 1)
+            V.check_int("highpass_order", self.highpass_order, 1)
+            V.check_int("spall_wheelset", self.spall_wheelset, 1, N_WHEELSETS)
+            V.check_int("points_per_mesh", self.points_per_mesh, D.MIN_POINTS_PER_MESH, None,
                         " (the table must resolve the double-contact steps of one mesh cycle)")
             if not isinstance(self.solver, str):
                 raise TypeError(f"solver must be a name, got {self.solver!r}")

@@ -1,11 +1,5 @@
-"""The store directory: chunk files that prove themselves, the description, log, lock, atomic writes.
-
-Layout: ``chunks/chunk_NNNNNN.nc`` (one netCDF file per chunk), ``manifest.json`` (the spec,
-its text and its hash: a description, written once), ``log.jsonl`` (one JSON line per
-event), ``sweep.nc`` (the assembled dataset, once complete), ``quarantine/`` (damaged or
-foreign files moved aside, never deleted) and ``.lock`` (pid, host, time of the process that
-runs the sweep). Every file is written to a temporary name in its folder and moved into
-place with `os.replace`, so a file is either complete or absent.
+"""The store directory (docs/sweeps.md): chunk files that prove themselves, the spec's
+description (manifest.json, written once), the log, the lock; every file written atomically.
 
 A chunk file is its own record: its attributes give the format, the spec hash, the chunk
 number and a checksum of its data (`data_checksum`), its ``case`` coordinate the case
@@ -103,30 +97,52 @@ def _attr(v):
     return v.decode() if isinstance(v, bytes) else v
 
 
-def data_checksum(f) -> str:
-    """sha256 over every variable of an open HDF5 (netCDF) file: name, dtype, shape, values."""
-    import h5py
+#: The attribute of each variable of a chunk file (and of sweep.nc) that holds its digest.
+DIGEST_ATTR = "railgear_sha256"
 
-    h = hashlib.sha256()
-    for name in sorted(f):
-        if not isinstance(f[name], h5py.Dataset):
-            continue
-        a = f[name][()]
-        h.update(f"{name}\0{a.dtype.str}\0{np.shape(a)}\0".encode())
-        h.update(b"\0".join(s.encode() for s in _text(a)) if a.dtype.kind in "OSU" else np.ascontiguousarray(a).tobytes())
+
+def variable_digest(name: str, a: np.ndarray) -> str:
+    """sha256 of one variable as stored: its name, dtype, shape and values."""
+    h = hashlib.sha256(f"{name}\0{a.dtype.str}\0{np.shape(a)}\0".encode())
+    h.update(b"\0".join(s.encode() for s in _text(a)) if a.dtype.kind in "OSU" else np.ascontiguousarray(a).tobytes())
     return h.hexdigest()
 
 
+def data_checksum(digests: dict[str, str]) -> str:
+    """The file's checksum: sha256 over its variables' digests (so no variable can be added or lost)."""
+    return hashlib.sha256("".join(f"{n}:{d};" for n, d in sorted(digests.items())).encode()).hexdigest()
+
+
 def write_netcdf(path: pathlib.Path, ds, **attrs) -> None:
-    """Write `ds` (with `attrs`) atomically, its `checksum` attribute taken from the file as written."""
+    """Write `ds` (with `attrs`) atomically, each variable's digest and the file's `checksum`
+    taken from the file as written."""
     import h5py
 
     def write(tmp):
         ds.assign_attrs(**attrs).to_netcdf(tmp, engine="h5netcdf")
         with h5py.File(tmp, "r+") as f:
-            f.attrs["checksum"] = data_checksum(f)
+            digests = {}
+            for name, obj in f.items():
+                if isinstance(obj, h5py.Dataset):
+                    digests[name] = obj.attrs[DIGEST_ATTR] = variable_digest(name, obj[()])
+            f.attrs["checksum"] = data_checksum(digests)
 
     atomic_write(path, write)
+
+
+def read_variable(path, name: str) -> np.ndarray:
+    """One variable of a chunk file, checked against its digest (SweepStoreError if it does not match)."""
+    import h5py
+
+    with h5py.File(path, "r") as f:
+        obj = f[name]
+        a, digest = obj[()], _attr(obj.attrs.get(DIGEST_ATTR))
+    if digest != variable_digest(name, a):
+        raise SweepStoreError(
+            f"{path}: variable {name} does not match its checksum (the file changed after it was written); "
+            "run the same `railgear sweep` again to repair it"
+        )
+    return a
 
 
 @dataclasses.dataclass
@@ -145,9 +161,11 @@ class ChunkSummary:
         return cls(int(status.size), int(np.sum(status != Status.OK)), int(np.sum(invalid)), first)
 
 
-def read_checked(path: pathlib.Path, spec_hash: str) -> tuple[str | None, dict]:
-    """(None, the file's attributes and case, status, message) for a whole file of spec
-    `spec_hash` whose data match its checksum; else (what is wrong, what was read)."""
+def read_checked(path: pathlib.Path, spec_hash: str, full: bool = True) -> tuple[str | None, dict]:
+    """(None, the file's attributes and its variables as "var.NAME") for a file of spec
+    `spec_hash` whose variables match their digests and its checksum (`full`; else only the
+    header and the case indices are checked, and each variable when it is read); else (what
+    is wrong, what was read)."""
     import h5py
 
     try:
@@ -155,12 +173,18 @@ def read_checked(path: pathlib.Path, spec_hash: str) -> tuple[str | None, dict]:
             attrs = {k: _attr(v) for k, v in f.attrs.items()}
             if attrs.get("format") != FORMAT or attrs.get("spec_hash") != spec_hash:
                 return f"made by another spec (hash {str(attrs.get('spec_hash'))[:12]}..., format {attrs.get('format')})", attrs
-            if attrs.get("checksum") != data_checksum(f):
-                return "its data do not match its checksum", attrs
-            rec = {**attrs, "case": f["case"][()] if "case" in f else None, "status": f["status"][()], "message": _text(f["message"][()])}
+            data, digests = {}, {}
+            for name, obj in f.items():
+                if isinstance(obj, h5py.Dataset) and (full or name == "case"):
+                    data[name] = obj[()]
+                    digests[name] = variable_digest(name, data[name])
+                    if digests[name] != _attr(obj.attrs.get(DIGEST_ATTR)):
+                        return f"its variable {name} does not match its checksum", attrs
+            if full and attrs.get("checksum") != data_checksum(digests):
+                return "its variables do not match its checksum", attrs
     except Exception as e:  # noqa: BLE001 - any unreadable file is damaged
         return f"unreadable: {type(e).__name__}", {}
-    return None, rec
+    return None, {**attrs, **{f"var.{k}": v for k, v in data.items()}}
 
 
 class Store:
@@ -255,20 +279,23 @@ class Store:
         """Write chunk `chunk_id` of `spec` atomically, with its record (format, spec hash, chunk, checksum)."""
         write_netcdf(self.chunk_path(chunk_id), ds, format=FORMAT, spec_hash=spec.hash, chunk=chunk_id)
 
-    def check_chunk(self, spec, chunk_id: int, path: pathlib.Path | None = None) -> tuple[str | None, ChunkSummary | None]:
-        """(None, its summary) if `path` (default: chunk `chunk_id`'s file) is whole chunk
-        `chunk_id` of `spec`; else (what is wrong, None)."""
+    def check_chunk(self, spec, chunk_id: int, path: pathlib.Path | None = None, full: bool = True) -> tuple[str | None, ChunkSummary | None]:
+        """(None, its summary (None unless `full`)) if `path` (default: chunk `chunk_id`'s file)
+        is whole chunk `chunk_id` of `spec` (`full`: every variable checked, else the record
+        and the case indices); else (what is wrong, None)."""
         path = self.chunk_path(chunk_id) if path is None else path
         if not 0 <= chunk_id < spec.n_chunks:
             return f"chunk number {chunk_id} is not in 0..{spec.n_chunks - 1}", None
         if not path.exists():
             return "missing", None
-        problem, rec = read_checked(path, spec.hash)
+        problem, rec = read_checked(path, spec.hash, full)
         if problem is None and int(rec.get("chunk", -1)) != chunk_id:
             problem = f"it holds chunk {rec.get('chunk')}, not {chunk_id}"
-        if problem is None and (rec["case"] is None or list(rec["case"]) != list(spec.chunk(chunk_id))):
+        if problem is None and ("var.case" not in rec or list(rec["var.case"]) != list(spec.chunk(chunk_id))):
             problem = "its cases are not this chunk's"
-        return (problem, None) if problem else (None, ChunkSummary.of(rec["status"], rec["message"]))
+        if problem or not full:
+            return problem, None
+        return None, ChunkSummary.of(rec["var.status"], _text(rec["var.message"]))
 
     def quarantine(self, path: pathlib.Path, reason: str) -> pathlib.Path | None:
         """Move a damaged or foreign file aside (never delete a user's bytes); its new path."""
