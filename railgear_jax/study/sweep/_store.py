@@ -170,17 +170,17 @@ def read_checked(path: pathlib.Path, spec_hash: str, full: bool = True) -> tuple
 
     try:
         with h5py.File(path, "r") as f:
-            attrs = {k: _attr(v) for k, v in f.attrs.items()}
-            if attrs.get("format") != FORMAT or attrs.get("spec_hash") != spec_hash:
-                return f"made by another spec (hash {str(attrs.get('spec_hash'))[:12]}..., format {attrs.get('format')})", attrs
+            attrs = {k: _attr(f.attrs[k]) if k in f.attrs else None for k in ("format", "spec_hash", "chunk", *(("checksum",) if full else ()))}
+            if attrs["format"] != FORMAT or attrs["spec_hash"] != spec_hash:
+                return f"made by another spec (hash {str(attrs['spec_hash'])[:12]}..., format {attrs['format']})", attrs
             data, digests = {}, {}
-            for name, obj in f.items():
-                if isinstance(obj, h5py.Dataset) and (full or name == "case"):
+            for name, obj in f.items() if full else [("case", f["case"])]:
+                if isinstance(obj, h5py.Dataset):
                     data[name] = obj[()]
                     digests[name] = variable_digest(name, data[name])
                     if digests[name] != _attr(obj.attrs.get(DIGEST_ATTR)):
                         return f"its variable {name} does not match its checksum", attrs
-            if full and attrs.get("checksum") != data_checksum(digests):
+            if full and attrs["checksum"] != data_checksum(digests):
                 return "its variables do not match its checksum", attrs
     except Exception as e:  # noqa: BLE001 - any unreadable file is damaged
         return f"unreadable: {type(e).__name__}", {}
