@@ -1,10 +1,14 @@
 """Numerical defaults and limits: plain numbers, importable without JAX (the command line
-reads its defaults here), each written once (docs/design.md sec. 4 and 7).
+reads its defaults here), each written once (docs/design.md sec. 4 and 7). Numbers that
+follow from a model (a vehicle's stability limit, its mesh frequency) are computed by the
+library from that model, not stored here.
 
 Physical parameters the paper does not give are not here but in `ASSUMPTIONS`.
 """
 
 from __future__ import annotations
+
+from ._units import KMH
 
 # ---- gear ---------------------------------------------------------------------------------
 DEFAULT_SPALL_SIZE = 4e-3
@@ -64,11 +68,6 @@ DEFAULT_SOLVER = "diffrax"
 output sample; reverse-mode gradients in bounded memory by checkpointing). "scan" is the same
 method as a hand-written lax.scan, equal to round-off and as fast for batches."""
 
-DEFAULT_VEHICLE_MAX_STABLE_STEP = 8.538e-5
-"""s: RK4's stability limit for `Vehicle()` with the default table, `max_stable_step(Vehicle())`
-(8.538089e-5 s; a test keeps the two equal). The command line always simulates `Vehicle()`:
-it refuses a larger step with this number before JAX is imported."""
-
 
 def effective_step(sample_rate: float, dt: float) -> tuple[int, float]:
     """(n_sub, dt_used): steps per output sample and the step rounded so samples fall on steps."""
@@ -77,7 +76,7 @@ def effective_step(sample_rate: float, dt: float) -> tuple[int, float]:
 
 
 # ---- scenarios ----------------------------------------------------------------------------
-DEFAULT_START_SPEED = 10.0 / 3.6
+DEFAULT_START_SPEED = 10.0 * KMH
 """The paper's start speed of the traction run, m/s (10 km/h, Section 4.2)."""
 
 TRACTION_STABLE_TIME = 5.0
@@ -85,32 +84,6 @@ TRACTION_STABLE_TIME = 5.0
 
 TRACTION_TIME = 20.0
 """s: the traction run's full-traction period after it (the paper's 25 s run)."""
-
-
-# ---- the default vehicle, as the command line checks it before JAX is imported -------------
-# Each number is computed by the library from `Vehicle()` / `GearPair()`; a test keeps them
-# equal (tests/test_cli_errors.py), so that a flag the model would refuse is refused with the
-# same condition before JAX is imported (a JAX start takes seconds).
-
-DEFAULT_GEAR_GEOMETRY = {
-    "face_width": 0.07,
-    "pinion": dict(teeth=22, pitch_radius=0.055, start_of_active_profile=0.051917640371942686, tip_radius=0.06,
-                   base_radius=0.051683094143224965, half_base_angle=0.08630421690346811),
-    "gear": dict(teeth=133, pitch_radius=0.3325, start_of_active_profile=0.32869283320543374, tip_radius=0.3375,
-                 base_radius=0.3124477964113146, half_base_angle=0.026714882565042435),
-}
-"""m, rad: `GearPair()`'s face width and, per member, its teeth, pitch radius (a spall's
-default centre), start of active profile, tip and base radii and half base angle alpha2:
-what `_spall_fit.spall_misfit` needs."""
-
-DEFAULT_VEHICLE_DRIVE = dict(
-    ratio_per_radius=14.393939393939396, equivalent_mass=52925.438410449584, max_torque=900.0, max_power=190000.0,
-)
-"""`Vehicle()`'s drive as `_traction_limits` needs it: gear ratio over wheel radius (1/m), car
-mass plus the rotating parts' equivalent mass (kg), motor peak torque (N m) and power (W)."""
-
-DEFAULT_VEHICLE_MESH_HZ_PER_SPEED = 50.39906531243353
-"""Hz per m/s: `mesh_frequency(Vehicle(), 1.0)`, z_g / (2 pi r_w)."""
 
 SMOOTH_TRACK_WORDS = ("none", "smooth")
 """Track arguments that mean a smooth track (no irregularity), case ignored."""

@@ -275,7 +275,7 @@ API_XFAIL = [
     A(lambda: rg.ButterworthFilter(4, 350.0, NAN), ValueError, ("sample_rate_hz",), id="filter-rate-nan-unnamed",),
     A(lambda: rg.Windows.from_seconds(NAN, 0.1), ValueError, ("sample_rate_hz",), id="windows-rate-nan-unnamed",),
     A(lambda: rg.rms("abc"), TypeError, ("x",), id="indicator-string-unnamed",),
-    A(_vi(track="cobblestones"), ValueError, ("known: ['china",), id="track-message-lists-none-once",),
+    A(_vi(track="cobblestones"), ValueError, ("allowed names: 'none', 'fra1'", "'china_mainline'"), id="track-message-lists-none-once",),
 ]
 
 
@@ -286,7 +286,7 @@ def test_api_refusals_still_to_fix(call, exc, names):
     msg = _message(info.value)
     for name in names:
         assert name in msg, msg
-    if "none" in msg and "known" in msg:
+    if "none" in msg and ("known" in msg or "allowed names" in msg):
         assert msg.count("'none'") == 1, msg
 
 

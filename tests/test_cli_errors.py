@@ -1,11 +1,15 @@
 """Bad input on the command line: exit status 2, one line on stderr naming the parameter, no
 traceback, and nothing computed (each case answers within seconds, long before a run could
-finish; output paths are refused before any model is built).
+finish; output paths are refused before any model is built). A bad value is refused by the
+library's own validators, with the library's message, before anything is compiled.
 
 Most cases run in-process through `railgear_jax.cli.main` (fast); a few as a real process.
 """
 
+import ast
 import os
+import pathlib
+import re
 import subprocess
 import sys
 import time
@@ -15,6 +19,15 @@ import pytest
 from railgear_jax import cli
 
 FAST_S = 3.0  # an in-process refusal takes milliseconds; a simulation compiles for 10+ s
+
+
+@pytest.fixture(scope="module", autouse=True)
+def _package_imported(tmp_path_factory):
+    """JAX and the package imported and `Vehicle()` built once, as by a session's first
+    command: the cases below time the refusal itself (a value refusal runs the library's
+    validators on the model's objects)."""
+    out = tmp_path_factory.mktemp("warm") / "x.nc"
+    assert cli.main(["simulate", "--speed-kmh", "60", "--track", "nosuch", "--out", str(out)]) == 2
 
 
 def _sim(*extra, out="OUT/x.nc"):
@@ -181,34 +194,60 @@ def test_refusals_as_a_real_process(argv, name, tmp_path):
     assert wall < 30.0  # interpreter and package import only: no compilation
 
 
-def test_the_cli_step_limit_is_the_default_vehicles():
-    """The command line's jax-free step refusal uses the limit `max_stable_step(Vehicle())` computes."""
-    import railgear_jax as rg
-    from railgear_jax._defaults import DEFAULT_VEHICLE_MAX_STABLE_STEP
+def _package_functions() -> set[str]:
+    """Names of the functions the package defines that are not also names of jax.numpy or
+    jax.lax (whose one-operation programs JAX compiles when it runs an operation eagerly)."""
+    import jax
+    import jax.numpy as jnp
 
-    assert DEFAULT_VEHICLE_MAX_STABLE_STEP == pytest.approx(rg.max_stable_step(rg.Vehicle()), rel=1e-3)
-    assert DEFAULT_VEHICLE_MAX_STABLE_STEP <= rg.max_stable_step(rg.Vehicle())
+    import railgear_jax
+
+    names = set()
+    for path in pathlib.Path(railgear_jax.__file__).parent.rglob("*.py"):
+        for node in ast.walk(ast.parse(path.read_text(encoding="utf-8"))):
+            if isinstance(node, (ast.FunctionDef, ast.AsyncFunctionDef)):
+                names.add(node.name)
+    return names - set(dir(jnp)) - set(dir(jax.lax))
 
 
-def test_an_unstable_cli_step_is_refused_without_jax(tmp_path):
-    import subprocess
-    import sys
-    import time
+def _run_logging_compiles(argv, cwd):
+    """`railgear argv` in a fresh process with JAX_LOG_COMPILES=1: (exit status, its error
+    lines, the package's programs that were compiled)."""
+    env = {**os.environ, "JAX_LOG_COMPILES": "1"}
+    env["PYTHONPATH"] = os.pathsep.join([os.getcwd(), os.environ.get("PYTHONPATH", "")])
+    p = subprocess.run([sys.executable, "-m", "railgear_jax.cli", *argv], capture_output=True, text=True, cwd=cwd,
+                       env=env, timeout=300)
+    errors = [ln for ln in p.stderr.splitlines() if ln.startswith("railgear")]
+    compiled = set(re.findall(r"Finished XLA compilation of jit\(([^)]*)\)", p.stderr))
+    assert "Traceback" not in p.stderr, p.stderr[-3000:]
+    return p.returncode, errors, compiled & _package_functions()
 
-    probe = "import sys; from railgear_jax.cli import main; rc = main(sys.argv[1:]); print(rc, 'jax' in sys.modules)"
-    t0 = time.perf_counter()
-    out = subprocess.run(
-        [sys.executable, "-c", probe, "simulate", "--speed-kmh", "60", "--duration", "0.1", "--dt", "1.5e-4",
-         "--sample-rate", "3333.3333333333", "--out", str(tmp_path / "x.nc")],
-        capture_output=True, text=True, timeout=60,
+
+def test_the_compile_log_sees_the_packages_programs(tmp_path):
+    """The probe the refusals below rely on: a command that computes (one case of
+    `railgear tvms`) shows its compiled programs in the log as package functions."""
+    rc, errors, compiled = _run_logging_compiles(
+        ["tvms", "--spall-length-mm", "12", "--json", str(tmp_path / "c.json"), "--points-per-mesh", "16"], tmp_path
     )
-    assert out.stdout.split() == ["2", "False"]
-    err = [ln for ln in out.stderr.splitlines() if ln.strip()]
-    assert len(err) == 1 and "--dt-s" in err[0] and "stability limit" in err[0]
-    assert time.perf_counter() - t0 < 5.0 and not (tmp_path / "x.nc").exists()
+    assert rc == 0 and errors == [], errors
+    assert compiled, "no package program in the compile log"
 
 
-JAX_FREE_REFUSALS = {
+def test_an_unstable_cli_step_is_refused_before_the_simulation_compiles(tmp_path):
+    """The step limit needs the model's highest natural frequency, from the healthy stiffness
+    table: that table is the one program compiled (tests/test_bad_inputs.py
+    `test_stability_check_runs_no_compiled_program`); nothing of the simulation is."""
+    rc, errors, compiled = _run_logging_compiles(
+        ["simulate", "--speed-kmh", "60", "--duration", "0.1", "--dt", "1.5e-4", "--sample-rate", "3333.3333333333",
+         "--out", str(tmp_path / "x.nc")], tmp_path,
+    )
+    assert rc == 2
+    assert len(errors) == 1 and "--dt-s" in errors[0] and "stability limit" in errors[0], errors
+    assert compiled == {"_stiffness_table"}, compiled
+    assert not (tmp_path / "x.nc").exists()
+
+
+REFUSED_BEFORE_COMPILATION = {
     "simulate track": (["simulate", "--speed-kmh", "60", "--track", "nosuch"], "--track"),
     "simulate length": (["simulate", "--speed-kmh", "60", "--spall-length-mm", "500"], "face width"),
     "simulate width": (["simulate", "--speed-kmh", "60", "--spall-length-mm", "5", "--spall-width-mm", "20"], "active flank"),
@@ -241,121 +280,140 @@ JAX_FREE_REFUSALS = {
 }
 
 
-@pytest.mark.parametrize("argv,words", list(JAX_FREE_REFUSALS.values()), ids=list(JAX_FREE_REFUSALS))
-def test_argument_errors_are_refused_without_jax(argv, words, tmp_path):
-    """Each argument error the model would refuse is refused before JAX is imported (a fresh
-    process): one line naming it, exit 2, no output file."""
-    import subprocess
-    import sys
-
+@pytest.mark.parametrize("argv,words", list(REFUSED_BEFORE_COMPILATION.values()), ids=list(REFUSED_BEFORE_COMPILATION))
+def test_argument_errors_are_refused_before_compilation(argv, words, tmp_path):
+    """Each argument error the model would refuse is refused before any of the package's
+    programs is compiled (a fresh process, compiles logged): one line naming it, exit 2, no
+    output file."""
     out = {"simulate": ["--out", "x.nc"], "tvms": ["--json", "x.json"], "identify": [], "sweep": ["--out", "store"]}[argv[0]]
-    probe = "import sys; from railgear_jax.cli import main; rc = main(sys.argv[1:]); print(rc, 'jax' in sys.modules)"
-    p = subprocess.run([sys.executable, "-c", probe, *argv, *out], capture_output=True, text=True, timeout=60, cwd=tmp_path)
-    assert p.stdout.split() == ["2", "False"], p.stderr
-    err = [ln for ln in p.stderr.splitlines() if ln.strip()]
-    assert len(err) == 1 and words in err[0], p.stderr
+    rc, errors, compiled = _run_logging_compiles([*argv, *out], tmp_path)
+    assert rc == 2, errors
+    assert len(errors) == 1 and words in errors[0], errors
+    assert compiled == set(), compiled
     assert list(tmp_path.iterdir()) == []
 
 
-def test_the_cli_geometry_is_the_default_vehicles():
-    """The numbers the jax-free checks use are what the library computes for `GearPair()` and
-    `Vehicle()`, and the built-in track names are the registry's."""
-    import railgear_jax as rg
-    from railgear_jax._catalog import TRACK_SPECTRUM_NAMES
-    from railgear_jax._defaults import DEFAULT_GEAR_GEOMETRY, DEFAULT_VEHICLE_MESH_HZ_PER_SPEED
-    from railgear_jax.vehicle import mesh_frequency
-
-    pair = rg.GearPair()
-    assert DEFAULT_GEAR_GEOMETRY["face_width"] == pytest.approx(float(pair.face_width), rel=1e-12)
-    for on in ("pinion", "gear"):
-        g, stored = getattr(pair, on), DEFAULT_GEAR_GEOMETRY[on]
-        assert stored["teeth"] == g.teeth
-        for name in ("pitch_radius", "tip_radius", "base_radius", "half_base_angle"):
-            assert stored[name] == pytest.approx(float(getattr(g, name)), rel=1e-12), (on, name)
-        assert stored["start_of_active_profile"] == pytest.approx(float(pair.start_of_active_profile(on)), rel=1e-12)
-    assert DEFAULT_VEHICLE_MESH_HZ_PER_SPEED == pytest.approx(float(mesh_frequency(rg.Vehicle(), 1.0)), rel=1e-12)
-    assert set(TRACK_SPECTRUM_NAMES) <= set(rg.TRACK_SPECTRA)
-
-
-def test_the_catalog_is_the_registries():
-    """The plain-data names a spec is checked against before JAX starts are the registries':
-    the leaves of `Vehicle()` (every one a scalar), the built-in indicators and channels, and
-    each built-in scenario's settings and simulated time (the sum of `ScenarioFacts.duration`)."""
+def test_every_leaf_of_the_vehicle_is_a_scalar():
+    """`Vehicle().leaf_paths()` names every leaf, each a scalar (what a sweep's
+    'vehicle.<field>' key may vary)."""
     import jax
     import numpy as np
 
     import railgear_jax as rg
-    from railgear_jax import _catalog
-    from railgear_jax.signal._registry import PAPER_INDICATORS
-    from railgear_jax.simulation import SIGNALS
 
     v = rg.Vehicle()
-    assert _catalog.vehicle_leaf_paths() == v.leaf_paths()
     leaves = jax.tree_util.tree_leaves(v)
     assert len(leaves) == len(v.leaf_paths()) and all(np.ndim(x) == 0 for x in leaves)
-    assert set(_catalog.INDICATOR_NAMES) <= set(rg.INDICATORS) and PAPER_INDICATORS == _catalog.PAPER_INDICATORS
-    assert _catalog.CHANNEL_UNITS == {n: s.unit for n, s in SIGNALS.items() if s.per_wheelset}
-    settings = {"stable_time": 1.25, "traction_time": 2.5, "ramp_time": 0.5, "duration": 0.75, "motor_torque": 300.0}
-    for name, facts in _catalog.SCENARIO_FACTS.items():
-        cls = rg.SCENARIOS[name]
-        assert facts.settings == tuple(cls.settings_defaults), name
-        scenario = cls.from_settings(10.0, {k: settings[k] for k in facts.settings})
-        assert scenario.duration == sum(settings[k] for k in facts.duration), name
 
 
-def test_the_cli_drive_limits_are_the_librarys():
-    """The traction run's speed bound and the held-torque refusal the command line computes
-    from `Vehicle()`'s stored drive numbers equal the library's on `Vehicle()` itself."""
+def _api_message(call) -> str:
+    with pytest.raises(ValueError) as e:
+        call()
+    return str(e.value)
+
+
+def _validate(**kw):
     import railgear_jax as rg
-    from railgear_jax._defaults import DEFAULT_VEHICLE_DRIVE
-    from railgear_jax._traction_limits import full_traction_speed_bound, held_torque_problem
+    from railgear_jax.simulation import validate_inputs
 
-    v = rg.Vehicle()
-    assert DEFAULT_VEHICLE_DRIVE["ratio_per_radius"] == pytest.approx(v.ratio / float(v.wheel_radius), rel=1e-12)
-    assert DEFAULT_VEHICLE_DRIVE["equivalent_mass"] == pytest.approx(float(v.total_mass + v.rotating_equivalent_mass), rel=1e-12)
-    assert DEFAULT_VEHICLE_DRIVE["max_torque"] == float(v.motor_max_torque)
-    assert DEFAULT_VEHICLE_DRIVE["max_power"] == float(v.motor_max_power)
-    for v0, t in ((10 / 3.6, 20.0), (68 / 3.6, 2.5), (5.0, 0.0)):
-        lib = rg.TractionRun(start_speed=v0, traction_time=t).max_speed_bound(v)
-        assert full_traction_speed_bound(v0, t, **DEFAULT_VEHICLE_DRIVE) == pytest.approx(lib, rel=1e-12)
-    drive = {k: x for k, x in DEFAULT_VEHICLE_DRIVE.items() if k != "equivalent_mass"}
-    refused = 0
-    for speed, torque in ((60 / 3.6, 700.0), (60 / 3.6, 800.0), (150 / 3.6, 300.0), (150 / 3.6, 320.0)):
-        try:
-            rg.ConstantSpeed(speed=speed, duration=0.1, motor_torque=torque).validate(v)
-            lib = None
-        except ValueError as e:
-            lib = str(e)
-        cli = held_torque_problem(torque, speed, **drive)
-        assert lib == (None if cli is None else f"ConstantSpeed.motor_torque {cli}"), (speed, torque)
-        refused += lib is not None
-    assert refused == 2
+    spall = kw.pop("spall", None)
+    scenario = kw.pop("scenario", rg.ConstantSpeed(speed=60 / 3.6, duration=0.05))
+    settings = {"sample_rate": 10_000.0, "dt": 2e-5, **kw}
+    return lambda: validate_inputs(rg.Vehicle(), scenario, spall, **settings)
+
+
+def _same_refusal_cases():
+    import railgear_jax as rg
+    from railgear_jax.gear import Spall
+
+    kmh = 1 / 3.6
+    return {
+        "spall too deep": (["--spall-length-mm", "5", "--spall-depth-mm", "9"], "--spall-depth-mm",
+                           _validate(spall=Spall(5e-3, 4e-3, 9e-3))),
+        "spall too deep on the gear": (["--spall-length-mm", "5", "--spall-on", "gear", "--spall-depth-mm", "9"],
+                                       "--spall-depth-mm", _validate(spall=Spall(5e-3, 4e-3, 9e-3, on="gear"))),
+        "no such tooth": (["--spall-length-mm", "5", "--spall-tooth", "22"], "--spall-tooth",
+                          _validate(spall=Spall(5e-3, 4e-3, 4e-3, tooth=22))),
+        "spall off the flank": (["--spall-length-mm", "5", "--spall-width-mm", "20"], "--spall-width-mm",
+                                _validate(spall=Spall(5e-3, 20e-3, 4e-3))),
+        "step past the stability limit": (["--dt-s", "1.5e-4", "--sample-rate-hz", "3333.3333333333"], "--dt-s",
+                                          _validate(dt=1.5e-4, sample_rate=3333.3333333333)),
+        "sample rate below twice the mesh frequency": (["--sample-rate-hz", "1500"], "--sample-rate-hz",
+                                                       _validate(sample_rate=1500.0)),
+        "held torque above the motor curve": (
+            ["--speed-kmh", "150", "--motor-torque-nm", "800"], "--motor-torque-nm",
+            _validate(scenario=rg.ConstantSpeed(speed=150 * kmh, duration=0.05, motor_torque=800.0)),
+        ),
+        "unknown track": (["--track", "cobblestones"], "--track", _validate(track="cobblestones")),
+    }
+
+
+@pytest.mark.parametrize("case", [
+    "spall too deep", "spall too deep on the gear", "no such tooth", "spall off the flank",
+    "step past the stability limit", "sample rate below twice the mesh frequency",
+    "held torque above the motor curve", "unknown track",
+])
+def test_the_cli_and_the_api_refuse_with_the_same_message(case, tmp_path, capsys):
+    """The command line refuses a bad value with the library's own message (under the flag),
+    the one `validate_inputs` raises for the same objects."""
+    flags, flag, api = _same_refusal_cases()[case]
+    base = ["simulate", "--duration", "0.05", "--out", str(tmp_path / "x.nc")]
+    argv = base + (flags if "--speed-kmh" in flags else ["--speed-kmh", "60", *flags])
+    assert cli.main(argv) == 2
+    line = capsys.readouterr().err.strip()
+    assert line == f"railgear simulate: error: {flag}: {_api_message(api)}"
+
+
+def test_the_tvms_cli_and_the_api_refuse_with_the_same_message(tmp_path, capsys):
+    """`railgear tvms` refuses a spall with `validate_spalls`' message (GearPair())."""
+    from railgear_jax.gear import GearPair, Spall, validate_spalls
+
+    json_path = str(tmp_path / "c.json")
+    for flags, flag, spall in (
+        (["--spall-depth-mm", "9"], "--spall-depth-mm", Spall(5e-3, 4e-3, 9e-3)),
+        (["--on", "gear", "--tooth", "133"], "--tooth", Spall(5e-3, 4e-3, 4e-3, tooth=133, on="gear")),
+        (["--spall-position-mm", "59"], "--spall-width-mm/--spall-position-mm", Spall(5e-3, 4e-3, 4e-3, 59e-3)),
+    ):
+        assert cli.main(["tvms", "--spall-length-mm", "5", *flags, "--json", json_path]) == 2
+        line = capsys.readouterr().err.strip()
+        assert line == f"railgear tvms: error: {flag}: {_api_message(lambda: validate_spalls(GearPair(), (spall,)))}"
 
 
 @pytest.mark.parametrize("on", ["pinion", "gear"])
 def test_the_cli_spall_check_is_the_librarys(on):
-    """On a grid of sizes and positions that crosses every limit, the command line's check
-    (stored geometry, NumPy) refuses exactly the spalls `validate_spalls` (the pair's own
-    geometry, JAX) refuses, with the same message."""
-    from railgear_jax.cli._common import default_spall_problem
+    """On a grid of sizes and positions that crosses every limit, `railgear tvms` refuses
+    exactly the spalls `validate_spalls` refuses, with the same message."""
+    from railgear_jax.cli import _tvms
+    from railgear_jax.cli._common import CliError
     from railgear_jax.gear import GearPair, Spall
     from railgear_jax.gear._spall import validate_spalls
 
     pair = GearPair()
     g = getattr(pair, on)
     sap, tip = float(pair.start_of_active_profile(on)), float(g.tip_radius)
+    parser = cli.build_parser()
     refused = 0
     for length in (5e-3, 0.069, 0.07):
         for width in (1e-3, 4e-3, 2 * (tip - float(g.pitch_radius)) * 1.01):
             for depth in (1e-3, 6.2e-3, 6.6e-3):
                 for pos in (None, sap + 0.4e-3, tip - 1.5e-3):
+                    mm = [x * 1e3 for x in (length, width, depth)] + [None if pos is None else pos * 1e3]
+                    si = [None if x is None else x * 1e-3 for x in mm]  # as the command line converts
                     try:
-                        validate_spalls(pair, (Spall(length, width, depth, pos, 0, on),))
+                        validate_spalls(pair, (Spall(*si, 0, on),))
                         lib = None
                     except ValueError as e:
                         lib = str(e)
-                    cli = default_spall_problem(length=length, width=width, depth=depth, tooth=0, on=on, position=pos)
-                    assert cli == lib, (length, width, depth, pos)
+                    argv = ["tvms", "--spall-length-mm", repr(mm[0]), "--spall-width-mm", repr(mm[1]),
+                            "--spall-depth-mm", repr(mm[2]), "--on", on, "--json", "c.json"]
+                    if pos is not None:
+                        argv += ["--spall-position-mm", repr(mm[3])]
+                    try:
+                        _tvms.validate_arguments(parser.parse_args(argv))
+                        got = None
+                    except CliError as e:
+                        got = str(e).split(": ", 1)[1]
+                    assert got == lib, (length, width, depth, pos)
                     refused += lib is not None
     assert 0 < refused < 81
 

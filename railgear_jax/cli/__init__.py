@@ -34,8 +34,8 @@ def main(argv: list[str] | None = None) -> int:
     except SystemExit as e:  # --help (0) or a usage error (2), already printed
         return e.code if isinstance(e.code, int) else EXIT_USAGE
     prog = f"railgear {args.command}"
-    # A command's `check` (combinations of arguments, output paths) needs no JAX: a refused
-    # command answers without importing it.
+    # A command's `check` (combinations of arguments, output paths) needs no JAX: such a
+    # refused command answers without importing it.
     check = getattr(args, "check", None)
     if check is not None:
         rc = run_command(prog, check, args)
@@ -44,6 +44,7 @@ def main(argv: list[str] | None = None) -> int:
     # The command owns its process: float64 for the model (the library itself never
     # changes a global setting), enabled only once the arguments have parsed; and one CPU
     # device per usable core, over which a batch of cases is split (simulation._sharding).
+    # Both are set before any array exists.
     import jax
 
     from ..simulation._sharding import usable_cores
@@ -53,6 +54,13 @@ def main(argv: list[str] | None = None) -> int:
         jax.config.update("jax_num_cpu_devices", usable_cores())
     except RuntimeError:  # JAX already started in this process (main called from a program): its devices stay
         pass
+    # A command's `validate`: its values through the library's own validators, on the objects
+    # the command will run, before anything is compiled.
+    validate = getattr(args, "validate", None)
+    if validate is not None:
+        rc = run_command(prog, validate, args)
+        if rc != 0:
+            return rc
     try:
         return run_command(prog, args.func, args)
     except SystemExit as e:

@@ -1,4 +1,4 @@
-"""The validation layer of the `railgear` command line (imports nothing heavy).
+"""The validation layer of the `railgear` command line (imports nothing heavy at module level).
 
 Every error a command reports is one line on stderr, `railgear <command>: error: ...`,
 naming the parameter, and exit status 2; never a traceback:
@@ -7,6 +7,8 @@ naming the parameter, and exit status 2; never a traceback:
   accepts negative numbers in every notation as values (`--dt -2e-5` as well as `--dt=-2e-5`);
 - the argparse `type=` functions below check type, finiteness and range while parsing;
 - `check_output_file` / `check_output_dir` check output paths before any computation;
+- a bad value of the model is refused by the library's own validators (`check_track_name`,
+  `spall_flag` name the flag of their messages) before anything is compiled;
 - `run_command` turns `CliError` and the library's ValueError/TypeError into that line.
 """
 
@@ -204,38 +206,26 @@ def check_input_file(path, flag: str) -> pathlib.Path:
 
 
 def check_track_name(name: str, flag: str) -> str:
-    """A built-in track spectrum's name (`_catalog.TRACK_SPECTRUM_NAMES`, case and blanks
-    ignored) or a smooth-track word, as given; else CliError listing the allowed names."""
-    from .._catalog import TRACK_SPECTRUM_NAMES
-    from .._defaults import SMOOTH_TRACK_WORDS
+    """A track argument the library accepts (`simulation.check_track_name`: a smooth-track word
+    or a registered spectrum's name), as given; else CliError with the library's message."""
+    from ..simulation._validate import check_track_name as library_check
 
-    key = name.strip().lower()
-    if key not in TRACK_SPECTRUM_NAMES and key not in SMOOTH_TRACK_WORDS:
-        allowed = ", ".join(repr(k) for k in TRACK_SPECTRUM_NAMES)
-        raise CliError(flag, f"unknown track spectrum {name!r}; allowed names: {allowed}")
+    try:
+        library_check(name)
+    except (ValueError, TypeError) as e:
+        raise CliError(flag, str(e)) from None
     return name
 
 
-def check_default_tooth(flag: str, tooth: int, on: str) -> None:
-    """CliError when `GearPair()`'s member `on` has no tooth number `tooth` (0-based)."""
-    from .._defaults import DEFAULT_GEAR_GEOMETRY
-
-    teeth = DEFAULT_GEAR_GEOMETRY[on]["teeth"]
-    if tooth >= teeth:
-        raise CliError(flag, f"the {on} has teeth 0..{teeth - 1}, got {tooth}")
-
-
-def default_spall_problem(*, length: float, width: float, depth: float, tooth: int, on: str, position=None) -> str | None:
-    """Why the spall (m; centre radius `position`, default its member's pitch radius) does not
-    fit `GearPair()`'s tooth, or None: the library's own conditions (`_spall_fit.spall_misfit`)
-    on the default gear's geometry (`_defaults.DEFAULT_GEAR_GEOMETRY`), without JAX."""
-    from .._defaults import DEFAULT_GEAR_GEOMETRY
-    from .._spall_fit import spall_misfit
-
-    g = DEFAULT_GEAR_GEOMETRY[on]
-    return spall_misfit(
-        f"spall 0 (on the {on})", tooth=tooth, teeth=g["teeth"], length=length, width=width, depth=depth,
-        position=g["pitch_radius"] if position is None else position, face_width=DEFAULT_GEAR_GEOMETRY["face_width"],
-        start_of_active_profile=g["start_of_active_profile"], tip_radius=g["tip_radius"],
-        base_radius=g["base_radius"], half_base_angle=g["half_base_angle"],
-    )
+def spall_flag(message: str, flags: dict[str, str]) -> str:
+    """The flag a library message about a spall refers to: the field named first after the
+    spall's tag ("spall 0 (on the pinion): depth ...") or by the field ("Spall.depth must
+    ..."), looked up in `flags` (field -> flag; "active flank" for a spall off the flank);
+    all the flags when it names none of them."""
+    head = message.split("): ", 1)[1] if "): " in message else message.removeprefix("Spall.")
+    word = head.split(" ", 1)[0].rstrip(",.:")
+    if word in flags:
+        return flags[word]
+    if "active flank" in message and "active flank" in flags:
+        return flags["active flank"]
+    return "/".join(dict.fromkeys(flags.values()))

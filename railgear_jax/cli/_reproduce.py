@@ -36,7 +36,7 @@ def register(subparsers) -> None:
         "(e.g. kzp = 1.2e6, \"gear.face_width\" = 0.03), applied to Vehicle()",
     )
     p.add_argument("--force", action="store_true", help="recompute every stage even if its files are in --out")
-    p.set_defaults(func=main, check=check_arguments)
+    p.set_defaults(func=main, check=check_arguments, validate=validate_arguments)
 
 
 def _out(args) -> pathlib.Path:
@@ -50,15 +50,26 @@ def check_arguments(args: argparse.Namespace) -> None:
     check_output_dir(_out(args), "--out")
 
 
-def main(args: argparse.Namespace) -> int:
-    vehicle = None
-    if args.vehicle_spec is not None:
-        from ..study.reproduce import vehicle_from_spec
+def _vehicle(args: argparse.Namespace):
+    """The spec's vehicle (None: `Vehicle()`), built and checked by the library
+    (`vehicle_from_spec`); a refusal is its message under --vehicle-spec."""
+    if args.vehicle_spec is None:
+        return None
+    from ..study.reproduce import vehicle_from_spec
 
-        try:
-            vehicle = vehicle_from_spec(args.vehicle_spec)
-        except (ValueError, TypeError) as e:
-            raise CliError("--vehicle-spec", str(e)) from None
+    try:
+        return vehicle_from_spec(args.vehicle_spec)
+    except (ValueError, TypeError) as e:
+        raise CliError("--vehicle-spec", str(e)) from None
+
+
+def validate_arguments(args: argparse.Namespace) -> None:
+    """The vehicle spec's values, by the library, before anything is compiled."""
+    _vehicle(args)
+
+
+def main(args: argparse.Namespace) -> int:
+    vehicle = _vehicle(args)
     from ..study.reproduce import FULL, QUICK, reproduce
 
     out = _out(args)

@@ -1,8 +1,10 @@
 """`railgear simulate`: one run of the vehicle to a netCDF file (km/h and mm at this edge only).
 
 Order of the checks: the arguments (type, finiteness, range: while parsing), their
-combinations, the output paths, then the library's own validation of the model inputs;
-only then the run. Any failure is one line on stderr and exit status 2.
+combinations and the output paths (`check_arguments`, without JAX), then the library's own
+validation (`validate_inputs`) of the vehicle, scenario and spall the run will simulate,
+before anything is compiled (`validate_arguments`); only then the run. Any failure is one
+line on stderr and exit status 2.
 """
 
 from __future__ import annotations
@@ -13,32 +15,24 @@ from .._defaults import (
     DEFAULT_SAMPLE_RATE,
     DEFAULT_SOLVER,
     DEFAULT_SPALL_SIZE,
-    DEFAULT_START_SPEED,
     DEFAULT_STEP,
-    DEFAULT_VEHICLE_DRIVE,
-    DEFAULT_VEHICLE_MAX_STABLE_STEP,
-    DEFAULT_VEHICLE_MESH_HZ_PER_SPEED,
     DTYPES,
     SOLVERS,
     TRACTION_STABLE_TIME,
     TRACTION_TIME,
-    effective_step,
 )
+from .._units import KMH, MM
 from ._common import (
     PLOT_SUFFIXES,
     CliError,
-    check_default_tooth,
     check_output_file,
-    check_track_name,
-    default_spall_problem,
     finite_float,
     int_in,
     nonnegative_float,
     positive_float,
+    spall_flag,
 )
 
-KMH = 1 / 3.6  # m/s per km/h
-MM = 1e-3  # m per mm
 #: A constant-speed run's duration when none is given, s.
 CONSTANT_SPEED_DURATION_S = 1.0
 
@@ -73,19 +67,16 @@ def register(subparsers) -> None:
     p.add_argument("--track", default="none", help="track spectrum name in railgear_jax.TRACK_SPECTRA ('none', the default: smooth track)")
     p.add_argument("--seed", type=int_in(0, 2**32 - 1), default=0, help="random seed of the track sample")
     p.add_argument("--sample-rate-hz", "--sample-rate", dest="sample_rate_hz", type=positive_float, default=DEFAULT_SAMPLE_RATE, help=f"output rate, Hz (default {DEFAULT_SAMPLE_RATE:g})")
-    p.add_argument("--dt-s", "--dt", dest="dt_s", type=positive_float, default=None, help=f"integration step, s (default {DEFAULT_STEP:g})")
+    p.add_argument("--dt-s", "--dt", dest="dt_s", type=positive_float, default=DEFAULT_STEP, help=f"integration step, s (default {DEFAULT_STEP:g})")
     p.add_argument("--solver", choices=SOLVERS, default=DEFAULT_SOLVER)
     p.add_argument("--dtype", choices=DTYPES, default=DTYPES[0], help=f"floating-point precision (default {DTYPES[0]})")
     p.add_argument("--plot", default=None, metavar="IMAGE", help=f"also write a quick-look plot ({', '.join(PLOT_SUFFIXES)})")
     p.add_argument("--out", required=True, help="output netCDF file")
-    p.set_defaults(func=main, check=check_arguments)
+    p.set_defaults(func=main, check=check_arguments, validate=validate_arguments)
 
 
 def check_arguments(args: argparse.Namespace) -> None:
-    """Combinations the parser cannot see, the flags against the default vehicle (stored
-    numbers, no JAX) and the output paths; no model is built."""
-    from .._traction_limits import full_traction_speed_bound, held_torque_problem
-
+    """Combinations the parser cannot see and the output paths; no JAX, no model built."""
     if args.speed_kmh is None:
         if args.motor_torque_nm is not None:
             raise CliError(
@@ -99,50 +90,62 @@ def check_arguments(args: argparse.Namespace) -> None:
         for flag, given in (("--spall-tooth", args.spall_tooth != 0), ("--spall-on", args.spall_on != "pinion")):
             if given:
                 raise CliError(flag, "describes a spall: give --spall-length-mm too")
-    check_track_name(args.track, "--track")
-    if args.spall_length_mm:
-        check_default_tooth("--spall-tooth", args.spall_tooth, args.spall_on)
-        problem = default_spall_problem(
-            length=args.spall_length_mm * MM, width=args.spall_width_mm * MM, depth=args.spall_depth_mm * MM,
-            tooth=args.spall_tooth, on=args.spall_on,
-        )
-        if problem is not None:
-            raise CliError("--spall-length-mm/--spall-width-mm/--spall-depth-mm", problem)
-    if args.speed_kmh is not None:
-        v_max = args.speed_kmh * KMH
-        if args.motor_torque_nm is not None:
-            d = DEFAULT_VEHICLE_DRIVE
-            problem = held_torque_problem(
-                args.motor_torque_nm, v_max, ratio_per_radius=d["ratio_per_radius"], max_torque=d["max_torque"],
-                max_power=d["max_power"],
-            )
-            if problem is not None:
-                raise CliError("--motor-torque-nm", problem)
-    else:
-        # the traction run's highest speed, as the library bounds it
-        v0 = DEFAULT_START_SPEED if args.start_speed_kmh is None else args.start_speed_kmh * KMH
-        _, traction = _traction_periods(args)
-        v_max = full_traction_speed_bound(v0, traction, **DEFAULT_VEHICLE_DRIVE)
-    f_mesh = DEFAULT_VEHICLE_MESH_HZ_PER_SPEED * v_max
-    if args.sample_rate_hz < 2 * f_mesh:
-        raise CliError(
-            "--sample-rate-hz",
-            f"{args.sample_rate_hz:g} Hz is below twice the highest mesh frequency ({f_mesh:.0f} Hz at "
-            f"{v_max * 3.6:.1f} km/h); use at least {2 * f_mesh:.0f} Hz",
-        )
-    if args.dt_s is not None:
-        _, dt_used = effective_step(args.sample_rate_hz, args.dt_s)
-        if dt_used > DEFAULT_VEHICLE_MAX_STABLE_STEP:
-            raise CliError(
-                "--dt-s",
-                f"{dt_used:.4g} s (after rounding to the output rate) exceeds RK4's stability limit "
-                f"{DEFAULT_VEHICLE_MAX_STABLE_STEP:.4g} s for the vehicle; use --dt-s <= {DEFAULT_VEHICLE_MAX_STABLE_STEP:.3g}",
-            )
     check_output_file(args.out, "--out")
     if args.plot is not None:
         check_output_file(args.plot, "--plot", PLOT_SUFFIXES)
         if str(args.plot) == str(args.out):
             raise CliError("--plot", "is the same file as --out")
+
+
+#: The flag of a library message, by the parameter it starts with (first match).
+_MESSAGE_FLAGS = (
+    ("ConstantSpeed.motor_torque", "--motor-torque-nm"),
+    ("ConstantSpeed.speed", "--speed-kmh"),
+    ("ConstantSpeed.duration", "--duration-s"),
+    ("TractionRun.start_speed", "--start-speed-kmh"),
+    ("TractionRun", "--duration-s"),
+    ("sample_rate", "--sample-rate-hz"),
+    ("dt", "--dt-s"),
+    ("unknown track spectrum", "--track"),
+    ("track", "--track"),
+)
+_SPALL_FLAGS = {
+    "length": "--spall-length-mm",
+    "width": "--spall-width-mm",
+    "depth": "--spall-depth-mm",
+    "tooth": "--spall-tooth",
+    "active flank": "--spall-width-mm",
+}
+
+
+def _flag_of(message: str) -> str | None:
+    if message.startswith(("spall ", "Spall.")):
+        return spall_flag(message, _SPALL_FLAGS)
+    return next((flag for head, flag in _MESSAGE_FLAGS if message.startswith(head)), None)
+
+
+def validate_arguments(args: argparse.Namespace) -> None:
+    """The vehicle, scenario, spall and run settings `main` simulates, through the library's
+    own checks (`validate_inputs`): a refusal is the library's message under the flag it
+    names. Nothing is compiled but the healthy stiffness table the step's stability limit
+    needs (`max_stable_step`)."""
+    from ..simulation._validate import validate_inputs
+
+    try:
+        vehicle, scenario, spall = _model(args)
+        validate_inputs(
+            vehicle, scenario, spall, sample_rate=args.sample_rate_hz, dt=args.dt_s, track=args.track,
+            spall_wheelset=args.spall_wheelset,
+        )
+    except (ValueError, TypeError) as e:
+        raise CliError(_flag_of(str(e)), str(e)) from None
+
+
+def _model(args):
+    """(Vehicle(), the scenario, the spall or None) of the run."""
+    from ..vehicle._vehicle import Vehicle
+
+    return Vehicle(), _scenario(args), _spall(args)
 
 
 def _scenario(args):
@@ -181,11 +184,8 @@ def _spall(args):
 
 def main(args: argparse.Namespace) -> int:
     from ..simulation import simulate
-    from ..vehicle._vehicle import Vehicle
 
-    # the track name and the spall were checked against the default vehicle in check_arguments
-    vehicle, scenario, spall = Vehicle(), _scenario(args), _spall(args)
-    dt = DEFAULT_STEP if args.dt_s is None else args.dt_s
+    vehicle, scenario, spall = _model(args)
     ds = simulate(
         vehicle,
         scenario,
@@ -193,7 +193,7 @@ def main(args: argparse.Namespace) -> int:
         track=args.track,
         seed=args.seed,
         sample_rate=args.sample_rate_hz,
-        dt=dt,
+        dt=args.dt_s,
         spall_wheelset=args.spall_wheelset,
         solver=args.solver,
         dtype=args.dtype,
@@ -218,7 +218,7 @@ def quick_look(ds, path: str) -> None:
 
     t = ds.time.values
     fig, ax = plt.subplots(4, 1, figsize=(9, 9), sharex=True)
-    ax[0].plot(t, ds.speed.values * 3.6)
+    ax[0].plot(t, ds.speed.values / KMH)
     ax[0].set_ylabel("speed (km/h)")
     ax[1].plot(t, ds.gearbox_acc_z.isel(wheelset=0).values, lw=0.3)
     ax[1].set_ylabel("gearbox 1 acc z (m/s²)")

@@ -65,8 +65,8 @@ def check_arguments(args) -> None:
     no JAX (`study.sweep._spec`), so a refused spec answers before JAX starts."""
     if args.spec is not None:
         check_input_file(args.spec, "SPEC")
-    _spec(args)
     check_output_dir(args.out, "--out")
+    _spec(args)
 
 
 def _spec(args):

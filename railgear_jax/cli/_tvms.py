@@ -1,8 +1,9 @@
 """`railgear tvms`: the paper's TVMS study (Figs. 4-6), or one spall's summary as JSON.
 
 Order of the checks: the arguments (type, finiteness, range: while parsing), their
-combinations and the output paths (without JAX), then the spall against the gear pair;
-only then the computation. Any failure is one line on stderr and exit status 2.
+combinations and the output paths (without JAX), then the spall against the gear pair by
+the library's own check (`validate_spalls`, nothing compiled); only then the computation.
+Any failure is one line on stderr and exit status 2.
 """
 
 from __future__ import annotations
@@ -15,9 +16,9 @@ import sys
 import time
 
 from .._defaults import DEFAULT_POINTS_PER_MESH, DEFAULT_SPALL_SIZE, MIN_POINTS_PER_MESH
-from ._common import CliError, check_default_tooth, check_output_dir, check_output_file, default_spall_problem, int_in, nonnegative_float, positive_float
+from .._units import MM
+from ._common import CliError, check_output_dir, check_output_file, int_in, nonnegative_float, positive_float, spall_flag
 
-MM = 1e-3  # m per mm
 _DEFAULT_MM = DEFAULT_SPALL_SIZE / MM
 #: The study's folder when --out is not given.
 DEFAULT_OUT = pathlib.Path("results/tvms")
@@ -46,7 +47,7 @@ def register(subparsers) -> None:
         help=f"samples per mesh period (>= {MIN_POINTS_PER_MESH}: the table must resolve the switches "
         "between double and single tooth contact)",
     )
-    p.set_defaults(func=run, check=check_arguments)
+    p.set_defaults(func=run, check=check_arguments, validate=validate_arguments)
 
 
 def _given(args, flag: str) -> bool:
@@ -69,16 +70,12 @@ def check_arguments(args: argparse.Namespace) -> None:
     if args.out is not None:
         raise CliError("--out", "is the study's folder; one case (--spall-length-mm) writes only --json")
     check_output_file(args.json, "--json")
-    # the spall against the default gear pair, as the library will check it, before JAX is imported
-    on = args.on or "pinion"
-    tooth = 0 if args.tooth is None else args.tooth
-    check_default_tooth("--tooth", tooth, on)
-    problem = default_spall_problem(
-        length=args.spall_length_mm * MM, width=_mm(args.spall_width_mm) * MM, depth=_mm(args.spall_depth_mm) * MM,
-        tooth=tooth, on=on, position=None if args.spall_position_mm is None else args.spall_position_mm * MM,
-    )
-    if problem is not None:
-        raise CliError(_flag_of(problem), problem)
+
+
+def validate_arguments(args: argparse.Namespace) -> None:
+    """One case's spall against `GearPair()`, by the library's check (`_spall`)."""
+    if args.json is not None:
+        _spall(args)
 
 
 def _mm(size):
@@ -86,27 +83,24 @@ def _mm(size):
     return _DEFAULT_MM if size is None else size
 
 
-def _flag_of(message: str) -> str:
-    """The flag a library message about the spall refers to: its first word after the spall's tag
-    ("spall 0 (on the pinion): depth ...") or the field it names ("Spall.depth must ...")."""
-    flags = {"length": "--spall-length-mm", "width": "--spall-width-mm", "depth": "--spall-depth-mm", "position": "--spall-position-mm"}
-    head = message.split("): ", 1)[1] if "): " in message else message.removeprefix("Spall.")
-    word = head.split(" ", 1)[0].rstrip(",.:")
-    if word in flags:
-        return flags[word]
-    if "active flank" in message:
-        return "--spall-width-mm/--spall-position-mm"
-    return "/".join(flags.values())
+_SPALL_FLAGS = {
+    "length": "--spall-length-mm",
+    "width": "--spall-width-mm",
+    "depth": "--spall-depth-mm",
+    "position": "--spall-position-mm",
+    "tooth": "--tooth",
+    "active flank": "--spall-width-mm/--spall-position-mm",
+}
 
 
 def _spall(args):
-    """The one case's Spall (SI), its tooth and sizes checked against the gear pair, named by flag."""
+    """The one case's Spall (SI), its tooth and sizes checked against the gear pair by
+    `validate_spalls`; a refusal is the library's message under the flag it names."""
     from ..gear._geometry import GearPair
     from ..gear._spall import Spall, validate_spalls
 
     on = args.on or "pinion"
     tooth = 0 if args.tooth is None else args.tooth
-    check_default_tooth("--tooth", tooth, on)
     pair = GearPair()
     width, depth = _mm(args.spall_width_mm), _mm(args.spall_depth_mm)
     pos = None if args.spall_position_mm is None else args.spall_position_mm * MM
@@ -114,7 +108,7 @@ def _spall(args):
         spall = Spall(args.spall_length_mm * MM, width * MM, depth * MM, pos, tooth, on)
         validate_spalls(pair, (spall,))
     except (ValueError, TypeError) as e:
-        raise CliError(_flag_of(str(e)), str(e)) from None
+        raise CliError(spall_flag(str(e), _SPALL_FLAGS), str(e)) from None
     return spall, dict(length=args.spall_length_mm, width=width, depth=depth, position=args.spall_position_mm, tooth=tooth, on=on)
 
 

@@ -30,7 +30,6 @@ import numpy as np
 from jaxtyping import Array, ArrayLike, Float
 
 from .._assumptions import ASSUMPTIONS
-from .._spall_fit import involute_thickness
 
 
 def involute(angle: ArrayLike) -> Float[Array, "..."]:
@@ -126,8 +125,11 @@ class ToothGeometry(eqx.Module):
         return jnp.where(self.root_below_base, y_straight, y_inv)
 
     def thickness(self, radius: ArrayLike) -> Float[Array, "..."]:
-        """Circular tooth thickness on the involute at a radius (>= R_b), m."""
-        return involute_thickness(jnp.asarray(radius), self.base_radius, self.half_base_angle, xp=jnp)
+        """Circular tooth thickness on the involute at a radius r >= R_b, m:
+        s(r) = 2 r (alpha2 - inv(alpha_r)), cos(alpha_r) = R_b / r."""
+        r = jnp.asarray(radius)
+        a_r = jnp.arccos(jnp.clip(self.base_radius / r, -1.0, 1.0))
+        return 2.0 * r * (self.half_base_angle - involute(a_r))
 
 
 class GearPair(eqx.Module):

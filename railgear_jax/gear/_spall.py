@@ -25,8 +25,6 @@ import numpy as np
 from jaxtyping import Array, Float, Int
 
 from .._defaults import DEFAULT_SPALL_SIZE as DEFAULT_SPALL_SIZE
-from .._spall_fit import show as _show
-from .._spall_fit import spall_misfit
 from ._geometry import GearPair, _concrete
 
 _MEMBERS = ("pinion", "gear")
@@ -167,18 +165,49 @@ def validate_spalls(pair: GearPair, spalls: Sequence[Spall]) -> None:
         _validate(pair, spalls)
 
 
-def _validate(pair: GearPair, spalls: tuple[Spall, ...]) -> None:
-    def number(x):  # concrete values only reach here
-        return np.asarray(x, dtype=float)
+def _show(a) -> str:
+    """A size for a message: the number, or a batch's shape and smallest value."""
+    a = np.asarray(a, dtype=float)
+    return f"{float(a):.6g}" if a.ndim == 0 else f"array of shape {a.shape} (min {float(np.min(a)):.6g})"
 
-    for i, sp in enumerate(spalls):
-        g = getattr(pair, sp.on)
-        problem = spall_misfit(
-            f"spall {i} (on the {sp.on})", tooth=np.asarray(sp.tooth), teeth=g.teeth, length=number(sp.length),
-            width=number(sp.width), depth=number(sp.depth), position=number(spall_position(pair, sp)),
-            face_width=number(pair.face_width), start_of_active_profile=number(pair.start_of_active_profile(sp.on)),
-            tip_radius=number(g.tip_radius), base_radius=number(g.base_radius), half_base_angle=number(g.half_base_angle),
+
+def spall_misfit(pair: GearPair, spall: Spall, tag: str) -> str | None:
+    """The first condition a concrete spall (or batch of spalls) breaks on `pair`, as a
+    message starting with `tag`, or None when it fits. SI units.
+
+    It must sit on an existing tooth (0 .. teeth - 1), be shorter than the face width,
+    cover only the active flank (radii position -+ width/2 between the start of active
+    profile and the tip circle) and leave material under it (depth below the tooth's
+    thickness `ToothGeometry.thickness` at its outer edge, where the tooth is thinnest).
+    """
+    g = getattr(pair, spall.on)
+    tooth = np.asarray(spall.tooth)
+    if np.any(tooth >= g.teeth):
+        return f"{tag}: tooth {_show(tooth)} does not exist; allowed 0..{g.teeth - 1}"
+    face_width = np.asarray(pair.face_width, dtype=float)
+    if np.any(np.asarray(spall.length) >= face_width):
+        return f"{tag}: length {_show(spall.length)} m must be smaller than the face width {float(face_width):.6g} m"
+    pos, width = np.asarray(spall_position(pair, spall), dtype=float), np.asarray(spall.width, dtype=float)
+    lo, hi = pos - 0.5 * width, pos + 0.5 * width
+    sap = np.asarray(pair.start_of_active_profile(spall.on), dtype=float)
+    tip = np.asarray(g.tip_radius, dtype=float)
+    if np.any(lo < sap) or np.any(hi > tip):
+        return (
+            f"{tag}: it covers radii {_show(lo)}..{_show(hi)} m, which must lie on the active flank "
+            f"{float(sap):.6g}..{float(tip):.6g} m (centre {_show(pos)} m, width {_show(width)} m)"
         )
+    thick = np.asarray(g.thickness(hi), dtype=float)
+    if np.any(np.asarray(spall.depth) >= thick):
+        return (
+            f"{tag}: depth {_show(spall.depth)} m is too deep: the tooth is only {_show(thick)} m thick "
+            f"at the spall's outer edge (radius {_show(hi)} m)"
+        )
+    return None
+
+
+def _validate(pair: GearPair, spalls: tuple[Spall, ...]) -> None:
+    for i, sp in enumerate(spalls):
+        problem = spall_misfit(pair, sp, f"spall {i} (on the {sp.on})")
         if problem is not None:
             raise ValueError(problem)
     for i, a in enumerate(spalls):

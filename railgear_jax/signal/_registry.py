@@ -14,11 +14,12 @@ import dataclasses
 from collections.abc import Callable, Mapping
 from types import MappingProxyType
 
-from .._catalog import INDICATOR_NAMES
-from .._catalog import PAPER_INDICATORS as PAPER_INDICATORS
 from ._indicators import crest_factor, kurtosis, peak_to_peak, rms, skewness, variance
 
 __all__ = ["Indicator", "INDICATORS", "PAPER_INDICATORS", "register_indicator", "indicator_unit"]
+
+PAPER_INDICATORS = ("rms", "kurtosis", "crest_factor", "variance")
+"""The paper's four indicators (sec. 4.2), in the paper's order."""
 
 
 @dataclasses.dataclass(frozen=True)
@@ -79,4 +80,3 @@ for _ind in (
 ):
     register_indicator(_ind)
 del _ind
-assert tuple(_REGISTRY) == INDICATOR_NAMES, "_catalog.INDICATOR_NAMES names the built-in indicators"

@@ -4,7 +4,6 @@ identification and the docs. The force signals come from the nonlinear force tab
 
 from __future__ import annotations
 
-from .._catalog import CHANNEL_UNITS
 from ..vehicle._forces import NONLINEAR_FORCES, Signal
 
 __all__ = ["Signal", "SIGNALS"]
@@ -18,4 +17,3 @@ SIGNALS: dict[str, Signal] = {
     "acceleration": Signal("m/s^2", False, "vehicle (centre of mass) acceleration"),
     "distance": Signal("m", False, "distance travelled s"),
 }
-assert {n: s.unit for n, s in SIGNALS.items() if s.per_wheelset} == CHANNEL_UNITS, "_catalog.CHANNEL_UNITS lists the channels"

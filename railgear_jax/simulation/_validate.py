@@ -55,15 +55,23 @@ def wheel_path(vehicle: Vehicle, scenario: AbstractScenario) -> tuple[float, flo
     return float(np.min(pos)), scenario.max_speed_bound(vehicle) * scenario.duration + float(np.max(pos))
 
 
+def check_track_name(track: str) -> None:
+    """A smooth-track word (`SMOOTH_TRACK_WORDS`) or a registered spectrum's name, case and
+    surrounding blanks ignored; else the ValueError of `track_spectrum`, listing the names."""
+    from ..track._spectra import track_spectrum
+
+    if track.strip().lower() not in _TRACK_WORDS:
+        track_spectrum(track)
+
+
 def make_track(track, seed: int, length: float, start: float):
     """A TrackProfile from a name in TRACK_SPECTRA ("none" or None: smooth), or a profile as is."""
     from ..track._sampling import sample_track
-    from ..track._spectra import track_spectrum
 
     if track is None or (isinstance(track, str) and track.lower() in _TRACK_WORDS):
         return None
     if isinstance(track, str):
-        track_spectrum(track)  # raises for an unknown name, listing the known ones
+        check_track_name(track)
         return sample_track(track, jax.random.PRNGKey(seed), length, start=start)
     return track
 
@@ -176,8 +184,7 @@ def _check_track(track, vehicle, scenario) -> None:
     if track is None:
         return
     if isinstance(track, str):
-        if track.lower() not in _TRACK_WORDS and track not in TRACK_SPECTRA:
-            raise ValueError(f"track: unknown spectrum {track!r}; known: {sorted({'none', *TRACK_SPECTRA})}")
+        check_track_name(track)
         return
     if not isinstance(track, TrackProfile):
         raise TypeError(
@@ -195,7 +202,7 @@ def _check_track(track, vehicle, scenario) -> None:
         raise ValueError(
             f"track: the measured profile covers {given[0]:.2f} .. {given[1]:.2f} m, but the wheels run over "
             f"{need[0]:.2f} .. {need[1]:.2f} m (distance from the car centre's start, speed bound "
-            f"{scenario.max_speed_bound(vehicle) * 3.6:.1f} km/h); give a longer profile or a shorter run"
+            f"{scenario.max_speed_bound(vehicle) / KMH:.1f} km/h); give a longer profile or a shorter run"
         )
 
 
@@ -281,6 +288,7 @@ __all__ = [
     "highest_natural_frequency",
     "max_stable_step",
     "check_seed",
+    "check_track_name",
     "check_step",
     "check_sample_rate",
     "check_solver",

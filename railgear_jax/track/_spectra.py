@@ -69,7 +69,6 @@ import numpy as np
 from jaxtyping import Array, ArrayLike, Float
 
 from .._assumptions import ASSUMPTIONS
-from .._catalog import TRACK_SPECTRUM_NAMES
 
 _TWO_PI = 2.0 * math.pi
 
@@ -417,7 +416,6 @@ TRACK_SPECTRA: dict[str, TrackSpectrum] = {
     "china_60kg_welded": FrequencyPowerLawSpectrum(a=0.036, n=3.15, valid_wavelengths=(0.01, 1.0)),
 }
 """Named vertical-profile spectra (see the module docstring). Add entries to extend."""
-assert tuple(TRACK_SPECTRA) == TRACK_SPECTRUM_NAMES, "_catalog.TRACK_SPECTRUM_NAMES names the built-in spectra"
 
 
 def track_spectrum(name: str) -> TrackSpectrum:

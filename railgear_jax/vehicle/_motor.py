@@ -10,12 +10,11 @@ from __future__ import annotations
 import jax.numpy as jnp
 from jaxtyping import Array, ArrayLike, Float
 
-from .._traction_limits import available_torque
-
 
 def motor_curve(omega: ArrayLike, max_torque: ArrayLike, max_power: ArrayLike) -> Float[Array, "..."]:
-    """Available torque T(omega) = min(T_max, P_max / |omega|), N m; omega in rad/s."""
-    return available_torque(jnp.asarray(omega), max_torque, max_power, xp=jnp)
+    """Available torque T(omega) = min(T_max, P_max / |omega|), N m; omega in rad/s (paper
+    Fig. 7), written P_max / max(|omega|, omega_b) with the base speed omega_b = P_max / T_max."""
+    return max_power / jnp.maximum(jnp.abs(jnp.asarray(omega)), max_power / max_torque)
 
 
 def base_speed(max_torque: ArrayLike, max_power: ArrayLike) -> Float[Array, "..."]:

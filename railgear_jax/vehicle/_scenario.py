@@ -17,6 +17,7 @@ measured speed profile) is one subclass of `AbstractScenario`: it registers itse
 from __future__ import annotations
 
 import abc
+import functools
 import math
 from collections.abc import Mapping
 from typing import Any, ClassVar
@@ -28,10 +29,8 @@ import numpy as np
 from jaxtyping import Array
 
 from .._assumptions import ASSUMPTIONS
-from .._catalog import SCENARIO_FACTS
 from .._defaults import DEFAULT_START_SPEED as DEFAULT_START_SPEED
 from .._defaults import TRACTION_STABLE_TIME, TRACTION_TIME
-from .._traction_limits import full_traction_speed_bound, held_torque_problem
 from ..gear._geometry import _concrete
 from ._motor import motor_curve, pi_torque
 
@@ -145,15 +144,45 @@ class AbstractScenario(eqx.Module):
 
 
 def traction_speed_bound(vehicle, v0: float, duration: float) -> float:
-    """Upper bound of the speed after `duration` s of full traction from v0, m/s
-    (`_traction_limits.full_traction_speed_bound` with the vehicle's numbers; over a batch
-    of vehicles, the fastest combination)."""
+    """Upper bound of the speed after `duration` s of full traction from v0, m/s; over a batch
+    of vehicles, the fastest combination (`full_traction_speed_bound`)."""
     return full_traction_speed_bound(
-        v0, duration, ratio_per_radius=vehicle.ratio / float(jnp.min(jnp.asarray(vehicle.wheel_radius))),
+        float(v0), float(duration), ratio_per_radius=vehicle.ratio / float(jnp.min(jnp.asarray(vehicle.wheel_radius))),
         equivalent_mass=float(jnp.min(vehicle.total_mass + vehicle.rotating_equivalent_mass)),
         max_torque=float(jnp.max(jnp.asarray(vehicle.motor_max_torque))),
         max_power=float(jnp.max(jnp.asarray(vehicle.motor_max_power))),
     )
+
+
+@functools.lru_cache(maxsize=256)
+def full_traction_speed_bound(v0: float, duration: float, *, ratio_per_radius: float, equivalent_mass: float,
+                              max_torque: float, max_power: float) -> float:
+    """Upper bound of the speed after `duration` s of full traction from v0, m/s.
+
+    Integrates v' = 4 T(omega(v)) (z_g/z_p) / (r_w (M + M_rot)) with omega = v (z_g/z_p) / r_w
+    (`ratio_per_radius`, 1/m) and T the motor curve (`motor_curve`), no losses and no
+    resistance, by explicit Euler steps of 10 ms; T(omega) is concave-decreasing, so Euler
+    overestimates. Concrete numbers only (evaluated eagerly, also while a caller is traced).
+    """
+    v, dt = v0, 1e-2
+    with jax.ensure_compile_time_eval():
+        for _ in range(int(math.ceil(duration / dt))):
+            torque = float(motor_curve(v * ratio_per_radius, max_torque, max_power))
+            v += dt * 4 * torque * ratio_per_radius / equivalent_mass
+    return v
+
+
+def held_torque_problem(torque: float, speed: float, vehicle) -> str | None:
+    """Why a torque per motor held at `speed` (m/s) is not available from `vehicle`'s motor
+    curve, or None: the message names the torque, the curve's value there (the smallest over
+    a batch of vehicles) and the allowed range."""
+    omega = speed * vehicle.ratio / float(jnp.min(jnp.asarray(vehicle.wheel_radius)))
+    with jax.ensure_compile_time_eval():
+        avail = float(jnp.min(motor_curve(omega, jnp.asarray(vehicle.motor_max_torque), jnp.asarray(vehicle.motor_max_power))))
+    if torque > avail * (1 + 1e-9):
+        return (f"{torque:.1f} N m exceeds the motor curve ({avail:.1f} N m at {omega:.0f} rad/s); "
+                f"allowed: 0 .. {avail:.1f} N m")
+    return None
 
 
 class TractionRun(AbstractScenario):
@@ -289,16 +318,10 @@ class ConstantSpeed(AbstractScenario):
         if self.motor_torque is None:
             return
         problem = held_torque_problem(
-            float(jnp.max(jnp.asarray(self.motor_torque))), float(jnp.max(jnp.asarray(self.speed))),
-            ratio_per_radius=vehicle.ratio / float(jnp.min(jnp.asarray(vehicle.wheel_radius))),
-            max_torque=np.asarray(vehicle.motor_max_torque), max_power=np.asarray(vehicle.motor_max_power),
+            float(jnp.max(jnp.asarray(self.motor_torque))), float(jnp.max(jnp.asarray(self.speed))), vehicle
         )
         if problem is not None:
             raise ValueError(f"ConstantSpeed.motor_torque {problem}")
 
-
-assert {n: tuple(c.settings_defaults) for n, c in SCENARIOS.items()} == {n: f.settings for n, f in SCENARIO_FACTS.items()}, (
-    "_catalog.SCENARIO_FACTS lists the built-in scenarios and their settings"
-)
 
 __all__ = ["AbstractScenario", "SCENARIOS", "TractionRun", "ConstantSpeed", "DEFAULT_START_SPEED", "running_resistance"]

@@ -19,16 +19,30 @@ from typing import Any
 
 import numpy as np
 
-from ..._catalog import (
-    CHANNEL_UNITS,
-    INDICATOR_NAMES,
-    PAPER_INDICATORS,
-    SCENARIO_FACTS,
-    TRACK_SPECTRUM_NAMES,
-    ScenarioFacts,
-    registered,
-    vehicle_leaf_paths,
-)
+from ...signal._registry import INDICATORS as _INDICATORS
+from ...signal._registry import PAPER_INDICATORS
+from ...simulation._signals import SIGNALS as _SIGNALS
+from ...track._spectra import TRACK_SPECTRA as _TRACK_SPECTRA
+from ...vehicle import _scenario as _scenario_module  # noqa: F401 - fills SCENARIOS
+
+# The registries' names, read from the live registries.
+CHANNEL_UNITS = {n: s.unit for n, s in _SIGNALS.items() if s.per_wheelset}
+INDICATOR_NAMES = tuple(_INDICATORS)
+TRACK_SPECTRUM_NAMES = tuple(_TRACK_SPECTRA)
+ScenarioFacts = Any
+SCENARIO_FACTS: dict[str, Any] = {}
+
+
+def registered(module: str, registry: str, builtin) -> tuple[str, ...]:
+    return tuple(getattr(sys.modules[module], registry))
+
+
+def vehicle_leaf_paths() -> tuple[str, ...]:
+    from ...vehicle._vehicle import Vehicle
+
+    return Vehicle().leaf_paths()
+
+
 from ..._defaults import DTYPES, MIN_POINTS_PER_MESH, SOLVERS, TRACTION_STABLE_TIME, TRACTION_TIME
 from .._toml import flatten_table
 
@@ -158,9 +172,7 @@ def _simulator_defaults() -> dict[str, Any]:
     }
 
 
-# The spec is checked against the registries' names as plain data (`_catalog`), so that a
-# spec is read and refused without JAX; the registries a user can extend are read live once
-# their module is imported.
+# The spec is checked against the live registries' names.
 _ROOT = __name__.split(".")[0]
 
 
