@@ -34,6 +34,7 @@ def setup(window: float):
     jax.config.update("jax_enable_x64", True)
     from railgear_jax import ConstantSpeed, Vehicle
     from railgear_jax._defaults import DEFAULT_SAMPLE_RATE, DEFAULT_STEP
+    from railgear_jax._units import KMH
     from railgear_jax.gear._spall import Spall
     from railgear_jax.simulation import build_case, integrate
     from railgear_jax.simulation._batching import as_array
@@ -41,7 +42,7 @@ def setup(window: float):
     from railgear_jax.vehicle._equilibrium import equilibrium
 
     veh = jax.tree.map(as_array, Vehicle())
-    sc = jax.tree.map(as_array, ConstantSpeed(speed=60 / 3.6, duration=window))
+    sc = jax.tree.map(as_array, ConstantSpeed(speed=60 * KMH, duration=window))
     n_sub, dt = effective_step(DEFAULT_SAMPLE_RATE, DEFAULT_STEP)
     n = int(round(window * DEFAULT_SAMPLE_RATE))
 

@@ -78,6 +78,8 @@ def main() -> None:
     from railgear_jax_base import run as base_run
 
     from railgear_jax import ConstantSpeed, Vehicle
+    from railgear_jax._defaults import DEFAULT_SPALL_SIZE
+    from railgear_jax._units import KMH
     from railgear_jax.gear._spall import Spall
     from railgear_jax.simulation import Integrator, prepare, run
     from railgear_jax.vehicle._forces import NONLINEAR_FORCES
@@ -102,7 +104,7 @@ def main() -> None:
     peak = max(2 * 1024**3 / timed(lambda: mm(x)) for _ in range(args.repeat)) / 1e9
     print(f"f64 GEMM peak (1024^2): {peak:.1f} GFLOP/s", flush=True)
 
-    v = 60 / 3.6
+    v = 60 * KMH
     configs = {}
     batches = [int(b) for b in args.batches.split(",")]
     extra = set(args.extra.split(",")) if args.extra else set()
@@ -110,16 +112,16 @@ def main() -> None:
         T = args.sim_time if B == 1 else args.batch_time
         L = 16e-3 if B == 1 else jnp.linspace(4e-3, 20e-3, B)
         # speed and duration positionally: older commits name the duration `time`
-        pb = base_prepare(BaseVehicle(), BaseConstantSpeed(v, T), BaseSpall(length=L, width=4e-3, depth=4e-3))
+        pb = base_prepare(BaseVehicle(), BaseConstantSpeed(v, T), BaseSpall(length=L, width=DEFAULT_SPALL_SIZE, depth=DEFAULT_SPALL_SIZE))
         configs[("base", B)] = (T, pb, lambda p=pb: base_run(p, progress=False))
-        pn = prepare(Vehicle(), ConstantSpeed(speed=v, duration=T), Spall(length=L, width=4e-3, depth=4e-3))
+        pn = prepare(Vehicle(), ConstantSpeed(speed=v, duration=T), Spall(length=L, width=DEFAULT_SPALL_SIZE, depth=DEFAULT_SPALL_SIZE))
         configs[("diffrax", B)] = (T, pn, lambda p=pn: run(p, solver=Integrator.DIFFRAX, progress=False))
         if "1dev" in extra and B > 1 and args.devices > 1:
             configs[("1dev", B)] = (T, pn, lambda p=pn: run(p, devices=1, progress=False))
         if "scan" in extra and B in (1, 64):
             configs[("scan", B)] = (T, pn, lambda p=pn: run(p, solver=Integrator.SCAN, progress=False))
         if "f32" in extra and B in (1, 64, 256):
-            p32 = prepare(Vehicle(), ConstantSpeed(speed=v, duration=T), Spall(length=L, width=4e-3, depth=4e-3), dtype=jnp.float32)
+            p32 = prepare(Vehicle(), ConstantSpeed(speed=v, duration=T), Spall(length=L, width=DEFAULT_SPALL_SIZE, depth=DEFAULT_SPALL_SIZE), dtype=jnp.float32)
             configs[("diffrax_f32", B)] = (T, p32, lambda p=p32: run(p, progress=False))
     compile_s = {}
     for k, (T, p, f) in configs.items():
@@ -161,6 +163,8 @@ def breakdown(repeat: int, baseline: str) -> None:
     from railgear_jax_base import run as base_run
 
     from railgear_jax import ConstantSpeed, Vehicle
+    from railgear_jax._defaults import DEFAULT_SPALL_SIZE
+    from railgear_jax._units import KMH
     from railgear_jax.gear._spall import Spall
     from railgear_jax.simulation import prepare, run
     from railgear_jax.vehicle import _dynamics as D
@@ -189,7 +193,7 @@ def breakdown(repeat: int, baseline: str) -> None:
     parts = {"vector field": D.vector_field, "force laws": forces, "linear block product": linear}
     for B in (1, 64):
         L = 16e-3 if B == 1 else jnp.linspace(4e-3, 20e-3, B)
-        p = prepare(Vehicle(), ConstantSpeed(speed=60 / 3.6, duration=0.02), Spall(length=L, width=4e-3, depth=4e-3))
+        p = prepare(Vehicle(), ConstantSpeed(speed=60 * KMH, duration=0.02), Spall(length=L, width=DEFAULT_SPALL_SIZE, depth=DEFAULT_SPALL_SIZE))
         n = 2000 if B == 1 else 200
         us = {}
         for name, f in parts.items():
@@ -201,7 +205,7 @@ def breakdown(repeat: int, baseline: str) -> None:
         print(f"batch {B}: us per case: {row}; whole RK4 step (4 evaluations) {step:.2f}", flush=True)
         if B == 1:
             T = 0.1
-            pb = base_prepare(BaseVehicle(), BaseConstantSpeed(60 / 3.6, T), BaseSpall(length=16e-3, width=4e-3, depth=4e-3))
+            pb = base_prepare(BaseVehicle(), BaseConstantSpeed(60 * KMH, T), BaseSpall(length=16e-3, width=DEFAULT_SPALL_SIZE, depth=DEFAULT_SPALL_SIZE))
             base_step = best_of(lambda pb=pb: base_run(pb, progress=False)) / (T / pb.dt) * 1e6
             floor = 4 * (us["force laws"] + us["linear block product"])
             print(f"batch 1 floor: 4 x (force laws + linear block product) {floor:.2f} us per step; "

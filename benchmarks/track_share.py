@@ -76,6 +76,7 @@ def main() -> None:
     from test_identify import simulate_record  # the one place that makes synthetic records
 
     from railgear_jax import Vehicle
+    from railgear_jax._defaults import DEFAULT_POINTS_PER_MESH, DEFAULT_STEP
     from railgear_jax.identification import _features as F
     from railgear_jax.identification import _identify as I
 
@@ -86,7 +87,7 @@ def main() -> None:
                             ("fra6", args.length, "fra6"), ("fra6 healthy", 0.0, "fra6"))
     }
     veh = Vehicle()
-    cfg, _, info = I._prepare(recs["fra6"], veh, 1, ("length",), I.NUISANCE, None, None, None, None, 1, 2e-5, 64)
+    cfg, _, info = I._prepare(recs["fra6"], veh, 1, ("length",), I.NUISANCE, None, None, None, None, 1, DEFAULT_STEP, DEFAULT_POINTS_PER_MESH)
     orders = np.asarray(cfg.orders)
     band = (orders >= 2) & (orders <= 12)
     fs = 1.0 / (cfg.n_sub * cfg.dt)

@@ -4,7 +4,7 @@ Every error a command reports is one line on stderr, `railgear <command>: error:
 naming the parameter, and exit status 2; never a traceback:
 
 - `Parser` (the parser class of every command) reports argument errors in that form and
-  accepts negative numbers in every notation as values (`--dt -2e-5` as well as `--dt=-2e-5`);
+  accepts negative numbers in every notation as values (`--dt -1e-4` as well as `--dt=-1e-4`);
 - the argparse `type=` functions below check type, finiteness and range while parsing;
 - `check_output_file` / `check_output_dir` check output paths before any computation;
 - a bad value of the model is refused by the library's own validators (`check_track_name`,
@@ -28,7 +28,7 @@ EXIT_USAGE = 2
 #: Suffixes matplotlib writes without extra packages (for `--plot`).
 PLOT_SUFFIXES = (".png", ".pdf", ".svg", ".jpg", ".jpeg", ".eps", ".ps", ".tif", ".tiff", ".webp")
 
-# A negative number in any notation argparse's float() accepts: -5, -.5, -2e-5, -1E+3, -inf, -nan.
+# A negative number in any notation argparse's float() accepts: -5, -.5, -1e-4, -1E+3, -inf, -nan.
 _NEGATIVE_NUMBER = re.compile(r"^-(\d+\.?\d*|\.\d+)([eE][-+]?\d+)?$|^-(inf|infinity|nan)$", re.IGNORECASE)
 
 
@@ -46,7 +46,7 @@ class Parser(argparse.ArgumentParser):
     def __init__(self, *args, **kwargs):
         kwargs.setdefault("allow_abbrev", False)  # "--speed" must not silently mean "--speed-kmh"
         super().__init__(*args, **kwargs)
-        # argparse only takes "-5" and "-.5" as values, so "--dt -2e-5" would read as an option
+        # argparse only takes "-5" and "-.5" as values, so "--dt -1e-4" would read as an option
         self._negative_number_matcher = _NEGATIVE_NUMBER
 
     def error(self, message: str):

@@ -20,7 +20,7 @@ def register(subparsers) -> None:
     )
     p.add_argument("record", help="record file (.nc or .csv)")
     p.add_argument("--unknowns", default="length", help="comma-separated subset of length,width,depth (default length)")
-    p.add_argument("--wheelset", type=int, default=1, help="suspected drive, 1..4 (default 1)")
+    p.add_argument("--wheelset", type=int, default=1, help="suspected drive, numbered from the front as in the paper (default 1)")
     p.add_argument("--housings", default=None, help="'all' to use every housing in the record (default: the suspected drive's)")
     p.add_argument("--track-class", default=None, help="track class of the line (informative: the track's response is "
                    "estimated from the record's own revolution-to-revolution scatter)")
@@ -67,8 +67,10 @@ def _parse(args):
     bad = [u for u in unknowns if u not in UNKNOWNS]
     if bad or "length" not in unknowns:
         raise _Refused(f"--unknowns {args.unknowns!r}: give a comma-separated subset of {','.join(UNKNOWNS)} including length")
-    if not 1 <= args.wheelset <= 4:
-        raise _Refused(f"--wheelset must be 1..4, got {args.wheelset}")
+    from ..vehicle._vehicle import N_WHEELSETS
+
+    if not 1 <= args.wheelset <= N_WHEELSETS:
+        raise _Refused(f"--wheelset must be 1..{N_WHEELSETS}, got {args.wheelset}")
     if args.housings not in (None, "all"):
         raise _Refused(f"--housings must be 'all' or omitted, got {args.housings!r}")
     if args.iterations < 1:

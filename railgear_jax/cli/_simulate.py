@@ -50,7 +50,7 @@ def register(subparsers) -> None:
     p.add_argument("--spall-depth-mm", type=positive_float, default=DEFAULT_SPALL_SIZE / MM, help=f"spall depth, mm (default {DEFAULT_SPALL_SIZE / MM:g})")
     p.add_argument("--spall-on", choices=("pinion", "gear"), default="pinion")
     p.add_argument("--spall-tooth", type=int_in(0), default=0, help="index of the spalled tooth (0-based, as `railgear tvms --tooth`)")
-    p.add_argument("--spall-wheelset", type=int_in(1, 4), default=1, help="gearbox carrying the spall, 1..4 (paper numbering; default 1)")
+    p.add_argument("--spall-wheelset", type=int_in(1), default=1, help="gearbox carrying the spall, numbered from the front as in the paper (default 1)")
     mode = p.add_mutually_exclusive_group()
     mode.add_argument("--speed-kmh", type=positive_float, default=None, help="constant speed, km/h")
     mode.add_argument("--traction", action="store_true", help="the paper's traction run (default)")
@@ -104,6 +104,7 @@ _MESSAGE_FLAGS = (
     ("ConstantSpeed.duration", "--duration-s"),
     ("TractionRun.start_speed", "--start-speed-kmh"),
     ("TractionRun", "--duration-s"),
+    ("spall_wheelset", "--spall-wheelset"),
     ("sample_rate", "--sample-rate-hz"),
     ("dt", "--dt-s"),
     ("unknown track spectrum", "--track"),

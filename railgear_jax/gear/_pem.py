@@ -295,7 +295,7 @@ def spall_compliance_change(
     for k in range(1, coef.shape[-1] - 1):
         p_prev, p_cur = p_cur, ((2 * k + 1) * tau_l * p_cur - k * p_prev) / (k + 1)
         moments = moments + p_cur * cf[..., k + 1]
-    f0, f1, f2, fa = (moments[..., k] for k in range(4))
+    f0, f1, f2, fa = jnp.moveaxis(moments, -1, 0)
     arm = load.c1[..., None] * (load.y_c[..., None] - _lift(y_m, nd)) - load.s1[..., None] * load.h_c[..., None]
     c1 = load.c1[..., None]
     bending = arm**2 * f0 - 2.0 * arm * c1 * f1 + c1**2 * f2

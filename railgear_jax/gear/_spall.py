@@ -25,6 +25,7 @@ import numpy as np
 from jaxtyping import Array, Float, Int
 
 from .._defaults import DEFAULT_SPALL_SIZE as DEFAULT_SPALL_SIZE
+from .._units import MM
 from ._geometry import GearPair, _concrete
 
 _MEMBERS = ("pinion", "gear")
@@ -90,7 +91,7 @@ class Spall(eqx.Module):
                     rel = "> 0" if strict else ">= 0"
                     raise ValueError(
                         f"Spall.{name} must be finite and {rel} m, got {_show(a)} m "
-                        f"(sizes are in metres: 4 mm is 4e-3)"
+                        f"(sizes are in metres: {DEFAULT_SPALL_SIZE / MM:g} mm is {DEFAULT_SPALL_SIZE:g})"
                     )
         if self.position is not None and _concrete(self.position):
             p = jnp.asarray(self.position)

@@ -26,6 +26,7 @@ import numpy as np
 from jaxtyping import Array, ArrayLike, Float
 
 from .._precision import require_x64
+from .._defaults import DEFAULT_POINTS_PER_MESH
 from .._defaults import MIN_POINTS_PER_MESH as MIN_POINTS_PER_MESH
 from ._geometry import GearPair, _concrete
 from ._pem import (
@@ -243,7 +244,7 @@ def table_period_cycles(pair: GearPair, spalls: Sequence[Spall]) -> int:
 def stiffness_table(
     pair: GearPair,
     spalls: Spall | Sequence[Spall] | None = None,
-    points_per_mesh: int = 64,
+    points_per_mesh: int = DEFAULT_POINTS_PER_MESH,
     quadrature: PEMQuadrature = PEMQuadrature(),
 ) -> MeshStiffnessTable:
     """The mesh stiffness tabulated over one period of pinion angle, for the vehicle ODE.

@@ -1,9 +1,9 @@
 """Zero-phase Butterworth filtering in JAX, matching scipy.signal.sosfiltfilt.
 
-The paper (sec. 4.2, Fig. 13-14) high-passes the housing acceleration at 350 Hz to
-suppress the low-frequency response to track irregularity before computing indicators.
-It does not give the filter's order; `ButterworthFilter.paper_highpass` uses order 4
-(an assumption, stated there).
+The paper (sec. 4.2, Fig. 13-14) high-passes the housing acceleration to suppress the
+low-frequency response to track irregularity before computing indicators. It gives the
+cut-off but not the filter's order; `ButterworthFilter.paper_highpass` takes both from
+`ASSUMPTIONS` ("highpass_cutoff", "highpass_order": the order is an assumption).
 
 The filter's design (Butterworth poles -> second-order sections, scipy.signal.butter) is
 done once, in numpy, at construction; only its application is traced. Application is
@@ -39,9 +39,6 @@ __all__ = ["ButterworthFilter", "sosfilt", "sosfiltfilt"]
 
 _PADTYPES = ("odd", "even", "constant", None)
 
-# The paper's high-pass cut-off (sec. 4.2, Fig. 13): above the response to track irregularity.
-PAPER_HIGHPASS_CUTOFF_HZ = ASSUMPTIONS["highpass_cutoff"].value
-
 
 def _cascade_scan(sos: Array, x: Array, z0: Array) -> tuple[Array, Array]:
     """Filter x (n, *batch) by the sections sos (S, 6) from states z0 (S, 2, *batch).
@@ -61,7 +58,7 @@ def _cascade_scan(sos: Array, x: Array, z0: Array) -> tuple[Array, Array]:
             xn = yn
         return jnp.stack(states), xn
 
-    # No unrolling: measured on CPU, unroll=8 compiled 3x slower and ran 4x slower.
+    # No unrolling: an unrolled scan compiles and runs slower on a CPU (docs/design.md sec. 4).
     zf, y = jax.lax.scan(step, z0, x)
     return y, zf
 
@@ -239,8 +236,9 @@ class ButterworthFilter(eqx.Module):
     def paper_highpass(
         cls, sample_rate_hz: float, order: int = int(ASSUMPTIONS["highpass_order"].value)
     ) -> "ButterworthFilter":
-        """The paper's 350 Hz high-pass (sec. 4.2). The order is not given there (ASSUMPTIONS)."""
-        return cls(order, PAPER_HIGHPASS_CUTOFF_HZ, sample_rate_hz, btype="highpass")
+        """The paper's high-pass (sec. 4.2, Fig. 13): cut-off `ASSUMPTIONS["highpass_cutoff"]`, above
+        the response to track irregularity; the order, not given there, `ASSUMPTIONS["highpass_order"]`."""
+        return cls(order, ASSUMPTIONS["highpass_cutoff"].value, sample_rate_hz, btype="highpass")
 
     def __call__(self, x: Float[ArrayLike, "... n"]) -> Float[Array, "... n"]:
         """Zero-phase filtered x, shape (..., n), n > padlen; filters along the last axis."""

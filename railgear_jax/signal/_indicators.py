@@ -139,17 +139,15 @@ def crest_factor(x: Float[ArrayLike, "... n"]) -> Float[Array, "..."]:
 
 
 def paper_indicators(x: Float[ArrayLike, "... n"]) -> dict[str, Float[Array, "..."]]:
-    """The paper's four indicators (sec. 4.2): {"rms", "kurtosis", "crest_factor", "variance"}.
+    """The paper's four indicators (sec. 4.2, `PAPER_INDICATORS`) of x over its last axis,
+    by the registry's functions: {name: value}.
 
     Each value has shape x.shape[:-1].
     """
+    from ._registry import INDICATORS, PAPER_INDICATORS
+
     x = _signal(x)
-    return {
-        "rms": rms(x),
-        "kurtosis": kurtosis(x),
-        "crest_factor": crest_factor(x),
-        "variance": variance(x),
-    }
+    return {k: INDICATORS[k].fn(x) for k in PAPER_INDICATORS}
 
 
 def relative_change(

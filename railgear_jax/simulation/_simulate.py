@@ -9,7 +9,7 @@ and labels):
                                                         │
                          named signals ──► xarray.Dataset (time, wheelset[, case])
 
-Solver: classical RK4 at a constant step (default `DEFAULT_STEP` = 2e-5 s; the step is
+Solver: classical RK4 at a constant step (default `DEFAULT_STEP`; the step is
 refused above RK4's stability limit for the model, `max_stable_step`, 8.9e-5 s for
 `Vehicle()`), through diffrax by default (`Integrator.DIFFRAX`: one diffrax step of
 `RK4Substeps` per output sample), or the hand-written lax.scan (`Integrator.SCAN`, the same
@@ -42,9 +42,10 @@ from .._status import STATUS_MEANING, Status
 from ..gear._table import MeshStiffnessTable
 from ..vehicle._dynamics import N_STATE, Case, make_case
 from ..vehicle._scenario import AbstractScenario, ConstantSpeed, TractionRun, running_resistance
-from ..vehicle._vehicle import Vehicle
+from ..vehicle._vehicle import N_WHEELSETS, Vehicle
 from ._batching import Axes, as_array, axes, batch_info, case_axes
 from .._defaults import DEFAULT_POINTS_PER_MESH, DEFAULT_SAMPLE_RATE, DEFAULT_STEP, EQUILIBRIUM_TOLERANCE
+from .._units import KMH
 from ._signals import SIGNALS
 from ._sharding import available_devices, check_devices
 from ._solvers import DEFAULT_INTEGRATOR, RK4, cast_floats, chunk_runner, equilibrium_fn, initial_signals_fn
@@ -61,11 +62,11 @@ def case_tables(pair, spalls=None, spall_wheelset: int = 1, points_per_mesh: int
 
     healthy = stiffness_table(pair, None, points_per_mesh=points_per_mesh)
     if spalls is None:
-        return MeshStiffnessTable(values=jnp.broadcast_to(healthy.values, (4,) + healthy.values.shape), period=healthy.period)
+        return MeshStiffnessTable(values=jnp.broadcast_to(healthy.values, (N_WHEELSETS,) + healthy.values.shape), period=healthy.period)
     bad = stiffness_table(pair, spalls, points_per_mesh=points_per_mesh)
     cycles = bad.values.shape[-1] // points_per_mesh
     h = jnp.tile(healthy.values[:points_per_mesh], cycles)
-    vals = jnp.stack([bad.values if i == spall_wheelset - 1 else h for i in range(4)])
+    vals = jnp.stack([bad.values if i == spall_wheelset - 1 else h for i in range(N_WHEELSETS)])
     return MeshStiffnessTable(values=vals, period=bad.period)
 
 
@@ -322,7 +323,7 @@ def simulate(
         dt_s=prep.dt,
         solver=solver.value,
         dtype=dtype.name,
-        initial_speed_kmh=float(np.max(np.asarray(scenario.initial_speed))) * 3.6,
+        initial_speed_kmh=float(np.max(np.asarray(scenario.initial_speed))) / KMH,
         spall_wheelset=int(spall_wheelset),
         track=str(track) if (track is None or isinstance(track, str)) else type(track).__name__,
         seed=seed,
@@ -343,7 +344,7 @@ def natural_frequencies(vehicle: Vehicle | None = None, scenario: AbstractScenar
 
     require_x64("railgear_jax.natural_frequencies")
     vehicle = Vehicle() if vehicle is None else vehicle
-    scenario = ConstantSpeed(speed=40.0 / 3.6) if scenario is None else scenario
+    scenario = ConstantSpeed(speed=40.0 * KMH) if scenario is None else scenario
     prep = prepare(vehicle, scenario, None)
     K = np.asarray(stiffness_matrix(prep.y0[IQ], prep.case))
     M = np.asarray(prep.case.structure.mass)

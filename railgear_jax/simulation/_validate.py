@@ -14,7 +14,7 @@ import numpy as np
 
 from ..track._profile import TrackProfile
 from ..vehicle._scenario import AbstractScenario
-from ..vehicle._vehicle import GRAVITY, N_BODIES, Vehicle, mesh_frequency
+from ..vehicle._vehicle import GRAVITY, N_BODIES, N_WHEELSETS, Vehicle, mesh_frequency
 from ._batching import batch_info, check_batch_rank
 from .._defaults import DEFAULT_POINTS_PER_MESH, MIN_POINTS_PER_MESH, RK4_STABILITY_LIMIT
 from .._defaults import DTYPES as DTYPES
@@ -140,7 +140,7 @@ def _omega_max(vehicle: Vehicle, points_per_mesh: int) -> float:
     k_mesh = float(jnp.max(stiffness_table(vehicle.gear, None, points_per_mesh=points_per_mesh).values))
     rows = np.asarray(mesh_rows(vehicle))
     K = K + k_mesh * rows.T @ rows
-    load = float(vehicle.total_mass) * GRAVITY / 8.0
+    load = float(vehicle.total_mass) * GRAVITY / (2 * N_WHEELSETS)
     k_hertz = 1.5 * load ** (1.0 / 3.0) / float(vehicle.hertz_constant)
     K[W_Z, W_Z] += 2.0 * k_hertz
     s = 1.0 / np.sqrt(np.asarray(vehicle.mass_vector))
@@ -258,7 +258,9 @@ def validate_inputs(
     check_batch_rank("scenario", scenario)
     dt = _real("dt (s)", dt)
     sample_rate = _real("sample_rate (Hz)", sample_rate)
-    check_int("spall_wheelset", spall_wheelset, 1, 4, " (wheelsets are numbered 1..4 from the front)")
+    check_int(
+        "spall_wheelset", spall_wheelset, 1, N_WHEELSETS, f" (wheelsets are numbered 1..{N_WHEELSETS} from the front)"
+    )
     check_int(
         "points_per_mesh", points_per_mesh, MIN_POINTS_PER_MESH, None,
         " (the table must resolve the double-contact steps of one mesh cycle)",

@@ -20,7 +20,7 @@ import jax
 import jax.numpy as jnp
 import numpy as np
 
-from .._defaults import DEFAULT_SPALL_SIZE
+from .._defaults import DEFAULT_POINTS_PER_MESH, DEFAULT_SPALL_SIZE
 from ..gear._geometry import GearPair
 from ..gear._spall import Spall, validate_spalls
 from ..gear._tvms import PEMQuadrature, stiffness_table
@@ -74,7 +74,7 @@ def _tables(pair, spalls, points_per_mesh, quadrature):
     return jax.vmap(lambda s: stiffness_table(pair, s, points_per_mesh, quadrature).values)(spalls)
 
 
-def tvms_study(pair: GearPair | None = None, points_per_mesh: int = 64, quadrature: PEMQuadrature = PEMQuadrature()):
+def tvms_study(pair: GearPair | None = None, points_per_mesh: int = DEFAULT_POINTS_PER_MESH, quadrature: PEMQuadrature = PEMQuadrature()):
     """Figs. 4-6 of the paper as an `xarray.Dataset`.
 
     Returns a Dataset with coordinates `pinion_angle` (rad, one revolution) and `case`, the
@@ -160,7 +160,7 @@ def plot_study(ds, name: str, path: pathlib.Path) -> None:
     plt.close(fig)
 
 
-def run_study(out: pathlib.Path, pair: GearPair | None = None, points_per_mesh: int = 64) -> list[dict]:
+def run_study(out: pathlib.Path, pair: GearPair | None = None, points_per_mesh: int = DEFAULT_POINTS_PER_MESH) -> list[dict]:
     """Write Figs. 4-6 (PNG), the data (netCDF) and the loss table (CSV, JSON) into `out`."""
     out = pathlib.Path(out)
     out.mkdir(parents=True, exist_ok=True)
@@ -178,7 +178,7 @@ def run_study(out: pathlib.Path, pair: GearPair | None = None, points_per_mesh: 
     return rows
 
 
-def one_case(spall: Spall, pair: GearPair | None = None, points_per_mesh: int = 64) -> dict:
+def one_case(spall: Spall, pair: GearPair | None = None, points_per_mesh: int = DEFAULT_POINTS_PER_MESH) -> dict:
     """The summary (SpallEffect fields, SI) and the curve of one spall over its period.
 
     The period is the spalled member's revolution (a gear spall repeats once per gear

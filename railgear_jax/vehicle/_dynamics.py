@@ -38,7 +38,7 @@ from ._mesh import mesh_energy
 from ._scenario import AbstractScenario
 from ..gear._table import MeshStiffnessTable
 from ._vehicle import AXLEBOX, BOGIE, CAR, GEARBOX, GRAVITY, MOTOR, N_BODIES, N_DOF, PINION, ROTOR, WHEELSET
-from ._vehicle import WHEELSET_BOGIE, Vehicle
+from ._vehicle import N_WHEELSETS, WHEELSET_BOGIE, Vehicle
 from ._wheel_rail import hertz_energy
 
 N_STATE = 3 + 2 * N_DOF
@@ -60,7 +60,7 @@ def _drive_columns(force_sizes) -> np.ndarray:
     """(4, 46) the columns of x = [q, q_dot, f] a drive's rows read: its own q and q_dot, its
     bogie's, and the values of the per-wheelset forces at its wheelset (table order)."""
     offsets = np.cumsum([0, *force_sizes[:-1]])
-    own = np.array([[2 * N_DOF + o + i for o, m in zip(offsets, force_sizes) if m == 4] for i in range(4)])
+    own = np.array([[2 * N_DOF + o + i for o, m in zip(offsets, force_sizes) if m == N_WHEELSETS] for i in range(N_WHEELSETS)])
     return np.concatenate([DRIVE_COORDS, N_DOF + DRIVE_COORDS, _BOGIE_COORDS, N_DOF + _BOGIE_COORDS, own], axis=1)
 
 

@@ -28,7 +28,7 @@ from jaxtyping import Array, Float
 
 from ._mesh import mesh_force, transmission_error
 from ._scenario import running_resistance
-from ._vehicle import CAR, GEARBOX, MOTOR, N_DOF, PINION, ROTOR, WHEELSET, Vehicle
+from ._vehicle import CAR, GEARBOX, MOTOR, N_DOF, N_WHEELSETS, PINION, ROTOR, WHEELSET, Vehicle
 from ._wheel_rail import adhesion_coefficient, hertz_force
 
 
@@ -88,10 +88,10 @@ class NonlinearForce(NamedTuple):
 
 def _per_wheelset_rows(*columns) -> Float[Array, "4 81"]:
     """(4, 81) rows with value v at coordinate index idx[i] of row i, for (idx, v) pairs."""
-    rows = jnp.zeros((4, N_DOF))
-    i4 = np.arange(4)
+    rows = jnp.zeros((N_WHEELSETS, N_DOF))
+    each = np.arange(N_WHEELSETS)
     for idx, value in columns:
-        rows = rows.at[i4, idx].set(value)
+        rows = rows.at[each, idx].set(value)
     return rows
 
 
@@ -110,7 +110,7 @@ def mesh_coefficients(vehicle: Vehicle) -> Float[Array, "4 6"]:
 
 def mesh_rows(vehicle: Vehicle) -> Float[Array, "4 81"]:
     """d(delta)/dq of the four meshes, (4, 81): n . (q_p - q_w) - r_bp beta_p - r_bg beta_w (eq. 24a)."""
-    return jnp.zeros((4, N_DOF)).at[np.arange(4)[:, None], MESH_DOFS].set(mesh_coefficients(vehicle))
+    return jnp.zeros((N_WHEELSETS, N_DOF)).at[np.arange(N_WHEELSETS)[:, None], MESH_DOFS].set(mesh_coefficients(vehicle))
 
 
 def mesh_deflection(q: Float[Array, " 81"], coefficients: Float[Array, "4 6"]) -> Float[Array, " 4"]:

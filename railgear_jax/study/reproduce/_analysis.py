@@ -15,12 +15,14 @@ from typing import NamedTuple
 
 import numpy as np
 
+from ..._units import KMH
+from ...signal._indicators import paper_indicators, relative_change
 from ...signal._registry import INDICATORS, PAPER_INDICATORS
 from ...vehicle import mesh_frequency
 from ._config import DIRECTIONS, TRACKS, StudyConfig
 
 #: Windows count as "mesh above the cut-off" when their mean mesh frequency is at least this
-#: multiple of the high-pass cut-off (1.25 x 350 Hz, about 31 km/h): there the filter keeps the
+#: multiple of the high-pass cut-off (`ASSUMPTIONS['highpass_cutoff']`): there the filter keeps the
 #: gear's own vibration and removes only what lies below; below it, it removes the mesh
 #: fundamental itself.
 CUTOFF_MARGIN = 1.25
@@ -40,16 +42,13 @@ ORDER_SIDEBANDS = 3
 
 
 def indicators(x) -> dict[str, np.ndarray]:
-    """The paper's indicators of x (..., n) over its last axis, from the registry: {name: (...)}."""
-    import jax.numpy as jnp
-
-    x = jnp.asarray(x)
-    return {k: np.asarray(INDICATORS[k].fn(x)) for k in PAPER_INDICATORS}
+    """The paper's indicators of x (..., n) over its last axis (`paper_indicators`): {name: (...)}."""
+    return {k: np.asarray(v) for k, v in paper_indicators(x).items()}
 
 
 def change_percent(values: np.ndarray) -> np.ndarray:
-    """Eq. (30): 100 (Y_i - Y_1) / Y_1 along axis 0 (the spall lengths, healthy first)."""
-    return 100.0 * (values - values[:1]) / values[:1]
+    """Eq. (30) along axis 0 (the spall lengths, healthy first): `relative_change`."""
+    return np.asarray(relative_change(values))
 
 
 # ---- scalar statistics -----------------------------------------------------------------------
@@ -143,7 +142,7 @@ def last_record(raw: dict[str, np.ndarray], speed: np.ndarray, lengths_mm: np.nd
     """
     m = int(round(seconds * fs))
     by = {d: {tr: RecordIndicators.of(x[ti, :, -m:], lengths_mm) for ti, tr in enumerate(TRACKS)} for d, x in raw.items()}
-    return LastRecord(float(seconds), (float(speed[0, 0, -m] * 3.6), float(speed[0, 0, -1] * 3.6)), by)
+    return LastRecord(float(seconds), (float(speed[0, 0, -m] / KMH), float(speed[0, 0, -1] / KMH)), by)
 
 
 # ---- Figs. 9, 11, 14: indicators per window ----------------------------------------------------
@@ -174,7 +173,7 @@ class WindowIndicators:
         return {
             "window_s": self.window_s,
             "centre_time_s": self.centres_s.tolist(),
-            "mean_speed_kmh": (self.mean_speed[0, 0] * 3.6).tolist(),
+            "mean_speed_kmh": (self.mean_speed[0, 0] / KMH).tolist(),
             "mesh_frequency_hz": self.mesh_frequency_hz[0].tolist(),
             "mesh_above_cutoff": self.above_cutoff[0].tolist(),
         }
@@ -494,7 +493,7 @@ class Analysis:
             "sample_rate_hz": self.fs,
             "spall_length_mm": self.lengths_mm.tolist(),
             "status": self.status.tolist(),
-            "final_speed_kmh": (self.speed[..., -1] * 3.6).tolist(),
+            "final_speed_kmh": (self.speed[..., -1] / KMH).tolist(),
             "windows": self.windows.to_json(),
             "last_record": self.last.to_json(),
             "per_window": self.windows.stats_json(),

@@ -11,6 +11,9 @@ import json
 import pathlib
 from typing import Any
 
+from ..._defaults import DEFAULT_POINTS_PER_MESH
+from ..._units import KMH as KMH
+from ..._units import MM as MM
 from ...track import DEFAULT_TRACK
 from ...vehicle import DEFAULT_START_SPEED
 from .._toml import flatten_table
@@ -25,13 +28,10 @@ TVMS_FILES: tuple[str, ...] = ("fig4_length.png", "fig5_width.png", "fig6_depth.
 SIMULATION_FILES: tuple[str, ...] = ("signals.nc",)
 
 #: Samples per mesh period of the TVMS stage's stiffness tables (Figs. 4-6).
-TVMS_POINTS_PER_MESH = 64
+TVMS_POINTS_PER_MESH = DEFAULT_POINTS_PER_MESH
 
 #: Bumped when run_simulations stores different signals (an old signals.nc is then recomputed).
 SIGNALS_VERSION = 2
-
-KMH = 1 / 3.6  # m/s per km/h
-MM = 1e-3  # m per mm
 
 
 @dataclasses.dataclass(frozen=True)

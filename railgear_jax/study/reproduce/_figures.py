@@ -10,6 +10,7 @@ import pathlib
 
 import numpy as np
 
+from ..._units import KMH
 from ...signal._registry import INDICATORS, PAPER_INDICATORS, indicator_unit
 from ._analysis import Analysis
 from ...vehicle import mesh_frequency
@@ -85,7 +86,7 @@ def fig_cf_over_run(a: Analysis, direction: str, path: pathlib.Path, title: str,
     lengths = a.lengths_mm
     cf = a.windows.values["raw"][direction]["crest_factor"]  # (tracks, lengths, W)
     t = a.windows.centres_s
-    v = a.windows.mean_speed[0, 0] * 3.6
+    v = a.windows.mean_speed[0, 0] / KMH
     fig, axes = plt.subplots(1, 2, figsize=(12, 3.8), sharey=False)
     for ti, (ax, tr) in enumerate(zip(axes, TRACKS)):
         for i, L in enumerate(lengths):
@@ -172,7 +173,7 @@ def fig_filtered_indicators(a: Analysis, path: pathlib.Path, dpi: int) -> None:
     plt = _plt()
     lengths = a.lengths_mm
     t = a.windows.centres_s
-    v = a.windows.mean_speed[1, 0] * 3.6
+    v = a.windows.mean_speed[1, 0] / KMH
     hp = a.windows.values["highpass"]["vertical"]
     rw = a.windows.values["raw"]["vertical"]
     fig, axes = plt.subplots(1, len(PAPER_INDICATORS), figsize=(15, 3.6))
