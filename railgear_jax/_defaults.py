@@ -24,9 +24,9 @@ sample gives a constant table, 0 none at all)."""
 
 # ---- simulation ---------------------------------------------------------------------------
 DEFAULT_STEP = 2.0e-5
-"""Default integration step, s: the largest step whose halving changes the gearbox
-indicators by less than 1 % (measured: < 0.1 % from 2e-5 to 1e-5 s at 40 and 80 km/h), and
-inside RK4's stability limit (`RK4_STABILITY_LIMIT` / omega_max = 8.9e-5 s for `Vehicle()`)."""
+"""Default integration step, s: a step whose halving changes the gearbox indicators by less
+than 1 % (docs/design.md sec. 4), inside RK4's stability limit for `Vehicle()`
+(`max_stable_step`)."""
 
 DEFAULT_SAMPLE_RATE = 10_000.0
 """Default output rate, Hz: above twice the mesh frequency up to 200 km/h."""
@@ -36,7 +36,8 @@ DEFAULT_POINTS_PER_MESH = 64
 
 
 EQUILIBRIUM_TOLERANCE = 1e-3
-"""N: the steady state's largest admitted force residual (converged cases: about 1e-7 N)."""
+"""N: the steady state's largest admitted force residual, far above a converged case's
+(docs/design.md sec. 4)."""
 
 RK4_STABILITY_LIMIT = 2.785
 """|dt lambda| of the classical RK4 method's stability boundary on the negative real axis, its
@@ -52,10 +53,10 @@ DIVERGENCE_ROTATION = 1.0
 frames, axleboxes, housings); physical ones are milliradians."""
 
 DIVERGENCE_MESH_RATE = 5.0
-"""m/s: the largest admitted rate of a gear mesh deflection. Measured: at most 0.5 m/s at
-80 km/h on FRA class 1 track with a 20 mm spall (dt = 2e-5 s); 7.8 m/s after 0.1 s at
-dt = 1.5e-4 s, past RK4's stability limit. A step just past the limit (1e-4 s) stays below
-every state bound (the teeth separate and cap the growth): `validate_inputs` refuses it."""
+"""m/s: the largest admitted rate of a gear mesh deflection: above the rates of stable runs
+on rough track with large spalls, below those of a run past RK4's stability limit
+(docs/design.md sec. 4). A step just past the limit stays below every state bound (the
+teeth separate and cap the growth): `validate_inputs` refuses it."""
 
 SOLVERS = ("diffrax", "scan")
 """The integrators `simulate(solver=...)` accepts, by name (`railgear_jax.Integrator`)."""

@@ -2,11 +2,11 @@
 
 A batched RK4 step is some forty small kernels (the force laws on (B, 4) arrays, the
 block products of `vehicle._dynamics.linear_part`). On a CPU, one device runs them on a
-thread pool of all cores, and each kernel split over the pool pays its synchronisation:
-at 64 cases on 2 cores that is slower than one core alone. N CPU devices
+thread pool of all cores, and each kernel split over the pool pays its synchronisation,
+which for kernels this small can cost more than the pool saves. N CPU devices
 (`jax.config.update("jax_num_cpu_devices", N)` before JAX's backend starts, as the CLI
-does) run N programs side by side, each on its own share of the batch: `benchmarks/simulate.py`
-measures both layouts in one run.
+does) run N programs side by side, each on its own share of the batch (`benchmarks/simulate.py`
+times both layouts; docs/design.md sec. 4).
 
 `split_batch(fn, in_axes, n_devices)` is `eqx.filter_vmap(fn, in_axes)` inside
 `jax.shard_map` over a one-axis mesh of the first `n_devices` local devices: the batched
