@@ -103,9 +103,9 @@ from .vehicle._scenario import DEFAULT_START_SPEED as DEFAULT_START_SPEED
 from .vehicle._vehicle import mesh_frequency as mesh_frequency
 from .vehicle._forces import NONLINEAR_FORCES as NONLINEAR_FORCES
 from .vehicle._forces import NonlinearForce as NonlinearForce
-from .vehicle._vehicle import LINEAR_ELEMENTS as LINEAR_ELEMENTS
-from .vehicle._vehicle import BODY_GROUPS as BODY_GROUPS
-from .vehicle._vehicle import BodyGroup as BodyGroup
+from .vehicle._linear_elements import LINEAR_ELEMENTS as LINEAR_ELEMENTS
+from .vehicle._bodies import BODY_GROUPS as BODY_GROUPS
+from .vehicle._bodies import BodyGroup as BodyGroup
 from .simulation._validate import validate_inputs as validate_inputs
 from .simulation._validate import track_extent as track_extent
 from .simulation._simulate import build_case as build_case

@@ -65,10 +65,10 @@ def assumptions_table() -> str:
     return "\n".join(rows)
 
 
-# ---- vehicle (railgear_jax._vehicle) ---------------------------------------------------
+# ---- vehicle (railgear_jax.vehicle._vehicle) -------------------------------------------
 # Appended with ASSUMPTIONS.update so the entries above stay untouched. Heights are above
 # the top of the rail for the nominal (static, undeformed) geometry; the lever arms H_* of
-# eqs. (1)-(18) follow from them (railgear_jax._vehicle.Vehicle.elements).
+# eqs. (1)-(18) follow from them (railgear_jax.vehicle._linear_elements).
 ASSUMPTIONS.update(
     {
         "wheel_radius": Assumption(0.42, "m", "r_w: 840 mm new metro wheel (docs/design.md sec. 9)."),

@@ -7,10 +7,10 @@ import pytest
 
 from railgear_jax.simulation import SIGNALS
 from railgear_jax.vehicle import BODY_GROUPS, NONLINEAR_FORCES, ConstantSpeed, NonlinearForce, Vehicle
-from railgear_jax.vehicle import _forces, _vehicle
+from railgear_jax.vehicle import _forces, _linear_elements
 from railgear_jax.vehicle._dynamics import build_structure, generalised_forces, make_case
 from railgear_jax.vehicle._elements import group, translation_row
-from railgear_jax.vehicle._vehicle import BOGIE, CAR, N_BODIES, N_DOF
+from railgear_jax.vehicle._bodies import BOGIE, CAR, N_BODIES, N_DOF
 
 VEH = Vehicle()
 
@@ -37,7 +37,7 @@ def test_one_extra_spring_entry_changes_K_by_the_hand_formula(monkeypatch):
         rb = translation_row("z", 0.0, 0.0)
         return [group("extra_spring", [CAR], [BOGIE[0]], ra, rb, k, 0.0, 1)]
 
-    monkeypatch.setattr(_vehicle, "LINEAR_ELEMENTS", [*_vehicle.LINEAR_ELEMENTS, extra])
+    monkeypatch.setattr(_linear_elements, "LINEAR_ELEMENTS", [*_linear_elements.LINEAR_ELEMENTS, extra])
     K1 = np.asarray(VEH.elements().assemble(N_BODIES)[0])
     dK = K1 - K0
     cz, cb, bz = 3 * CAR + 1, 3 * CAR + 2, 3 * BOGIE[0] + 1
@@ -80,7 +80,7 @@ def test_a_force_outside_the_drive_blocks_is_refused(monkeypatch):
     """One value pushing all four gearboxes lies outside every drive's block (the blocks read
     only their own wheelset's forces): building the structure names the coupling instead of
     dropping it from the block product."""
-    from railgear_jax.vehicle._vehicle import GEARBOX
+    from railgear_jax.vehicle._bodies import GEARBOX
 
     push = NonlinearForce("push", lambda v: jnp.zeros((1, N_DOF)).at[0, 3 * GEARBOX + 1].set(-1.0), lambda k, done: (jnp.ones(1), {}), {})
     monkeypatch.setattr(_forces, "NONLINEAR_FORCES", (*NONLINEAR_FORCES, push))

@@ -35,7 +35,7 @@ PATTERNS = {
         re.compile(r"(POINTS_PER_MESH|points_per_mesh)(:[^=]*)?=64(?![\d.])"), "_defaults.py"),
     "N_WHEELSETS, four wheelsets": (
         re.compile(r"range\(4\)|\(4,N_DOF\)|arange\(4\)|int_in\(1,4\)|<=4(?![\d.])|N_WHEELSETS=4(?![\d.])"),
-        "vehicle/_vehicle.py"),
+        "vehicle/_bodies.py"),
 }
 
 

@@ -16,7 +16,8 @@ from railgear_jax.simulation._simulate import max_speed_bound
 from railgear_jax.simulation._solvers import chunk_runner
 from railgear_jax.gear._spall import Spall
 from railgear_jax.gear._table import MeshStiffnessTable
-from railgear_jax.vehicle._vehicle import N_DOF, Vehicle
+from railgear_jax.vehicle._bodies import N_DOF
+from railgear_jax.vehicle._vehicle import Vehicle
 
 VEH = Vehicle()
 V40 = 40 / 3.6

@@ -12,7 +12,8 @@ from railgear_jax.vehicle._equilibrium import wheel_loads
 from railgear_jax.vehicle._scenario import ConstantSpeed, TractionRun
 from railgear_jax.simulation._simulate import DEFAULT_STEP, natural_frequencies, prepare
 from railgear_jax.gear._spall import Spall
-from railgear_jax.vehicle._vehicle import GRAVITY, N_DOF, Vehicle
+from railgear_jax.vehicle._bodies import GRAVITY, N_DOF
+from railgear_jax.vehicle._vehicle import Vehicle
 from railgear_jax.vehicle._wheel_rail import adhesion_coefficient, adhesion_peak, hertz_force
 
 VEH = Vehicle()

@@ -67,7 +67,7 @@ def _parse(args):
     bad = [u for u in unknowns if u not in UNKNOWNS]
     if bad or "length" not in unknowns:
         raise _Refused(f"--unknowns {args.unknowns!r}: give a comma-separated subset of {','.join(UNKNOWNS)} including length")
-    from ..vehicle._vehicle import N_WHEELSETS
+    from ..vehicle._bodies import N_WHEELSETS
 
     if not 1 <= args.wheelset <= N_WHEELSETS:
         raise _Refused(f"--wheelset must be 1..{N_WHEELSETS}, got {args.wheelset}")

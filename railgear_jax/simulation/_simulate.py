@@ -42,7 +42,8 @@ from .._status import STATUS_MEANING, Status
 from ..gear._table import MeshStiffnessTable
 from ..vehicle._dynamics import N_STATE, Case, make_case
 from ..vehicle._scenario import AbstractScenario, ConstantSpeed, TractionRun, running_resistance
-from ..vehicle._vehicle import N_WHEELSETS, Vehicle
+from ..vehicle._bodies import N_WHEELSETS
+from ..vehicle._vehicle import Vehicle
 from ._batching import Axes, as_array, axes, batch_info, case_axes
 from .._defaults import DEFAULT_POINTS_PER_MESH, DEFAULT_SAMPLE_RATE, DEFAULT_STEP, EQUILIBRIUM_TOLERANCE
 from .._units import KMH

@@ -14,7 +14,8 @@ import numpy as np
 
 from ..track._profile import TrackProfile
 from ..vehicle._scenario import AbstractScenario
-from ..vehicle._vehicle import GRAVITY, N_BODIES, N_WHEELSETS, Vehicle, mesh_frequency
+from ..vehicle._bodies import GRAVITY, N_BODIES, N_WHEELSETS
+from ..vehicle._vehicle import Vehicle, mesh_frequency
 from ._batching import batch_info, check_batch_rank
 from .._defaults import DEFAULT_POINTS_PER_MESH, MIN_POINTS_PER_MESH, RK4_STABILITY_LIMIT
 from .._defaults import DTYPES as DTYPES

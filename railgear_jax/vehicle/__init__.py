@@ -11,8 +11,8 @@ from ._scenario import SCENARIOS as SCENARIOS
 from ._scenario import AbstractScenario as AbstractScenario
 from ._scenario import ConstantSpeed as ConstantSpeed
 from ._scenario import TractionRun as TractionRun
-from ._vehicle import BODY_GROUPS as BODY_GROUPS
-from ._vehicle import LINEAR_ELEMENTS as LINEAR_ELEMENTS
-from ._vehicle import BodyGroup as BodyGroup
+from ._bodies import BODY_GROUPS as BODY_GROUPS
+from ._bodies import BodyGroup as BodyGroup
+from ._linear_elements import LINEAR_ELEMENTS as LINEAR_ELEMENTS
 from ._vehicle import Vehicle as Vehicle
 from ._vehicle import mesh_frequency as mesh_frequency

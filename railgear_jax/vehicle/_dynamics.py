@@ -37,8 +37,9 @@ from ._forces import M_B as M_B, P_B as P_B, R_B as R_B, W_B as W_B, W_X as W_X
 from ._mesh import mesh_energy
 from ._scenario import AbstractScenario
 from ..gear._table import MeshStiffnessTable
-from ._vehicle import AXLEBOX, BOGIE, CAR, GEARBOX, GRAVITY, MOTOR, N_BODIES, N_DOF, PINION, ROTOR, WHEELSET
-from ._vehicle import N_WHEELSETS, WHEELSET_BOGIE, Vehicle
+from ._bodies import AXLEBOX, BOGIE, CAR, GEARBOX, GRAVITY, MOTOR, N_BODIES, N_DOF, PINION, ROTOR, WHEELSET
+from ._bodies import N_WHEELSETS, WHEELSET_BOGIE
+from ._vehicle import Vehicle
 from ._wheel_rail import hertz_energy
 
 N_STATE = 3 + 2 * N_DOF

@@ -31,7 +31,7 @@ import numpy as np
 from jaxtyping import Array, Float
 
 from ._dynamics import IQD, N_STATE, P_B, R_B, W_B, W_Z, Case, _evaluate, frozen
-from ._vehicle import AXLEBOX, BOGIE, CAR, GEARBOX, GRAVITY, MOTOR, N_DOF, PINION, ROTOR, WHEELSET
+from ._bodies import AXLEBOX, BOGIE, CAR, GEARBOX, GRAVITY, MOTOR, N_DOF, PINION, ROTOR, WHEELSET
 from ._wheel_rail import hertz_force
 
 _X = np.arange(0, N_DOF, 3)

@@ -28,7 +28,8 @@ from jaxtyping import Array, Float
 
 from ._mesh import mesh_force, transmission_error
 from ._scenario import running_resistance
-from ._vehicle import CAR, GEARBOX, MOTOR, N_DOF, N_WHEELSETS, PINION, ROTOR, WHEELSET, Vehicle
+from ._bodies import CAR, GEARBOX, MOTOR, N_DOF, N_WHEELSETS, PINION, ROTOR, WHEELSET
+from ._vehicle import Vehicle
 from ._wheel_rail import adhesion_coefficient, hertz_force
 
 

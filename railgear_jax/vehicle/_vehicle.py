@@ -1,25 +1,8 @@
-"""The railway vehicle of paper Section 2.1: 27 rigid bodies, 81 degrees of freedom.
+"""The railway vehicle of paper Section 2.1 (27 rigid bodies, 81 degrees of freedom): its
+parameters, their checks and the quantities derived from them.
 
-Bodies (index ranges of the (27, 3) coordinate array, from the table `BODY_GROUPS`; each
-body has x, z, beta):
-
-    0       car body
-    1-2     bogie frames (front, rear)
-    3-6     axleboxes (one per wheelset; each stands for the left and right box: mass x 2)
-    7-10    wheelsets (with the gear wheel)
-    11-14   pinions
-    15-18   gearbox housings
-    19-22   motor rotors
-    23-26   motor housings
-
-Wheelset i (0..3) sits on bogie i // 2, in front of the bogie centre when i is even. Every
-gearbox has its pinion and motor towards the bogie centre, so neighbouring drives are
-mirrored (the paper's (-1)^i factors in eqs. 1, 5, 6, 9, 10, 14c-16c).
-
-All forces of eqs. (1)-(10) are built from `ElementSet` (railgear_jax.vehicle._elements), one
-entry of `LINEAR_ELEMENTS` per element type, with lever
-arms from the nominal geometry (heights above rail, Table 1's longitudinal distances), so
-that action equals reaction and moments come from geometry (docs/design.md sec. 5).
+The bodies and coordinates are laid out in `railgear_jax.vehicle._bodies`; the linear
+elements of eqs. (1)-(10) are built by `railgear_jax.vehicle._linear_elements`.
 """
 
 from __future__ import annotations
@@ -27,8 +10,8 @@ from __future__ import annotations
 import dataclasses
 import difflib
 import math
-from collections.abc import Callable, Mapping
-from typing import Any, NamedTuple
+from collections.abc import Mapping
+from typing import Any
 
 import equinox as eqx
 import jax
@@ -37,64 +20,11 @@ import numpy as np
 from jaxtyping import Array, Float
 
 from .._assumptions import ASSUMPTIONS
-from ._elements import ElementSet, concatenate, group, torsion_row, translation_row
+from . import _linear_elements
+from ._bodies import BODY_GROUPS, BOGIE_SIDE, N_BODIES, PINION, ROTOR, WHEELSET, WHEELSET_BOGIE, WHEELSET_SIDE
+from ._elements import ElementSet, concatenate
+from ._parameters import _all_paths, _check_real, _leaf_paths, _replace
 from ..gear._geometry import GearPair, _concrete
-
-GRAVITY = 9.81
-N_WHEELSETS = 4
-
-
-class BodyGroup(NamedTuple):
-    """A group of identical bodies: name, how many, the Vehicle fields of their mass (kg)
-    and pitch inertia (kg m^2), and the physical bodies each stands for (2: left and right)."""
-
-    name: str
-    count: int
-    mass: str
-    inertia: str
-    multiplicity: float = 1.0
-
-
-#: The bodies, in the order of the (N_BODIES, 3) coordinate array. Adding a body is one
-#: entry here (its elements go in `LINEAR_ELEMENTS`, its forces in `NONLINEAR_FORCES`).
-BODY_GROUPS: tuple[BodyGroup, ...] = (
-    BodyGroup("car_body", 1, "car_mass", "car_inertia"),
-    BodyGroup("bogie", 2, "bogie_mass", "bogie_inertia"),
-    BodyGroup("axlebox", N_WHEELSETS, "axlebox_mass", "axlebox_inertia", 2.0),
-    BodyGroup("wheelset", N_WHEELSETS, "wheelset_mass", "wheelset_inertia"),
-    BodyGroup("pinion", N_WHEELSETS, "pinion_mass", "pinion_inertia"),
-    BodyGroup("gearbox", N_WHEELSETS, "gearbox_mass", "gearbox_inertia"),
-    BodyGroup("rotor", N_WHEELSETS, "rotor_mass", "rotor_inertia"),
-    BodyGroup("motor", N_WHEELSETS, "motor_mass", "motor_inertia"),
-)
-
-
-def body_index(name: str) -> np.ndarray:
-    """Indices of the bodies of group `name` in the coordinate array."""
-    start = 0
-    for g in BODY_GROUPS:
-        if g.name == name:
-            return np.arange(start, start + g.count)
-        start += g.count
-    raise ValueError(f"unknown body group {name!r}; known: {[g.name for g in BODY_GROUPS]}")
-
-
-N_BODIES = sum(g.count for g in BODY_GROUPS)
-N_DOF = 3 * N_BODIES
-CAR = int(body_index("car_body")[0])
-BOGIE = body_index("bogie")
-AXLEBOX = body_index("axlebox")
-WHEELSET = body_index("wheelset")
-PINION = body_index("pinion")
-GEARBOX = body_index("gearbox")
-ROTOR = body_index("rotor")
-MOTOR = body_index("motor")
-BODY_NAMES = [g.name if g.count == 1 else f"{g.name}_{i + 1}" for g in BODY_GROUPS for i in range(g.count)]
-
-# Wheelset -> its bogie, and its side of the bogie (+1 front, -1 rear).
-WHEELSET_BOGIE = np.array([0, 0, 1, 1])
-WHEELSET_SIDE = np.array([1.0, -1.0, 1.0, -1.0])
-BOGIE_SIDE = np.array([1.0, -1.0])
 
 
 def _a(name: str) -> float:
@@ -391,168 +321,8 @@ class Vehicle(eqx.Module):
     def elements(self) -> ElementSet:
         """All linear spring-damper elements of eqs. (1)-(10): one group per entry of
         `LINEAR_ELEMENTS` (90 elements for the paper's vehicle)."""
-        return concatenate([g for build in LINEAR_ELEMENTS for g in build(self)])
-
-
-class _Geometry(NamedTuple):
-    """Nominal heights (m above rail) and lever arms shared by the element builders."""
-
-    t: Array  # (4,) wheelset side of its bogie, +1 front
-    s: Array  # (2,) bogie side of the car
-    bog: np.ndarray  # (4,) body index of each wheelset's bogie
-    h_c: Array
-    h_b: Array
-    r_w: Array
-    h_p: Array  # pinion, rotor and motor housing axis
-    h_gh: Array  # gearbox housing centre on the centre line
-    l_w: Array  # half wheelbase
-    L: Array  # horizontal axle-pinion distance
-
-
-def _geometry(v: "Vehicle") -> _Geometry:
-    L, rise = v.drive_horizontal, v.drive_rise
-    return _Geometry(
-        t=jnp.asarray(WHEELSET_SIDE),
-        s=jnp.asarray(BOGIE_SIDE),
-        bog=BOGIE[WHEELSET_BOGIE],
-        h_c=v.car_cg_height,
-        h_b=v.bogie_cg_height,
-        r_w=v.wheel_radius,
-        h_p=v.wheel_radius + rise,
-        h_gh=v.wheel_radius + rise * v.l_gbgh / L,
-        l_w=v.half_wheelbase,
-        L=L,
-    )
-
-
-# Lever arms (l_x forward, l_z downward, from each body's centre of mass) follow from the
-# nominal geometry: x-springs act at their own heights on each body (the paper's H_*),
-# z-springs at their longitudinal offsets (the paper's l_*).
-def _secondary_and_traction_rods(v: "Vehicle") -> list[ElementSet]:
-    """Secondary suspension (eq. 2) and traction rods (eq. 3), car (a) - bogie (b), two per bogie."""
-    g, out = _geometry(v), []
-    for d in ("x", "z"):
-        k, c = (v.kxs, v.cxs) if d == "x" else (v.kzs, v.czs)
-        ra = translation_row(d, g.s * v.l_skc, (g.h_c - v.secondary_top_height) * jnp.ones(2))
-        rb = translation_row(d, jnp.zeros(2), (g.h_b - v.secondary_bottom_height) * jnp.ones(2))
-        out.append(group(f"secondary_{d}", [CAR, CAR], BOGIE, ra, rb, k, c, 2))
-    ra = translation_row("x", g.s * v.l_skc, (g.h_c - v.traction_rod_height) * jnp.ones(2))
-    rb = translation_row("x", jnp.zeros(2), (g.h_b - v.traction_rod_height) * jnp.ones(2))
-    out.append(group("traction_rod", [CAR, CAR], BOGIE, ra, rb, v.ktr, v.ctr, 2))
-    return out
-
-
-def _primary(v: "Vehicle") -> list[ElementSet]:
-    """Primary suspension (eq. 1), bogie (a) - axlebox (b), outer and inner, left and right."""
-    g, out = _geometry(v), []
-    for which, lb, la in (("outer", v.l_epkb, v.l_epka), ("inner", v.l_ipkb, -v.l_ipka)):
-        for d in ("x", "z"):
-            k, c = (v.kxp, v.cxp) if d == "x" else (v.kzp, v.czp)
-            ra = translation_row(d, g.t * lb, (g.h_b - v.primary_top_height) * jnp.ones(4))
-            rb = translation_row(d, g.t * la, (g.r_w - v.primary_bottom_height) * jnp.ones(4))
-            out.append(group(f"primary_{which}_{d}", g.bog, AXLEBOX, ra, rb, k, c, 2))
-    return out
-
-
-def _bearings_and_coupling(v: "Vehicle") -> list[ElementSet]:
-    """Axlebox (eq. 4), pinion-side (eq. 5), gear-side (eq. 6), motor (eq. 7) bearings and the
-    radial motor-pinion coupling (eq. 8a-b)."""
-    g, out = _geometry(v), []
-    zero4 = jnp.zeros(4)
-    for d in ("x", "z"):
-        r0 = translation_row(d, zero4, zero4)
-        out.append(group(f"axlebox_bearing_{d}", AXLEBOX, WHEELSET, r0, r0, v.kb, v.cb, 2))
-        rb = translation_row(d, -g.t * v.l_pbgh, (g.h_gh - g.h_p) * jnp.ones(4))
-        out.append(group(f"pinion_bearing_{d}", PINION, GEARBOX, r0, rb, v.kb, v.cb, 2))
-        # eq. 6a: beta, not beta_dot
-        rb = translation_row(d, g.t * v.l_gbgh, (g.h_gh - g.r_w) * jnp.ones(4))
-        out.append(group(f"gear_bearing_{d}", WHEELSET, GEARBOX, r0, rb, v.kb, v.cb, 2))
-        out.append(group(f"motor_bearing_{d}", ROTOR, MOTOR, r0, r0, v.kb, v.cb, 2))
-        out.append(group(f"coupling_{d}", ROTOR, PINION, r0, r0, v.kmp, v.cmp, 1))
-    return out
-
-
-def _suspenders(v: "Vehicle") -> list[ElementSet]:
-    """Gearbox suspender (eq. 9) and motor suspenders (eq. 10 a-d, upper and lower), to the bogie."""
-    g, out = _geometry(v), []
-    for d in ("x", "z"):
-        # the gearbox suspender: a link at the pinion end
-        k, c = (v.kxgh, v.cxgh) if d == "x" else (v.kzgh, v.czgh)
-        ra = translation_row(d, -g.t * v.gearbox_suspender_lever, -v.gearbox_suspender_bottom_offset * jnp.ones(4))
-        rb = translation_row(
-            d,
-            g.t * (g.l_w - v.l_gbgh - v.gearbox_suspender_lever),
-            (g.h_b - v.gearbox_suspender_top_height) * jnp.ones(4),
-        )
-        out.append(group(f"gearbox_suspender_{d}", GEARBOX, g.bog, ra, rb, k, c, 1))
-        # motor mounts of zero length at l_mhmh from the motor axis towards the bogie centre
-        k, c = (v.kxmh, v.cxmh) if d == "x" else (v.kzmh, v.czmh)
-        for which, sign in (("upper", -1.0), ("lower", 1.0)):
-            h_mount = g.h_p - sign * v.motor_suspender_half_spacing
-            ra = translation_row(d, -g.t * v.l_mhmh, (g.h_p - h_mount) * jnp.ones(4))
-            rb = translation_row(d, g.t * (g.l_w - g.L - v.l_mhmh), (g.h_b - h_mount) * jnp.ones(4))
-            out.append(group(f"motor_suspender_{which}_{d}", MOTOR, g.bog, ra, rb, k, c, 2))
-    return out
-
-
-def _coupling_torsion(v: "Vehicle") -> list[ElementSet]:
-    """Motor-pinion coupling, torsion (eq. 8c): T_mp = K_c (beta_mr - beta_p)."""
-    return [group("coupling_torsion", ROTOR, PINION, torsion_row((4,)), torsion_row((4,)), v.kc, v.cc, 1)]
-
-
-#: The linear elements, one builder (Vehicle -> list of ElementSet) per element type, in the
-#: order of `Vehicle.elements`. Adding an element type is one entry here.
-LINEAR_ELEMENTS: list[Callable[["Vehicle"], list[ElementSet]]] = [
-    _secondary_and_traction_rods,
-    _primary,
-    _bearings_and_coupling,
-    _suspenders,
-    _coupling_torsion,
-]
-
-
-def _is_module(x) -> bool:
-    return isinstance(x, eqx.Module)
-
-
-def _all_paths(obj, prefix: str):
-    """Dotted paths of every dataclass field (static ones included), recursing into Modules."""
-    for f in dataclasses.fields(obj):
-        value = getattr(obj, f.name)
-        path = prefix + f.name
-        if _is_module(value):
-            yield from _all_paths(value, path + ".")
-        else:
-            yield path
-
-
-def _leaf_paths(obj, prefix: str):
-    for f in dataclasses.fields(obj):
-        value = getattr(obj, f.name)
-        if _is_module(value):
-            yield from _leaf_paths(value, prefix + f.name + ".")
-        elif not f.metadata.get("static", False):
-            yield prefix + f.name
-
-
-def _replace(obj, updates: dict[tuple[str, ...], Any]):
-    here = {k[0]: v for k, v in updates.items() if len(k) == 1}
-    for name in {k[0] for k in updates if len(k) > 1}:
-        sub = {k[1:]: v for k, v in updates.items() if len(k) > 1 and k[0] == name}
-        here[name] = _replace(getattr(obj, name), sub)
-    return dataclasses.replace(obj, **here)
-
-
-def _check_real(name: str, v) -> None:
-    """A real number or array of them, finite where concrete (heights and phases included)."""
-    if isinstance(v, (bool, str, bytes)) or v is None:
-        raise TypeError(f"{name} must be a float or an array of floats, got {v!r} ({type(v).__name__})")
-    if not isinstance(v, jax.core.Tracer):
-        kind = np.asarray(v).dtype.kind if not isinstance(v, jax.Array) else np.dtype(v.dtype).kind
-        if kind not in "iuf":
-            raise TypeError(f"{name} must be a float or an array of floats, got {v!r}")
-        if not bool(jnp.all(jnp.isfinite(jnp.asarray(v)))):
-            raise ValueError(f"{name} must be finite, got {v!r}")
+        # read from its module at each call, so that an entry added to the table takes effect
+        return concatenate([g for build in _linear_elements.LINEAR_ELEMENTS for g in build(self)])
 
 
 def mesh_frequency(vehicle: Vehicle, speed) -> float | Array:
@@ -563,6 +333,3 @@ def mesh_frequency(vehicle: Vehicle, speed) -> float | Array:
 def check_vehicle(vehicle: Vehicle) -> None:
     """Raise ValueError for unphysical parameters (runs the eager checks again)."""
     vehicle.__check_init__()
-
-
-__all__ = ["Vehicle", "GRAVITY", "N_DOF", "N_BODIES", "BODY_NAMES", "BODY_GROUPS", "BodyGroup", "LINEAR_ELEMENTS", "mesh_frequency", "body_index"]
