@@ -1,5 +1,5 @@
 """Track profiles z0(s) on a uniform grid (sampled or measured), read by a cubic Hermite interpolant,
-and the wheelsets' offsets along the car (see railgear_jax.track._spectra for the PSD convention)."""
+and the wheelsets' offsets along the car (see railgear_jax.track for the PSD convention)."""
 
 from __future__ import annotations
 

@@ -12,7 +12,9 @@ import numpy as np
 from jaxtyping import Array
 
 from ._profile import TrackProfile
-from ._spectra import DEFAULT_POINTS_PER_MIN_WAVELENGTH, DEFAULT_WAVELENGTH_BAND, NoIrregularity, TrackSpectrum, _as_float_pair, as_spectrum
+from ._band import DEFAULT_POINTS_PER_MIN_WAVELENGTH, DEFAULT_WAVELENGTH_BAND, _as_float_pair
+from ._generic_spectra import NoIrregularity, TrackSpectrum
+from ._spectra import as_spectrum
 
 _TWO_PI = 2.0 * math.pi
 
