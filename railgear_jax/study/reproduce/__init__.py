@@ -11,7 +11,8 @@
    defaults (recorded in summary.json). Written to `signals.nc`: the first gearbox
    housing's vertical and longitudinal accelerations, the speed, the distance and
    wheelset 1's creep velocity (for its rolling angle); dims track, spall_length_mm, time.
-3. **analysis** (`_analysis`, typed results) and **figures** (`_figures`):
+3. **analysis** (`_analysis`: the typed results of `_indicator_results` and `_spectral`) and
+   **figures** (`_figures`):
 
    ====================  ==========================================================  ==========
    file                  content (paper)                                             data
@@ -43,8 +44,6 @@ coordinates, file columns and labels, where the name says so (`..._mm`, `..._kmh
 
 from ._analysis import Analysis as Analysis
 from ._analysis import analyse as analyse
-from ._analysis import pinion_angle as pinion_angle
-from ._analysis import sideband_summary as sideband_summary
 from ._config import FULL as FULL
 from ._config import QUICK as QUICK
 from ._config import SIMULATION_FILES as SIMULATION_FILES
@@ -59,5 +58,7 @@ from ._runs import run_simulations as run_simulations
 from ._runs import study_scenario as study_scenario
 from ._runs import study_spalls as study_spalls
 from ._runs import study_tracks as study_tracks
+from ._spectral import pinion_angle as pinion_angle
+from ._spectral import sideband_summary as sideband_summary
 from ._study import headline as headline
 from ._study import reproduce as reproduce

@@ -27,7 +27,7 @@ from ._config import (
     simulation_fingerprint,
     tvms_fingerprint,
 )
-from ._analysis import CUTOFF_MARGIN
+from ._indicator_results import CUTOFF_MARGIN
 from ._figures import TVMS_FIGURES
 
 #: The paper's Fig. 8 finding (last 2 s, smooth track, vertical, 20 mm vs healthy): the crest
