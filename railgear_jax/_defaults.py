@@ -1,10 +1,14 @@
 """Numerical defaults and limits: plain numbers, importable without JAX (the command line
-reads its defaults here), each written once (docs/design.md sec. 4 and 7).
+reads its defaults here), each written once (docs/design.md sec. 4 and 7). Numbers that
+follow from a model (a vehicle's stability limit, its mesh frequency) are computed by the
+library from that model, not stored here.
 
 Physical parameters the paper does not give are not here but in `ASSUMPTIONS`.
 """
 
 from __future__ import annotations
+
+from ._units import KMH
 
 # ---- gear ---------------------------------------------------------------------------------
 DEFAULT_SPALL_SIZE = 4e-3
@@ -20,9 +24,9 @@ sample gives a constant table, 0 none at all)."""
 
 # ---- simulation ---------------------------------------------------------------------------
 DEFAULT_STEP = 2.0e-5
-"""Default integration step, s: the largest step whose halving changes the gearbox
-indicators by less than 1 % (measured: < 0.1 % from 2e-5 to 1e-5 s at 40 and 80 km/h), and
-inside RK4's stability limit (`RK4_STABILITY_LIMIT` / omega_max = 8.9e-5 s for `Vehicle()`)."""
+"""Default integration step, s: a step whose halving changes the gearbox indicators by less
+than 1 % (docs/design.md sec. 4), inside RK4's stability limit for `Vehicle()`
+(`max_stable_step`)."""
 
 DEFAULT_SAMPLE_RATE = 10_000.0
 """Default output rate, Hz: above twice the mesh frequency up to 200 km/h."""
@@ -32,7 +36,8 @@ DEFAULT_POINTS_PER_MESH = 64
 
 
 EQUILIBRIUM_TOLERANCE = 1e-3
-"""N: the steady state's largest admitted force residual (converged cases: about 1e-7 N)."""
+"""N: the steady state's largest admitted force residual, far above a converged case's
+(docs/design.md sec. 4)."""
 
 RK4_STABILITY_LIMIT = 2.785
 """|dt lambda| of the classical RK4 method's stability boundary on the negative real axis, its
@@ -48,10 +53,10 @@ DIVERGENCE_ROTATION = 1.0
 frames, axleboxes, housings); physical ones are milliradians."""
 
 DIVERGENCE_MESH_RATE = 5.0
-"""m/s: the largest admitted rate of a gear mesh deflection. Measured: at most 0.5 m/s at
-80 km/h on FRA class 1 track with a 20 mm spall (dt = 2e-5 s); 7.8 m/s after 0.1 s at
-dt = 1.5e-4 s, past RK4's stability limit. A step just past the limit (1e-4 s) stays below
-every state bound (the teeth separate and cap the growth): `validate_inputs` refuses it."""
+"""m/s: the largest admitted rate of a gear mesh deflection: above the rates of stable runs
+on rough track with large spalls, below those of a run past RK4's stability limit
+(docs/design.md sec. 4). A step just past the limit stays below every state bound (the
+teeth separate and cap the growth): `validate_inputs` refuses it."""
 
 SOLVERS = ("diffrax", "scan")
 """The integrators `simulate(solver=...)` accepts, by name (`railgear_jax.Integrator`)."""
@@ -64,11 +69,6 @@ DEFAULT_SOLVER = "diffrax"
 output sample; reverse-mode gradients in bounded memory by checkpointing). "scan" is the same
 method as a hand-written lax.scan, equal to round-off and as fast for batches."""
 
-DEFAULT_VEHICLE_MAX_STABLE_STEP = 8.538e-5
-"""s: RK4's stability limit for `Vehicle()` with the default table, `max_stable_step(Vehicle())`
-(8.538089e-5 s; a test keeps the two equal). The command line always simulates `Vehicle()`:
-it refuses a larger step with this number before JAX is imported."""
-
 
 def effective_step(sample_rate: float, dt: float) -> tuple[int, float]:
     """(n_sub, dt_used): steps per output sample and the step rounded so samples fall on steps."""
@@ -77,7 +77,7 @@ def effective_step(sample_rate: float, dt: float) -> tuple[int, float]:
 
 
 # ---- scenarios ----------------------------------------------------------------------------
-DEFAULT_START_SPEED = 10.0 / 3.6
+DEFAULT_START_SPEED = 10.0 * KMH
 """The paper's start speed of the traction run, m/s (10 km/h, Section 4.2)."""
 
 TRACTION_STABLE_TIME = 5.0
@@ -85,32 +85,6 @@ TRACTION_STABLE_TIME = 5.0
 
 TRACTION_TIME = 20.0
 """s: the traction run's full-traction period after it (the paper's 25 s run)."""
-
-
-# ---- the default vehicle, as the command line checks it before JAX is imported -------------
-# Each number is computed by the library from `Vehicle()` / `GearPair()`; a test keeps them
-# equal (tests/test_cli_errors.py), so that a flag the model would refuse is refused with the
-# same condition before JAX is imported (a JAX start takes seconds).
-
-DEFAULT_GEAR_GEOMETRY = {
-    "face_width": 0.07,
-    "pinion": dict(teeth=22, pitch_radius=0.055, start_of_active_profile=0.051917640371942686, tip_radius=0.06,
-                   base_radius=0.051683094143224965, half_base_angle=0.08630421690346811),
-    "gear": dict(teeth=133, pitch_radius=0.3325, start_of_active_profile=0.32869283320543374, tip_radius=0.3375,
-                 base_radius=0.3124477964113146, half_base_angle=0.026714882565042435),
-}
-"""m, rad: `GearPair()`'s face width and, per member, its teeth, pitch radius (a spall's
-default centre), start of active profile, tip and base radii and half base angle alpha2:
-what `_spall_fit.spall_misfit` needs."""
-
-DEFAULT_VEHICLE_DRIVE = dict(
-    ratio_per_radius=14.393939393939396, equivalent_mass=52925.438410449584, max_torque=900.0, max_power=190000.0,
-)
-"""`Vehicle()`'s drive as `_traction_limits` needs it: gear ratio over wheel radius (1/m), car
-mass plus the rotating parts' equivalent mass (kg), motor peak torque (N m) and power (W)."""
-
-DEFAULT_VEHICLE_MESH_HZ_PER_SPEED = 50.39906531243353
-"""Hz per m/s: `mesh_frequency(Vehicle(), 1.0)`, z_g / (2 pi r_w)."""
 
 SMOOTH_TRACK_WORDS = ("none", "smooth")
 """Track arguments that mean a smooth track (no irregularity), case ignored."""

@@ -14,7 +14,8 @@ import numpy as np
 
 from ..track._profile import TrackProfile
 from ..vehicle._scenario import AbstractScenario
-from ..vehicle._vehicle import GRAVITY, N_BODIES, Vehicle, mesh_frequency
+from ..vehicle._bodies import GRAVITY, N_BODIES, N_WHEELSETS
+from ..vehicle._vehicle import Vehicle, mesh_frequency
 from ._batching import batch_info, check_batch_rank
 from .._defaults import DEFAULT_POINTS_PER_MESH, MIN_POINTS_PER_MESH, RK4_STABILITY_LIMIT
 from .._defaults import DTYPES as DTYPES
@@ -55,15 +56,23 @@ def wheel_path(vehicle: Vehicle, scenario: AbstractScenario) -> tuple[float, flo
     return float(np.min(pos)), scenario.max_speed_bound(vehicle) * scenario.duration + float(np.max(pos))
 
 
+def check_track_name(track: str) -> None:
+    """A smooth-track word (`SMOOTH_TRACK_WORDS`) or a registered spectrum's name, case and
+    surrounding blanks ignored; else the ValueError of `track_spectrum`, listing the names."""
+    from ..track._spectra import track_spectrum
+
+    if track.strip().lower() not in _TRACK_WORDS:
+        track_spectrum(track)
+
+
 def make_track(track, seed: int, length: float, start: float):
     """A TrackProfile from a name in TRACK_SPECTRA ("none" or None: smooth), or a profile as is."""
     from ..track._sampling import sample_track
-    from ..track._spectra import track_spectrum
 
     if track is None or (isinstance(track, str) and track.lower() in _TRACK_WORDS):
         return None
     if isinstance(track, str):
-        track_spectrum(track)  # raises for an unknown name, listing the known ones
+        check_track_name(track)
         return sample_track(track, jax.random.PRNGKey(seed), length, start=start)
     return track
 
@@ -132,7 +141,7 @@ def _omega_max(vehicle: Vehicle, points_per_mesh: int) -> float:
     k_mesh = float(jnp.max(stiffness_table(vehicle.gear, None, points_per_mesh=points_per_mesh).values))
     rows = np.asarray(mesh_rows(vehicle))
     K = K + k_mesh * rows.T @ rows
-    load = float(vehicle.total_mass) * GRAVITY / 8.0
+    load = float(vehicle.total_mass) * GRAVITY / (2 * N_WHEELSETS)
     k_hertz = 1.5 * load ** (1.0 / 3.0) / float(vehicle.hertz_constant)
     K[W_Z, W_Z] += 2.0 * k_hertz
     s = 1.0 / np.sqrt(np.asarray(vehicle.mass_vector))
@@ -176,8 +185,7 @@ def _check_track(track, vehicle, scenario) -> None:
     if track is None:
         return
     if isinstance(track, str):
-        if track.lower() not in _TRACK_WORDS and track not in TRACK_SPECTRA:
-            raise ValueError(f"track: unknown spectrum {track!r}; known: {sorted({'none', *TRACK_SPECTRA})}")
+        check_track_name(track)
         return
     if not isinstance(track, TrackProfile):
         raise TypeError(
@@ -195,7 +203,7 @@ def _check_track(track, vehicle, scenario) -> None:
         raise ValueError(
             f"track: the measured profile covers {given[0]:.2f} .. {given[1]:.2f} m, but the wheels run over "
             f"{need[0]:.2f} .. {need[1]:.2f} m (distance from the car centre's start, speed bound "
-            f"{scenario.max_speed_bound(vehicle) * 3.6:.1f} km/h); give a longer profile or a shorter run"
+            f"{scenario.max_speed_bound(vehicle) / KMH:.1f} km/h); give a longer profile or a shorter run"
         )
 
 
@@ -251,7 +259,9 @@ def validate_inputs(
     check_batch_rank("scenario", scenario)
     dt = _real("dt (s)", dt)
     sample_rate = _real("sample_rate (Hz)", sample_rate)
-    check_int("spall_wheelset", spall_wheelset, 1, 4, " (wheelsets are numbered 1..4 from the front)")
+    check_int(
+        "spall_wheelset", spall_wheelset, 1, N_WHEELSETS, f" (wheelsets are numbered 1..{N_WHEELSETS} from the front)"
+    )
     check_int(
         "points_per_mesh", points_per_mesh, MIN_POINTS_PER_MESH, None,
         " (the table must resolve the double-contact steps of one mesh cycle)",
@@ -281,6 +291,7 @@ __all__ = [
     "highest_natural_frequency",
     "max_stable_step",
     "check_seed",
+    "check_track_name",
     "check_step",
     "check_sample_rate",
     "check_solver",

@@ -22,7 +22,7 @@ from ... import _defaults as D
 from ..._assumptions import ASSUMPTIONS
 from ..._units import KMH, MM
 from ...simulation import _validate as V
-from ...vehicle._vehicle import N_WHEELSETS
+from ...vehicle._bodies import N_WHEELSETS
 
 #: Largest number of cases a spec may describe unless it raises [sweep] max_cases.
 DEFAULT_MAX_CASES = 1_000_000
