@@ -33,13 +33,13 @@ def setup(window: float):
 
     jax.config.update("jax_enable_x64", True)
     from railgear_jax import ConstantSpeed, Vehicle
-    from railgear_jax._defaults import DEFAULT_SAMPLE_RATE, DEFAULT_STEP
-    from railgear_jax._units import KMH
-    from railgear_jax.gear._spall import Spall
+    from railgear_jax.simulation import DEFAULT_SAMPLE_RATE, DEFAULT_STEP
+    from railgear_jax import KMH
+    from railgear_jax.gear import Spall
     from railgear_jax.simulation import build_case, integrate
-    from railgear_jax.simulation._batching import as_array
-    from railgear_jax.simulation._validate import effective_step
-    from railgear_jax.vehicle._equilibrium import equilibrium
+    from railgear_jax.simulation import as_array
+    from railgear_jax.simulation import effective_step
+    from railgear_jax.vehicle import equilibrium
 
     veh = jax.tree.map(as_array, Vehicle())
     sc = jax.tree.map(as_array, ConstantSpeed(speed=60 * KMH, duration=window))

@@ -78,7 +78,7 @@ def main() -> None:
     from railgear_jax import Vehicle
     from railgear_jax.identification import DEFAULT_NUISANCE, identify
     from railgear_jax.identification import _residuals as R
-    from railgear_jax.identification._problem import build_problem
+    from railgear_jax.identification import build_problem
 
     print(f"CPU: {cpu_name()}; {jax.device_count()} JAX device(s), jax {jax.__version__}")
     t = time.perf_counter()
@@ -197,8 +197,8 @@ def phase_study() -> None:
     from railgear_jax import Vehicle
     from railgear_jax.identification import NUISANCE
     from railgear_jax.identification import _residuals as R
-    from railgear_jax.identification._priors import to_coordinate
-    from railgear_jax.identification._problem import build_problem
+    from railgear_jax.identification import to_coordinate
+    from railgear_jax.identification import build_problem
 
     print(f"CPU: {cpu_name()}")
     rec, truth = simulate_record(51.5, 10.0, seed=7, duration=1.0)
@@ -253,7 +253,7 @@ def drift_study(windows: int) -> None:
     from railgear_jax import Vehicle
     from railgear_jax.identification import DEFAULT_NUISANCE
     from railgear_jax.identification import _residuals as R
-    from railgear_jax.identification._problem import build_problem
+    from railgear_jax.identification import build_problem
 
     print(f"CPU: {cpu_name()}; jax {jax.__version__}; {windows} windows per record")
     vehicle = Vehicle()

@@ -66,7 +66,7 @@ def main() -> None:
     import jax.numpy as jnp
 
     jax.config.update("jax_enable_x64", True)
-    from railgear_jax.simulation._sharding import usable_cores
+    from railgear_jax.simulation import usable_cores
 
     args.devices = usable_cores() if args.devices is None else args.devices
     jax.config.update("jax_num_cpu_devices", args.devices)
@@ -78,11 +78,11 @@ def main() -> None:
     from railgear_jax_base import run as base_run
 
     from railgear_jax import ConstantSpeed, Vehicle
-    from railgear_jax._defaults import DEFAULT_SPALL_SIZE
-    from railgear_jax._units import KMH
-    from railgear_jax.gear._spall import Spall
+    from railgear_jax.gear import DEFAULT_SPALL_SIZE
+    from railgear_jax import KMH
+    from railgear_jax.gear import Spall
     from railgear_jax.simulation import Integrator, prepare, run
-    from railgear_jax.vehicle._forces import NONLINEAR_FORCES
+    from railgear_jax.vehicle import NONLINEAR_FORCES
 
     cpu = cpu_name()
     print(
@@ -163,12 +163,12 @@ def breakdown(repeat: int, baseline: str) -> None:
     from railgear_jax_base import run as base_run
 
     from railgear_jax import ConstantSpeed, Vehicle
-    from railgear_jax._defaults import DEFAULT_SPALL_SIZE
-    from railgear_jax._units import KMH
-    from railgear_jax.gear._spall import Spall
+    from railgear_jax.gear import DEFAULT_SPALL_SIZE
+    from railgear_jax import KMH
+    from railgear_jax.gear import Spall
     from railgear_jax.simulation import prepare, run
     from railgear_jax.vehicle import _dynamics as D
-    from railgear_jax.vehicle._forces import Kinematics, evaluate_forces
+    from railgear_jax.vehicle import Kinematics, evaluate_forces
 
     cpu = cpu_name()
     print(f"# step breakdown: {cpu}, {os.cpu_count()} cores, jax {jax.__version__}", flush=True)

@@ -86,7 +86,7 @@ def write_synthetic_store(store: pathlib.Path, spec_dict: dict, seed: int = 0) -
     from railgear_jax.study.sweep import SweepSpec
     from railgear_jax.study.sweep import _compute as C
     from railgear_jax.study.sweep import _runner as R
-    from railgear_jax.study.sweep._store import Store
+    from railgear_jax.study.sweep import Store
 
     spec = SweepSpec.from_dict(spec_dict)
     st = Store(store)
@@ -273,7 +273,7 @@ def main() -> None:
     wall = time.perf_counter() - t0
     ru1 = resource.getrusage(resource.RUSAGE_SELF)
     cpu = (ru1.ru_utime - ru0.ru_utime) + (ru1.ru_stime - ru0.ru_stime)
-    from railgear_jax.study.sweep._store import Store
+    from railgear_jax.study.sweep import Store
 
     done = {e["chunk"]: e for e in Store(store).events() if e["event"] == "chunk_done"}
     walls = [done[c]["wall_s"] for c in rep.computed]

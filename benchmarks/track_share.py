@@ -76,7 +76,7 @@ def main() -> None:
     from test_identify import simulate_record  # the one place that makes synthetic records
 
     from railgear_jax import Vehicle
-    from railgear_jax._defaults import DEFAULT_POINTS_PER_MESH, DEFAULT_STEP
+    from railgear_jax.simulation import DEFAULT_POINTS_PER_MESH, DEFAULT_STEP
     from railgear_jax.identification import _features as F
     from railgear_jax.identification import _identify as I
 

@@ -101,7 +101,7 @@ def _arbitrary_angles(pair, batch, tables, ppm, repeats) -> None:
 
     n_angles = pair.pinion_teeth * ppm
     angles = jnp.asarray(np.random.default_rng(2).uniform(0.0, 2 * np.pi, n_angles))
-    quad = rg.PEMQuadrature()
+    quad = rg.gear.PEMQuadrature()
 
     @jax.jit
     def at_angles(b):

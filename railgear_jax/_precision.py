@@ -10,7 +10,6 @@ from __future__ import annotations
 
 import jax
 
-__all__ = ["require_x64", "X64_HINT"]
 
 X64_HINT = 'jax.config.update("jax_enable_x64", True)  # at the top of the program, before any JAX array is made'
 

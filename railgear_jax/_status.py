@@ -10,8 +10,6 @@ from __future__ import annotations
 
 import enum
 
-__all__ = ["Status", "STATUS_MEANING", "status_message"]
-
 
 class Status(enum.IntEnum):
     """Why a case's numbers can or cannot be trusted (stored as int32 per case)."""

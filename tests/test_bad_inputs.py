@@ -248,8 +248,8 @@ API_REFUSED = [
     A(lambda: rg.ButterworthFilter(0, 350.0, 1e4), ValueError, ("order",), id="filter-order-0"),
     A(lambda: rg.ButterworthFilter(4, 350.0, 1e4, btype="notch"), ValueError, ("btype", "'notch'"), id="filter-btype-unknown"),
     A(lambda: rg.ButterworthFilter.paper_highpass(sample_rate_hz=100.0), ValueError, ("cut-off", "50"), id="paper-highpass-rate-too-low"),
-    A(lambda: rg.Windows(length=0, hop=1), ValueError, ("window length",), id="windows-length-0"),
-    A(lambda: rg.Windows.from_seconds(1e4, -1.0), ValueError, ("window_s",), id="windows-negative-seconds"),
+    A(lambda: rg.signal.Windows(length=0, hop=1), ValueError, ("window length",), id="windows-length-0"),
+    A(lambda: rg.signal.Windows.from_seconds(1e4, -1.0), ValueError, ("window_s",), id="windows-negative-seconds"),
 ]
 
 
@@ -273,7 +273,7 @@ API_XFAIL = [
     A(lambda: GearPair(face_width="a"), TypeError, ("face_width",), id="gearpair-string-unnamed",),
     A(lambda: rg.ButterworthFilter("four", 350.0, 1e4), TypeError, ("order",), id="filter-order-string-unnamed",),
     A(lambda: rg.ButterworthFilter(4, 350.0, NAN), ValueError, ("sample_rate_hz",), id="filter-rate-nan-unnamed",),
-    A(lambda: rg.Windows.from_seconds(NAN, 0.1), ValueError, ("sample_rate_hz",), id="windows-rate-nan-unnamed",),
+    A(lambda: rg.signal.Windows.from_seconds(NAN, 0.1), ValueError, ("sample_rate_hz",), id="windows-rate-nan-unnamed",),
     A(lambda: rg.rms("abc"), TypeError, ("x",), id="indicator-string-unnamed",),
     A(_vi(track="cobblestones"), ValueError, ("allowed names: 'none', 'fra1'", "'china_mainline'"), id="track-message-lists-none-once",),
 ]

@@ -400,9 +400,9 @@ def test_the_cli_spall_check_is_the_librarys(on):
     """On a grid of sizes and positions that crosses every limit, `railgear tvms` refuses
     exactly the spalls `validate_spalls` refuses, with the same message."""
     from railgear_jax.cli import _tvms
-    from railgear_jax.cli._common import CliError
+    from railgear_jax.cli import CliError
     from railgear_jax.gear import GearPair, Spall
-    from railgear_jax.gear._spall import validate_spalls
+    from railgear_jax.gear import validate_spalls
 
     pair = GearPair()
     g = getattr(pair, on)

@@ -19,17 +19,17 @@ def test_a_new_track_spectrum_is_one_entry(monkeypatch):
     """A flat PSD S0 over [Omega_1, Omega_2] registered by name: the simulator's validation
     accepts the name, and the sampled profile's variance is S0 (Omega_2 - Omega_1)."""
     s0 = 1e-8  # m^2/(rad/m)
-    flat = rg.CallableSpectrum(lambda omega: jnp.full_like(omega, s0))
+    flat = rg.track.CallableSpectrum(lambda omega: jnp.full_like(omega, s0))
     monkeypatch.setitem(_spectra.TRACK_SPECTRA, "flat_test_line", flat)
     assert rg.track_spectrum("flat_test_line") is flat
     band = (0.5, 20.0)  # wavelengths, m
     expect = s0 * (2 * np.pi / band[0] - 2 * np.pi / band[1])
-    np.testing.assert_allclose(float(rg.band_variance("flat_test_line", band)), expect, rtol=1e-9)
+    np.testing.assert_allclose(float(rg.track.band_variance("flat_test_line", band)), expect, rtol=1e-9)
     prof = rg.sample_track("flat_test_line", jax.random.PRNGKey(3), 2000.0, wavelength_band=band)
     z = np.asarray(prof.values)
     # random phases, deterministic amplitudes: the variance over the period is the band's
     np.testing.assert_allclose(np.var(z), expect, rtol=0.02)
-    rg.validate_inputs(rg.Vehicle(), rg.ConstantSpeed(speed=10.0, duration=0.01), track="flat_test_line", sample_rate=10_000.0, dt=2e-5)
+    rg.simulation.validate_inputs(rg.Vehicle(), rg.ConstantSpeed(speed=10.0, duration=0.01), track="flat_test_line", sample_rate=10_000.0, dt=2e-5)
 
 
 def _impulse_factor(x):
@@ -58,7 +58,7 @@ def test_a_new_indicator_is_one_entry(monkeypatch):
     assert bool(np.all(np.asarray(finite)))
 
 
-class Coasting(rg.AbstractScenario):
+class Coasting(rg.vehicle.AbstractScenario):
     """Motors off: the vehicle coasts from `speed`, decelerated by its running resistance."""
 
     name: ClassVar[str] = "coasting_test"
@@ -98,13 +98,13 @@ class Coasting(rg.AbstractScenario):
 def test_a_new_scenario_is_one_class():
     """A subclass registers itself by name; simulate runs it; the coasting vehicle decelerates
     at R(v) / (M + M_rot), R the Davis resistance, M_rot the rotating parts' equivalent mass."""
-    assert rg.SCENARIOS["coasting_test"] is Coasting
+    assert rg.vehicle.SCENARIOS["coasting_test"] is Coasting
     v0 = 60.0 / 3.6
-    sc = rg.SCENARIOS["coasting_test"].from_settings(v0, {"duration": 0.05})
+    sc = rg.vehicle.SCENARIOS["coasting_test"].from_settings(v0, {"duration": 0.05})
     veh = rg.Vehicle()
     ds = rg.simulate(veh, sc, track="none", sample_rate=2_000.0, progress=False)
     assert int(ds["status"]) == 0
-    from railgear_jax.vehicle._scenario import running_resistance
+    from railgear_jax.vehicle import running_resistance
 
     expect = -float(running_resistance(veh, v0)) / float(veh.total_mass + veh.rotating_equivalent_mass)
     acc = ds["acceleration"].values[len(ds.time) // 2 :].mean()

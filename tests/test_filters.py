@@ -7,7 +7,7 @@ import numpy as np
 import pytest
 import scipy.signal
 
-from railgear_jax.signal._filters import ButterworthFilter, sosfilt, sosfiltfilt
+from railgear_jax.signal import ButterworthFilter, sosfilt, sosfiltfilt
 
 FS = 10_000.0
 HP = ButterworthFilter.paper_highpass(FS)  # 4th order, 350 Hz

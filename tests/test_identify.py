@@ -15,7 +15,7 @@ import numpy as np
 import pytest
 
 import railgear_jax as rg
-from railgear_jax._units import KMH
+from railgear_jax import KMH
 from railgear_jax.identification import identify
 
 SETTLE_S = 0.5
@@ -24,7 +24,7 @@ NOISE = 0.10
 
 def simulate_record(speed_kmh, length_mm, *, seed, duration=1.0, track=None, width_mm=4.0, depth_mm=4.0):
     """A synthetic record (xarray.Dataset) and its truth; the simulator's API is used here only."""
-    from railgear_jax.vehicle._scenario import ConstantSpeed
+    from railgear_jax.vehicle import ConstantSpeed
 
     rng = np.random.default_rng(seed)
     truth = dict(
@@ -56,7 +56,7 @@ def simulate_record(speed_kmh, length_mm, *, seed, duration=1.0, track=None, wid
 
 def simulate_records(speeds_kmh, lengths_mm, *, seed, duration=1.0):
     """A batch of synthetic records (one vmapped simulator call) and their truths."""
-    from railgear_jax.vehicle._scenario import ConstantSpeed
+    from railgear_jax.vehicle import ConstantSpeed
 
     rng = np.random.default_rng(seed)
     n = len(speeds_kmh)
@@ -92,7 +92,7 @@ def simulate_records(speeds_kmh, lengths_mm, *, seed, duration=1.0):
 # ---- derivative of the loss (fast enough: one small window) -----------------------------------
 @pytest.fixture(scope="module")
 def small_problem():
-    from railgear_jax.identification._problem import build_problem
+    from railgear_jax.identification import build_problem
 
     rec, _ = simulate_record(70.0, 10.0, seed=11, duration=0.25)
     problem = build_problem(rec, rg.Vehicle(), nuisance=("damping_ratio", "eccentricity"), channels=("gearbox_acc_z",),
@@ -107,12 +107,12 @@ def test_loss_derivative_matches_central_differences(small_problem):
     import jax.numpy as jnp
 
     from railgear_jax.identification import _features as F
-    from railgear_jax.identification._residuals import model
+    from railgear_jax.identification import forward_model
 
     problem = small_problem
     veh = rg.Vehicle()
     v = problem.shaft_rate * veh.wheel_radius / veh.ratio
-    fm = model(problem, veh)
+    fm = forward_model(problem, veh)
     p0 = problem.physical(jnp.zeros(3))
     y0, _ = fm.quiet_start(p0, v)
     orders = np.asarray(problem.settings.orders)

@@ -12,10 +12,10 @@ import numpy as np
 import pytest
 
 import railgear_jax as rg
-from railgear_jax._units import KMH
+from railgear_jax import KMH
 from railgear_jax.identification import RecordError, check_record, read_record_csv, record_from_arrays
 from railgear_jax.identification import _features as F
-from railgear_jax.identification._record import mesh_line
+from railgear_jax.identification import mesh_line
 
 VEH = rg.Vehicle()
 V = 60.0 * KMH
@@ -179,7 +179,7 @@ def _cli(argv):
 
 
 def test_cli_bad_records_exit_2_before_compiling(tmp_path, capsys, monkeypatch):
-    import railgear_jax.identification._fit as fit
+    from railgear_jax.identification import _fit as fit
 
     def boom(*a, **k):
         raise AssertionError("compiled for a bad record")
@@ -218,7 +218,7 @@ def test_cli_bad_records_exit_2_before_compiling(tmp_path, capsys, monkeypatch):
 
 
 def test_identify_refuses_bad_options_before_compiling(monkeypatch):
-    import railgear_jax.identification._fit as fit
+    from railgear_jax.identification import _fit as fit
     from railgear_jax.identification import identify
 
     def boom(*a, **k):

@@ -7,7 +7,7 @@ import numpy as np
 import pytest
 import scipy.stats
 
-from railgear_jax.signal._indicators import (
+from railgear_jax.signal import (
     Windows,
     crest_factor,
     difference_signal,
@@ -25,7 +25,7 @@ from railgear_jax.signal._indicators import (
     sliding_windows,
     variance,
 )
-from railgear_jax.signal._spectra import MeshComponents
+from railgear_jax.signal import MeshComponents
 
 # ---- closed forms ------------------------------------------------------------------------
 

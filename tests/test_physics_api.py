@@ -10,9 +10,9 @@ import jax.numpy as jnp
 import numpy as np
 import pytest
 
-from railgear_jax._status import Status
-from railgear_jax.gear._geometry import GearPair
-from railgear_jax.gear._spall import Spall
+from railgear_jax import Status
+from railgear_jax.gear import GearPair
+from railgear_jax.gear import Spall
 from railgear_jax.simulation import track_extent, validate_inputs
 from railgear_jax.track import TrackProfile
 from railgear_jax.vehicle import (
@@ -148,11 +148,11 @@ def test_x64_required():
 
 
 def test_status_codes_are_the_package_codes():
-    from railgear_jax.simulation._solvers import _combine
+    from railgear_jax.simulation import combine_status
 
-    ok = _combine(jnp.int32(0), jnp.zeros(3), jnp.asarray(False))
-    nan = _combine(jnp.int32(0), jnp.array([0.0, jnp.nan]), jnp.asarray(False))
-    div = _combine(jnp.int32(0), jnp.zeros(3), jnp.asarray(True))
+    ok = combine_status(jnp.int32(0), jnp.zeros(3), jnp.asarray(False))
+    nan = combine_status(jnp.int32(0), jnp.array([0.0, jnp.nan]), jnp.asarray(False))
+    div = combine_status(jnp.int32(0), jnp.zeros(3), jnp.asarray(True))
     assert (int(ok), int(nan), int(div)) == (Status.OK, Status.NONFINITE, Status.DIVERGED)
 
 

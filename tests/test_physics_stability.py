@@ -7,7 +7,7 @@ import jax
 import jax.numpy as jnp
 import pytest
 
-from railgear_jax._status import Status
+from railgear_jax import Status
 from railgear_jax.simulation import (
     RK4_STABILITY_LIMIT,
     highest_natural_frequency,
@@ -65,7 +65,7 @@ def test_unstable_run_is_flagged_diverged():
 def test_blow_up_is_diverged_not_ok():
     """A pinion flung at 100 m/s (its mesh deflecting far faster than any physical rate) is
     flagged DIVERGED while the state is still finite."""
-    from railgear_jax.vehicle._bodies import PINION, N_DOF
+    from railgear_jax.vehicle import PINION, N_DOF
 
     p = prepare(VEH, SC, points_per_mesh=16)
     y0 = p.y0.at[3 + N_DOF + 3 * PINION[0] + 1].add(100.0)

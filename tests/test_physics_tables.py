@@ -8,9 +8,9 @@ import pytest
 from railgear_jax.simulation import SIGNALS
 from railgear_jax.vehicle import BODY_GROUPS, NONLINEAR_FORCES, ConstantSpeed, NonlinearForce, Vehicle
 from railgear_jax.vehicle import _forces, _linear_elements
-from railgear_jax.vehicle._dynamics import build_structure, generalised_forces, make_case
-from railgear_jax.vehicle._elements import group, translation_row
-from railgear_jax.vehicle._bodies import BOGIE, CAR, N_BODIES, N_DOF
+from railgear_jax.vehicle import build_structure, generalised_forces, make_case
+from railgear_jax.vehicle import group, translation_row
+from railgear_jax.vehicle import BOGIE, CAR, N_BODIES, N_DOF
 
 VEH = Vehicle()
 
@@ -52,8 +52,8 @@ def test_one_extra_spring_entry_changes_K_by_the_hand_formula(monkeypatch):
 def test_one_extra_nonlinear_force_entry(monkeypatch):
     """A constant 1 kN upward push on the car body (z downward) as one table entry adds
     exactly -1000 N to the car's z generalised force and nothing else, and its signal."""
-    from railgear_jax.gear._tvms import stiffness_table
-    from railgear_jax.gear._table import MeshStiffnessTable
+    from railgear_jax.gear import stiffness_table
+    from railgear_jax.gear import MeshStiffnessTable
 
     t = stiffness_table(VEH.gear, None, points_per_mesh=16)
     tables = MeshStiffnessTable(values=jnp.broadcast_to(t.values, (4,) + t.values.shape), period=t.period)
@@ -80,7 +80,7 @@ def test_a_force_outside_the_drive_blocks_is_refused(monkeypatch):
     """One value pushing all four gearboxes lies outside every drive's block (the blocks read
     only their own wheelset's forces): building the structure names the coupling instead of
     dropping it from the block product."""
-    from railgear_jax.vehicle._bodies import GEARBOX
+    from railgear_jax.vehicle import GEARBOX
 
     push = NonlinearForce("push", lambda v: jnp.zeros((1, N_DOF)).at[0, 3 * GEARBOX + 1].set(-1.0), lambda k, done: (jnp.ones(1), {}), {})
     monkeypatch.setattr(_forces, "NONLINEAR_FORCES", (*NONLINEAR_FORCES, push))

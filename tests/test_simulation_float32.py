@@ -12,8 +12,8 @@ import numpy as np
 import pytest
 
 from railgear_jax import ConstantSpeed, Vehicle
-from railgear_jax.gear._spall import Spall
-from railgear_jax.signal._indicators import paper_indicators, relative_change
+from railgear_jax.gear import Spall
+from railgear_jax.signal import paper_indicators, relative_change
 from railgear_jax.simulation import simulate
 
 pytestmark = pytest.mark.slow  # four compilations of a batch of 12 (about 1 min each on 2 shared cores)

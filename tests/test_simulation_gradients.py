@@ -10,12 +10,12 @@ import numpy as np
 import pytest
 
 from railgear_jax import ConstantSpeed, Vehicle
-from railgear_jax.gear._spall import Spall
+from railgear_jax.gear import Spall
 from railgear_jax.simulation import build_case, integrate
-from railgear_jax.simulation._batching import as_array
-from railgear_jax.simulation._validate import effective_step
-from railgear_jax._defaults import DEFAULT_SAMPLE_RATE, DEFAULT_STEP
-from railgear_jax.vehicle._equilibrium import equilibrium
+from railgear_jax.simulation import as_array
+from railgear_jax.simulation import effective_step
+from railgear_jax.simulation import DEFAULT_SAMPLE_RATE, DEFAULT_STEP
+from railgear_jax.vehicle import equilibrium
 
 VEH = jax.tree.map(as_array, Vehicle())
 SC = jax.tree.map(as_array, ConstantSpeed(speed=60 / 3.6, duration=0.06))

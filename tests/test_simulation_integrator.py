@@ -7,7 +7,7 @@ import numpy as np
 import pytest
 
 from railgear_jax import ConstantSpeed, Vehicle
-from railgear_jax.gear._spall import Spall
+from railgear_jax.gear import Spall
 from railgear_jax.simulation import DEFAULT_INTEGRATOR, Integrator, prepare, run, simulate
 
 VEH = Vehicle()
@@ -113,7 +113,7 @@ def test_float32_vector_field_computes_in_float32_only(track):
     constant would promote its whole expression and cost the float32 speed-up)."""
     import jax
 
-    from railgear_jax.vehicle._dynamics import vector_field
+    from railgear_jax.vehicle import vector_field
 
     p = prepare(VEH, ConstantSpeed(speed=60 / 3.6, duration=0.01), Spall(16e-3, 4e-3, 4e-3), track=track,
                 seed=1, dtype=jnp.float32)
@@ -131,7 +131,7 @@ def test_rk4_advance_is_fourth_order_and_its_compensated_sum_agrees():
     import jax
     import jax.numpy as jnp
 
-    from railgear_jax.simulation._solvers import rk4_advance
+    from railgear_jax.simulation import rk4_advance
 
     a = jnp.array([[0.0, 1.0], [-25.0, -0.2]])
     f = lambda t, y: a @ y  # noqa: E731

@@ -7,8 +7,8 @@ import numpy as np
 import pytest
 import scipy.signal
 
-from railgear_jax.signal._order_tracking import order_spectrum, resample_to_angle, revolutions_available
-from railgear_jax.signal._spectra import (
+from railgear_jax.signal import order_spectrum, resample_to_angle, revolutions_available
+from railgear_jax.signal import (
     MeshComponents,
     amplitude_spectrum,
     hann_window,

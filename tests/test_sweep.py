@@ -33,9 +33,8 @@ from railgear_jax import (
     load_sweep_spec,
     open_sweep,
     run_sweep,
-    spec_from_flags,
 )
-from railgear_jax.study.sweep import _compute
+from railgear_jax.study.sweep import _compute, spec_from_flags
 
 # The scenario registry of the simulation layer (railgear_jax.vehicle.SCENARIOS by contract).
 from railgear_jax.vehicle import SCENARIOS
@@ -222,7 +221,7 @@ def test_store_values_equal_a_direct_simulation(reference, spec_file):
     veh = eqx.tree_at(lambda v: v.kb, Vehicle(), two(1e8))
     spall = Spall(two(16e-3), two(4e-3), two(4e-3), None, jnp.zeros(2, dtype=int))
     solver = load_sweep_spec(spec_file).settings.solver
-    assert solver == rg.DEFAULT_SOLVER  # the sweep runs the simulator's default integrator
+    assert rg.simulation.Integrator(solver) is rg.simulation.DEFAULT_INTEGRATOR  # the simulator's default integrator
     sim = simulate(veh, SCENARIOS["constant"].from_settings(two(60 / 3.6), {"duration": 0.05}), spall, track=None, solver=solver, progress=False)
     ds = open_sweep(reference).sel(spall_length_mm=16, speed_kmh=60).isel({"vehicle.kb": 0})
     for ch in ("gearbox_acc_z", "gearbox_acc_x"):
@@ -272,15 +271,16 @@ def test_failed_case_is_recorded_and_spoils_nothing(tmp_path):
     run_sweep({**_base(), "case": [as_case(r) for r in ok]}, tmp_path / "b", progress=False)
     a, b = open_sweep(tmp_path / "a"), open_sweep(tmp_path / "b")
     # the sweep records what the simulator itself says of the too-stiff case
-    from railgear_jax import Spall, Vehicle, validate_inputs
+    from railgear_jax import Spall, Vehicle
+    from railgear_jax.simulation import validate_inputs
 
     with pytest.raises(ValueError, match="stability limit") as refused:
         validate_inputs(
             Vehicle().replace({"kb": 1e14}),
             SCENARIOS["constant"].from_settings(60 / 3.6, {"duration": 0.05}),
             Spall(8e-3, 4e-3, 4e-3),
-            sample_rate=rg.DEFAULT_SAMPLE_RATE,
-            dt=rg.DEFAULT_STEP,
+            sample_rate=rg.simulation.DEFAULT_SAMPLE_RATE,
+            dt=rg.simulation.DEFAULT_STEP,
         )
     assert a["status"].values.tolist() == [0, 0, rg.Status.INVALID_INPUT, 0, rg.Status.INVALID_INPUT]
     assert "stability limit" in a["message"].values[2] and "stability limit" in str(refused.value)

@@ -10,7 +10,7 @@ import pytest
 from scipy import integrate
 
 import railgear_jax as rg
-from railgear_jax.gear._tvms import mesh_state, tooth_compliance
+from railgear_jax.gear import mesh_state, tooth_compliance
 
 PAIR = rg.GearPair()
 Z1 = PAIR.pinion_teeth
@@ -38,7 +38,7 @@ def loss(spall, pair=PAIR):
 
 # ---- geometry ----------------------------------------------------------------------------
 def test_contact_ratio_of_the_paper_pair():
-    assert abs(float(rg.contact_ratio(PAIR)) - 1.7308) < 5e-4
+    assert abs(float(rg.gear.contact_ratio(PAIR)) - 1.7308) < 5e-4
 
 
 @pytest.mark.parametrize("z, below", [(22, True), (41, True), (42, False), (133, False)])

@@ -9,15 +9,15 @@ import jax.numpy as jnp
 import numpy as np
 import pytest
 
-from railgear_jax.vehicle._dynamics import frozen, mechanical_energy, signals, vector_field
-from railgear_jax.vehicle._scenario import ConstantSpeed, TractionRun, running_resistance
+from railgear_jax.vehicle import frozen, mechanical_energy, signals, vector_field
+from railgear_jax.vehicle import ConstantSpeed, TractionRun, running_resistance
 from railgear_jax.simulation import DEFAULT_STEP, prepare, run, simulate
-from railgear_jax.simulation._simulate import max_speed_bound
-from railgear_jax.simulation._solvers import chunk_runner
-from railgear_jax.gear._spall import Spall
-from railgear_jax.gear._table import MeshStiffnessTable
-from railgear_jax.vehicle._bodies import N_DOF
-from railgear_jax.vehicle._vehicle import Vehicle
+from railgear_jax.simulation import max_speed_bound
+from railgear_jax.simulation import chunk_runner
+from railgear_jax.gear import Spall
+from railgear_jax.gear import MeshStiffnessTable
+from railgear_jax.vehicle import N_DOF
+from railgear_jax.vehicle import Vehicle
 
 VEH = Vehicle()
 V40 = 40 / 3.6

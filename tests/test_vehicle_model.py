@@ -7,14 +7,14 @@ import jax.numpy as jnp
 import numpy as np
 import pytest
 
-from railgear_jax.vehicle._dynamics import N_STATE, generalised_forces, stiffness_matrix
-from railgear_jax.vehicle._equilibrium import wheel_loads
-from railgear_jax.vehicle._scenario import ConstantSpeed, TractionRun
-from railgear_jax.simulation._simulate import DEFAULT_STEP, natural_frequencies, prepare
-from railgear_jax.gear._spall import Spall
-from railgear_jax.vehicle._bodies import GRAVITY, N_DOF
-from railgear_jax.vehicle._vehicle import Vehicle
-from railgear_jax.vehicle._wheel_rail import adhesion_coefficient, adhesion_peak, hertz_force
+from railgear_jax.vehicle import N_STATE, generalised_forces, stiffness_matrix
+from railgear_jax.vehicle import wheel_loads
+from railgear_jax.vehicle import ConstantSpeed, TractionRun
+from railgear_jax.simulation import DEFAULT_STEP, natural_frequencies, prepare
+from railgear_jax.gear import Spall
+from railgear_jax.vehicle import GRAVITY, N_DOF
+from railgear_jax.vehicle import Vehicle
+from railgear_jax.vehicle import adhesion_coefficient, adhesion_peak, hertz_force
 
 VEH = Vehicle()
 
@@ -47,7 +47,7 @@ def test_wheel_loads_sum_to_weight(scenario):
 def test_equilibrium_is_steady(loaded):
     """All accelerations vanish at the start (frozen mesh), the creep carries the traction."""
     p = loaded
-    from railgear_jax.vehicle._dynamics import frozen, vector_field
+    from railgear_jax.vehicle import frozen, vector_field
 
     dy = vector_field(0.0, p.y0, frozen(p.case))
     acc = np.asarray(dy[3 + N_DOF :])
@@ -86,8 +86,8 @@ def test_block_product_equals_the_dense_operator(vehicle):
     """The vector field's block product (drives, then car body and bogies) equals the dense
     (81, 162 + F) operator [M^-1 [K C], -scatter^T] and s'' = longitudinal . f / M, for
     random states and forces: no coupling outside the blocks is dropped."""
-    from railgear_jax.vehicle._dynamics import build_structure, linear_part
-    from railgear_jax.vehicle._forces import mesh_deflection
+    from railgear_jax.vehicle import build_structure, linear_part
+    from railgear_jax.vehicle import mesh_deflection
 
     st = build_structure(vehicle)
     F = st.scatter.shape[0]
@@ -156,7 +156,7 @@ def test_hertz_and_adhesion_laws():
 
 def test_mesh_direction_drives_forward(loaded):
     """The mesh force's moment on each wheelset is forwards (+F r_bg), the pinions react."""
-    from railgear_jax.vehicle._dynamics import W_B, frozen
+    from railgear_jax.vehicle import W_B, frozen
 
     q = loaded.y0[3 : 3 + N_DOF]
     Q = np.asarray(generalised_forces(q, loaded.y0[3 + N_DOF :], frozen(loaded.case)))
@@ -198,14 +198,14 @@ def test_bad_input_raises_early(make):
 def test_equilibrium_on_an_irregular_track():
     # The rail under the front and rear wheelsets differs by millimetres (long waves): the
     # steady state must still be found, every wheel loaded and every mesh closed.
-    from railgear_jax.vehicle._dynamics import _evaluate
-    from railgear_jax.vehicle._equilibrium import equilibrium
+    from railgear_jax.vehicle import signals
+    from railgear_jax.vehicle import equilibrium
 
     p = prepare(VEH, ConstantSpeed(speed=60 / 3.6, duration=0.1), track="fra6", seed=1)
     z0 = np.asarray(p.case.track.elevation(VEH.wheelset_positions))
     assert np.ptp(z0) > 1e-3  # the case really is far from a flat rail
     eq = equilibrium(p.case)
-    _, aux = _evaluate(0.0, p.y0, p.case)
+    aux = signals(0.0, p.y0, p.case)
     weight = float(VEH.total_mass) * GRAVITY
     assert 2 * float(np.sum(aux["wheel_rail_normal_force"])) == pytest.approx(weight, rel=1e-6)
     assert np.all(np.asarray(aux["mesh_force"]) > 0)

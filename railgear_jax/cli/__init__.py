@@ -9,6 +9,7 @@ from __future__ import annotations
 import sys
 
 from ._common import EXIT_USAGE, Parser, report, run_command
+from ._common import CliError as CliError
 
 # Each entry is a module with `register(subparsers)`: one sub-command per owning module.
 # These modules import only argparse and the standard library at module level, so that

@@ -39,7 +39,7 @@ def indicator_information(record, vehicle=None, *, wheelset: int = 1, length: fl
     from ..vehicle._vehicle import Vehicle
     from ._forward import PARAMETERS
     from ._problem import build_problem
-    from ._residuals import model as forward_model
+    from ._residuals import forward_model
     from ._residuals import speed_and_cold_state
 
     vehicle = Vehicle() if vehicle is None else vehicle
@@ -121,7 +121,7 @@ def tsa_information(record, vehicle=None, *, wheelset: int = 1, parameters=None,
     from . import _features as F
     from ._forward import PARAMETERS
     from ._problem import MODEL_REVS, build_problem
-    from ._residuals import model, speed_and_cold_state
+    from ._residuals import forward_model, speed_and_cold_state
 
     vehicle = Vehicle() if vehicle is None else vehicle
     problem = build_problem(record, vehicle, wheelset=wheelset, nuisance=NUISANCE)
@@ -132,7 +132,7 @@ def tsa_information(record, vehicle=None, *, wheelset: int = 1, parameters=None,
         p0 = p0.at[PARAMETERS.index(n)].set(val)
     free = ("length",) + tuple(DEFAULT_NUISANCE if nuisance is None else nuisance)
     idx = jnp.asarray([PARAMETERS.index(n) for n in free])
-    fm = model(problem, vehicle)
+    fm = forward_model(problem, vehicle)
     orders = np.asarray(problem.settings.orders)
     # the model's state at the record's start as `identify` makes it
     cold = problem.replace(n_cold=int(math.ceil(settle_s * fm.sample_rate)))

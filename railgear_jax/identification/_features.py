@@ -114,15 +114,3 @@ def residuals(model_amplitude, measured_amplitude, sigma, model_sigma=0.0, model
     mean, var = rice_moments(model_amplitude, sigma)
     extra = jax.lax.stop_gradient(jnp.asarray(model_sigma) ** 2)
     return (measured_amplitude - mean) / jnp.sqrt(var + extra + (model_error * model_amplitude) ** 2)
-
-
-__all__ = [
-    "SAMPLES_PER_REV",
-    "MODEL_ERROR",
-    "default_orders",
-    "revolution_spectra",
-    "tsa_statistics",
-    "tsa_amplitudes",
-    "rice_moments",
-    "residuals",
-]

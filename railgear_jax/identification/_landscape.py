@@ -34,7 +34,7 @@ def loss_landscape(record, grid: dict, vehicle=None, *, wheelset: int = 1, settl
     from ..vehicle._vehicle import Vehicle
     from ._forward import PARAMETERS
     from ._problem import MODEL_REVS, build_problem
-    from ._residuals import model, speed_and_cold_state
+    from ._residuals import forward_model, speed_and_cold_state
 
     vehicle = Vehicle() if vehicle is None else vehicle
     names = tuple(grid)
@@ -47,7 +47,7 @@ def loss_landscape(record, grid: dict, vehicle=None, *, wheelset: int = 1, settl
     for n, m in zip(names, mesh):
         P[:, PARAMETERS.index(n)] = m.ravel()
     cold = problem.replace(n_cold=int(math.ceil(settle_s * problem.settings.sample_rate)))
-    fm = model(problem, vehicle)
+    fm = forward_model(problem, vehicle)
     orders = np.asarray(problem.settings.orders)
 
     @eqx.filter_jit

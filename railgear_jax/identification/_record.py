@@ -240,15 +240,3 @@ def mesh_line(signal, sample_rate: float, f_guess: float, rel_band: float = 0.04
         slope = np.polyfit(tb, ph, 1)[0]
         fm = fm + slope / (2 * np.pi)
     return float(fm)
-
-
-__all__ = [
-    "RecordError",
-    "record_from_arrays",
-    "read_record_csv",
-    "check_record",
-    "CheckedRecord",
-    "mesh_line",
-    "MIN_REVOLUTIONS",
-    "CSV_COLUMNS",
-]

@@ -37,7 +37,7 @@ class Anchor(eqx.Module):
         return cls(theta, y, jnp.zeros((y.shape[0], theta.shape[0]), y.dtype))
 
 
-def model(problem: Problem, vehicle, n_settle=None) -> ForwardModel:
+def forward_model(problem: Problem, vehicle, n_settle=None) -> ForwardModel:
     """The ForwardModel of `problem`'s settings, settling `n_settle` samples (default its n_settle)."""
     s = problem.settings
     return ForwardModel(
@@ -58,7 +58,7 @@ def residual_fn(problem: Problem, vehicle, speed, drift=0.0, n_settle=None):
     record's cross-talk phases and the model's are independent, so the amplitudes' difference
     has twice its variance.
     """
-    fm = model(problem, vehicle, n_settle)
+    fm = forward_model(problem, vehicle, n_settle)
     orders = np.asarray(problem.settings.orders)
     idx = np.asarray(problem.settings.index)
 
@@ -81,7 +81,7 @@ def speed_and_cold_state(problem: Problem, vehicle, p0):
     """(vehicle speed m/s, model state after the cold run of n_cold samples from the quiet
     start), in the model's dtype, for physical parameters p0 (7,) at the record's shaft rate."""
     s = problem.settings
-    fm = model(problem, vehicle)
+    fm = forward_model(problem, vehicle)
     # the record gives the shaft speed; the vehicle runs slower by the wheels' creep
     v_shaft = problem.shaft_rate * vehicle.wheel_radius / vehicle.ratio
     # two quiet starts, at the shaft's speed (for the creep) and at the vehicle speed it
@@ -97,7 +97,7 @@ def speed_and_cold_state(problem: Problem, vehicle, p0):
     (_, y0, v), _ = jax.lax.scan(settle, carry, None, length=2)
     # the equilibrium in the inputs' float64, the run from it in the model's precision
     vehicle, p0, v, y0 = in_model_dtype(problem, (vehicle, p0, v, y0))
-    y = model(problem, vehicle).run(p0, v, y0, s.n_cold)
+    y = forward_model(problem, vehicle).run(p0, v, y0, s.n_cold)
     return v, jnp.asarray(y)
 
 

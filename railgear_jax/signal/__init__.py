@@ -2,7 +2,6 @@
 filters, spectra and spectrograms, order tracking, and the condition indicators with their
 registry."""
 
-from ._filters import PAPER_HIGHPASS_CUTOFF_HZ as PAPER_HIGHPASS_CUTOFF_HZ
 from ._filters import ButterworthFilter as ButterworthFilter
 from ._filters import sosfilt as sosfilt
 from ._filters import sosfiltfilt as sosfiltfilt

@@ -35,7 +35,6 @@ from jaxtyping import Array, ArrayLike, Float
 
 from .._assumptions import ASSUMPTIONS
 
-__all__ = ["ButterworthFilter", "sosfilt", "sosfiltfilt"]
 
 _PADTYPES = ("odd", "even", "constant", None)
 

@@ -38,25 +38,6 @@ from jaxtyping import Array, ArrayLike, Float
 
 from ._spectra import MeshComponents, _frame_starts, _frames, power_spectrum
 
-__all__ = [
-    "rms",
-    "variance",
-    "peak_to_peak",
-    "skewness",
-    "kurtosis",
-    "crest_factor",
-    "paper_indicators",
-    "relative_change",
-    "Windows",
-    "sliding_windows",
-    "last_seconds",
-    "difference_signal",
-    "residual_signal",
-    "fm0",
-    "fm4",
-    "na4",
-]
-
 
 def _signal(x) -> Array:
     """x as an array; a string or another non-numeric input is a TypeError naming x."""

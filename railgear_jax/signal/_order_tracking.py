@@ -19,8 +19,6 @@ from jaxtyping import Array, ArrayLike, Float
 
 from ._spectra import amplitude_spectrum
 
-__all__ = ["resample_to_angle", "order_spectrum", "revolutions_available"]
-
 
 def _interp_last(x: Array, xp: Array, fp: Array) -> Array:
     """jnp.interp over the last axis, broadcasting the leading axes of x, xp and fp."""

@@ -16,7 +16,6 @@ from types import MappingProxyType
 
 from ._indicators import crest_factor, kurtosis, peak_to_peak, rms, skewness, variance
 
-__all__ = ["Indicator", "INDICATORS", "PAPER_INDICATORS", "register_indicator", "indicator_unit"]
 
 PAPER_INDICATORS = ("rms", "kurtosis", "crest_factor", "variance")
 """The paper's four indicators (sec. 4.2), in the paper's order."""

@@ -28,17 +28,6 @@ import jax.numpy as jnp
 import numpy as np
 from jaxtyping import Array, ArrayLike, Complex, Float
 
-__all__ = [
-    "MeshComponents",
-    "amplitude_spectrum",
-    "power_spectrum",
-    "hann_window",
-    "stft",
-    "spectrogram",
-    "sideband_energy",
-    "mesh_harmonic_energy",
-]
-
 
 # ---- small shape helpers ------------------------------------------------------------------
 

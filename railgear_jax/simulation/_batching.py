@@ -123,6 +123,3 @@ def case_axes(flags) -> Case:
         track=0 if flags["track"] else None,
         load=0 if (vb or sb) else None,
     )
-
-
-__all__ = ["batch_info", "check_batch_rank", "reference_vehicle", "as_array", "axes", "Axes", "case_axes"]

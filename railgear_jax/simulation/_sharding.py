@@ -102,6 +102,3 @@ def split_batch(fn, in_axes: tuple, n_devices: int):
         return jax.tree.map(lambda x: x[:n_items], out)
 
     return eqx.filter_jit(run)
-
-
-__all__ = ["usable_cores", "available_devices", "check_devices", "split_batch"]

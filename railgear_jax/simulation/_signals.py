@@ -6,7 +6,6 @@ from __future__ import annotations
 
 from ..vehicle._forces import NONLINEAR_FORCES, Signal
 
-__all__ = ["Signal", "SIGNALS"]
 
 #: name -> Signal(unit, per_wheelset, description), in output order.
 SIGNALS: dict[str, Signal] = {

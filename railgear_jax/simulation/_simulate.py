@@ -351,9 +351,3 @@ def natural_frequencies(vehicle: Vehicle | None = None, scenario: AbstractScenar
     M = np.asarray(prep.case.structure.mass)
     w2, vecs = scipy.linalg.eigh(0.5 * (K + K.T), np.diag(M))
     return np.sqrt(np.clip(w2, 0, None)) / (2 * np.pi), vecs, prep
-
-
-__all__ = [
-    "simulate", "prepare", "run", "natural_frequencies", "build_case", "case_tables", "max_speed_bound",
-    "Prepared", "SIGNALS", "cast_floats", "N_STATE", "DEFAULT_STEP", "running_resistance",
-]

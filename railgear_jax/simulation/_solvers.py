@@ -177,7 +177,7 @@ def diverged(y, y_ref, case: Case) -> jax.Array:
     return jnp.any(big) | jnp.any(mesh) | jnp.any(mesh_rate)
 
 
-def _combine(status, y, bad):
+def combine_status(status, y, bad):
     """The chunk's status: solver failures first, then non-finite, then diverged."""
     finite = jnp.all(jnp.isfinite(y))
     status = jnp.where((status == 0) & ~finite, jnp.int32(Status.NONFINITE), status)
@@ -220,7 +220,7 @@ def _scan_chunk(y0, t0, case, n_samples, n_sub, dt, adjoint):
 
     y1, packed = jax.lax.scan(sample, y0, jnp.arange(n_samples))
     sig, bad = _unpack(packed, _signal_layout(case, y0))
-    return y1, sig, _combine(jnp.zeros((), jnp.int32), y1, bad)
+    return y1, sig, combine_status(jnp.zeros((), jnp.int32), y1, bad)
 
 
 def default_checkpoints(n_samples: int) -> int:
@@ -271,7 +271,7 @@ def _diffrax_chunk(y0, t0, case, n_samples, n_sub, dt, adjoint):
     y1 = y_end[-1]
     sig, bad = _unpack(packed, _signal_layout(case, y0))
     code = jnp.where(sol.result == diffrax.RESULTS.successful, jnp.int32(0), jnp.int32(Status.SOLVER_FAILED))
-    return y1, sig, _combine(code, y1, bad)
+    return y1, sig, combine_status(code, y1, bad)
 
 
 _CHUNKS = {Integrator.DIFFRAX: _diffrax_chunk, Integrator.SCAN: _scan_chunk}

@@ -123,8 +123,6 @@ def check_dtype(dtype):
     return d
 
 
-
-
 # ---- the stability limit of the step ----------------------------------------------------------
 def _omega_max(vehicle: Vehicle, points_per_mesh: int) -> float:
     """Highest undamped natural angular frequency, rad/s, of the model linearised at rest.
@@ -281,23 +279,3 @@ def validate_inputs(
             validate_spalls(vehicle.gear, as_spall_tuple(spalls))
     check_step(vehicle, sample_rate, dt, points_per_mesh)
     return v_max
-
-
-__all__ = [
-    "validate_inputs",
-    "track_extent",
-    "wheel_path",
-    "make_track",
-    "highest_natural_frequency",
-    "max_stable_step",
-    "check_seed",
-    "check_track_name",
-    "check_step",
-    "check_sample_rate",
-    "check_solver",
-    "check_dtype",
-    "DTYPES",
-    "effective_step",
-    "TRACK_MARGIN",
-    "TRACK_RUN_OUT",
-]

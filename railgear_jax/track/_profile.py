@@ -288,6 +288,3 @@ def wheelset_offsets(half_wheelbase: float, half_bogie_spacing: float, reference
     if reference == "leading":
         return ahead[0] - ahead
     raise ValueError(f"reference must be 'centre' or 'leading', got {reference!r}")
-
-
-__all__ = ["TrackProfile", "wheelset_offsets"]

@@ -151,6 +151,3 @@ def sample_track(
         spec, key, n, dx, (_TWO_PI / lam_hi, _TWO_PI / lam_lo), bool(random_amplitudes), int(quadrature_order)
     )
     return TrackProfile(values=values, slopes=slopes, start=float(start), dx=dx, periodic=True)
-
-
-__all__ = ["sample_track"]

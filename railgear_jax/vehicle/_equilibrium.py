@@ -113,6 +113,3 @@ def wheel_loads(y0, case: Case) -> Float[Array, " 4"]:
     """Normal force of one wheel of each wheelset at state y0, N (eq. 19)."""
     q = y0[3 : 3 + N_DOF]
     return hertz_force(q[W_Z], case.vehicle.hertz_constant)
-
-
-__all__ = ["Equilibrium", "equilibrium", "wheel_loads", "N_STATE"]

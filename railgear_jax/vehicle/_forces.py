@@ -241,9 +241,3 @@ def evaluate_forces(k: Kinematics, forces=None) -> tuple[Float[Array, " F"], dic
             sig[f.name] = value
         sig.update(extra)
     return jnp.concatenate([jnp.atleast_1d(done[f.name]) for f in forces]), sig
-
-
-__all__ = [
-    "NonlinearForce", "NONLINEAR_FORCES", "Signal", "Kinematics", "force_rows", "force_sizes", "evaluate_forces",
-    "mesh_rows", "mesh_coefficients", "mesh_deflection", "MESH_DOFS", "dof_index", "take",
-]

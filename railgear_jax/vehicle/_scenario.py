@@ -322,6 +322,3 @@ class ConstantSpeed(AbstractScenario):
         )
         if problem is not None:
             raise ValueError(f"ConstantSpeed.motor_torque {problem}")
-
-
-__all__ = ["AbstractScenario", "SCENARIOS", "TractionRun", "ConstantSpeed", "DEFAULT_START_SPEED", "running_resistance"]
