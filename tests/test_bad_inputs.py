@@ -39,6 +39,7 @@ from railgear_jax.simulation import max_stable_step, prepare, run, simulate, val
 from railgear_jax.study.sweep import SweepSpec, SweepSpecError, SweepStoreError, load_sweep_spec, open_sweep, run_sweep
 from railgear_jax.track import TrackProfile, sample_track
 from railgear_jax.vehicle import ConstantSpeed, TractionRun, Vehicle, mesh_frequency
+from _cli_args import fill, sim_args
 
 FAST_S = 2.0  # a refusal takes milliseconds; the smallest compiled run takes 10+ s here
 COMPILE_S = 1.5  # no single compilation this long: op-by-op dispatch compiles one primitive in ~10 ms
@@ -267,9 +268,9 @@ def test_api_refuses_before_compiling(call, exc, names):
     w.assert_nothing_compiled()
 
 
-# Refusals that do not yet name the parameter (or are late): each the exact defect, outside
-# the files of this suite's owner.
-API_XFAIL = [
+# Refusals whose message names the parameter (and lists a name once), whether or not
+# something was compiled first.
+API_NAMING = [
     A(lambda: GearPair(face_width="a"), TypeError, ("face_width",), id="gearpair-string-unnamed",),
     A(lambda: rg.ButterworthFilter("four", 350.0, 1e4), TypeError, ("order",), id="filter-order-string-unnamed",),
     A(lambda: rg.ButterworthFilter(4, 350.0, NAN), ValueError, ("sample_rate_hz",), id="filter-rate-nan-unnamed",),
@@ -279,8 +280,8 @@ API_XFAIL = [
 ]
 
 
-@pytest.mark.parametrize("call,exc,names", API_XFAIL)
-def test_api_refusals_still_to_fix(call, exc, names):
+@pytest.mark.parametrize("call,exc,names", API_NAMING)
+def test_api_refusal_names_the_parameter(call, exc, names):
     with pytest.raises(exc) as info:
         call()
     msg = _message(info.value)
@@ -350,10 +351,6 @@ def test_non_finite_angle_gives_nan_not_zero():
 
 
 # ---- command line ---------------------------------------------------------------------------
-def _sim(*extra, out="OUT/x.nc"):
-    return ["simulate", "--speed-kmh", "60", "--duration", "0.05", *extra, "--out", out]
-
-
 def _tvms(*extra, json_path="OUT/case.json"):
     return ["tvms", "--spall-length-mm", "4", *extra, "--json", json_path]
 
@@ -388,16 +385,16 @@ CLI_REFUSED = [
     A(_tvms("--points-per-mesh", "1"), "--points-per-mesh", id="tvms-points-per-mesh-1"),
     A(_tvms("--on", "wheel"), "--on", id="tvms-on-unknown"),
     # simulate: the issue's cases
-    A(_sim("--spall-length-mm", "-5"), "--spall-length-mm", id="simulate-length-negative"),
-    A(_sim("--spall-length-mm", "nan"), "--spall-length-mm", id="simulate-length-nan"),
-    A(_sim("--dt", "1.5e-4", "--sample-rate", "3333.3333333333"), "dt", id="simulate-dt-1.5e-4"),
-    A(_sim("--dt", "1e-4", "--sample-rate", "5000"), "dt", id="simulate-dt-1e-4"),
-    A(_sim("--dt", "-2e-5"), "--dt", id="simulate-dt-negative-space-form"),
+    A(sim_args("--spall-length-mm", "-5"), "--spall-length-mm", id="simulate-length-negative"),
+    A(sim_args("--spall-length-mm", "nan"), "--spall-length-mm", id="simulate-length-nan"),
+    A(sim_args("--dt", "1.5e-4", "--sample-rate", "3333.3333333333"), "dt", id="simulate-dt-1.5e-4"),
+    A(sim_args("--dt", "1e-4", "--sample-rate", "5000"), "dt", id="simulate-dt-1e-4"),
+    A(sim_args("--dt", "-2e-5"), "--dt", id="simulate-dt-negative-space-form"),
     A(["simulate", "--traction", "--motor-torque", "500", "--out", "OUT/x.nc"], "--motor-torque", id="simulate-motor-torque-in-traction"),
-    A(_sim(out="/nonexistent/dir/x.nc"), "--out", id="simulate-out-missing-directory"),
-    A(_sim("--plot", "/nonexistent/p.png"), "--plot", id="simulate-plot-missing-directory"),
-    A(_sim("--track", "cobblestones"), "--track", id="simulate-track-unknown"),
-    A(_sim("--seed", str(2**70)), "--seed", id="simulate-seed-2-pow-70"),
+    A(sim_args(out="/nonexistent/dir/x.nc"), "--out", id="simulate-out-missing-directory"),
+    A(sim_args("--plot", "/nonexistent/p.png"), "--plot", id="simulate-plot-missing-directory"),
+    A(sim_args("--track", "cobblestones"), "--track", id="simulate-track-unknown"),
+    A(sim_args("--seed", str(2**70)), "--seed", id="simulate-seed-2-pow-70"),
     # sweep: spec errors (one line, exit 2)
     A(["sweep", "--out", "OUT/store"], "SPEC", id="sweep-no-spec"),
     A(_sweep("--set", "bogus=1", "--grid", "speed_kmh=40"), "bogus", id="sweep-unknown-setting"),
@@ -416,14 +413,9 @@ CLI_REFUSED = [
 ]
 
 
-def _fill(argv, tmp_path):
-    (tmp_path / "file.txt").write_text("kzp = = 1\n")
-    return [a.replace("OUT", str(tmp_path)) for a in argv]
-
-
 @pytest.mark.parametrize("argv,name", CLI_REFUSED)
 def test_cli_refuses_in_one_line(argv, name, tmp_path, capsys):
-    argv = _fill(argv, tmp_path)
+    argv = fill(argv, tmp_path)
     with _Watch() as w:
         rc = cli.main(argv)
     out, err = capsys.readouterr()
@@ -438,14 +430,14 @@ def test_cli_refuses_in_one_line(argv, name, tmp_path, capsys):
     assert not (tmp_path / "case.json").exists() and not (tmp_path / "x.nc").exists()
 
 
-CLI_XFAIL = [
+CLI_STORE_PATHS = [
     A(_sweep("--grid", "speed_kmh=40", out="OUT/file.txt"), "--out", id="sweep-out-is-a-file",),
     A(_sweep("--grid", "speed_kmh=40", out="/proc/x"), "--out", id="sweep-out-in-proc",),
 ]
 
 
-@pytest.mark.parametrize("argv,name", CLI_XFAIL)
-def test_cli_refusals_still_to_fix(argv, name, tmp_path, capsys):
+@pytest.mark.parametrize("argv,name", CLI_STORE_PATHS)
+def test_cli_refuses_an_unwritable_sweep_store_in_one_line(argv, name, tmp_path, capsys):
     test_cli_refuses_in_one_line(argv, name, tmp_path, capsys)
 
 
@@ -560,14 +552,14 @@ def test_sweep_spec_refused(d, names):
     w.assert_nothing_compiled()
 
 
-SPEC_XFAIL = [
+SPEC_TABLE_AND_NAMES = [
     A({"sweep": {**_B, "points_per_mesh": 1}, "grid": _G}, ("points_per_mesh",), id="points-per-mesh-1-accepted",),
     A({"sweep": _B, "grid": {**_G, "track": ["bogus"]}}, ("allowed: ['china",), id="track-message-lists-none-once",),
 ]
 
 
-@pytest.mark.parametrize("d,names", SPEC_XFAIL)
-def test_sweep_spec_still_to_fix(d, names):
+@pytest.mark.parametrize("d,names", SPEC_TABLE_AND_NAMES)
+def test_sweep_spec_refuses_a_too_coarse_table_and_names_tracks_once(d, names):
     test_sweep_spec_refused(d, names)
 
 

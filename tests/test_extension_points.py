@@ -1,6 +1,6 @@
 """Each extension point is one place: a track spectrum is one registry entry, an indicator one
 `register_indicator` call, a scenario one subclass. (A force element is one table entry:
-tests/test_physics_tables.py.) Each new piece is checked against an independent result."""
+tests/vehicle/test_physics_tables.py.) Each new piece is checked against an independent result."""
 
 from typing import Any, ClassVar
 

@@ -14,6 +14,7 @@ import time as _time
 
 import numpy as np
 
+from .._defaults import DEFAULT_POINTS_PER_MESH, DEFAULT_STEP
 from ._laplace import laplace, status
 from ._priors import DEFAULT_NUISANCE, UNKNOWNS, to_physical
 from ._result import Identification
@@ -33,8 +34,8 @@ def identify(
     starts=(8.0e-3,),
     iterations: int = 10,
     profile_points: int = 13,
-    dt: float = 2.0e-5,
-    points_per_mesh: int = 64,
+    dt: float = DEFAULT_STEP,
+    points_per_mesh: int = DEFAULT_POINTS_PER_MESH,
     dtype=None,
     model_drift: bool = False,
 ):

@@ -10,6 +10,7 @@ import equinox as eqx
 import jax.numpy as jnp
 import numpy as np
 
+from .._defaults import DEFAULT_POINTS_PER_MESH, DEFAULT_SPALL_SIZE, DEFAULT_STEP
 from . import _features as F
 from ._forward import PARAMETERS
 from ._priors import NUISANCE, PHASE_STARTS, PRIORS, UNKNOWNS, parameter_bounds, to_coordinate, to_physical
@@ -162,8 +163,9 @@ def _channels(record, rec, wheelset, housings, channels):
 
 
 def _fixed_values(vehicle, fixed, bounds) -> dict:
-    """Every parameter's value when not estimated: 4 mm width and depth, the vehicle's nuisance, `fixed`."""
-    base = {"length": 0.0, "width": 4.0e-3, "depth": 4.0e-3,
+    """Every parameter's value when not estimated: the default spall width and depth
+    (`DEFAULT_SPALL_SIZE`), the vehicle's nuisance, `fixed`."""
+    base = {"length": 0.0, "width": DEFAULT_SPALL_SIZE, "depth": DEFAULT_SPALL_SIZE,
             "damping_ratio": float(np.asarray(vehicle.mesh_damping_ratio)),
             "eccentricity": float(np.asarray(vehicle.eccentricity_error)),
             "manufacturing": float(np.asarray(vehicle.manufacturing_error)),
@@ -180,7 +182,7 @@ def _fixed_values(vehicle, fixed, bounds) -> dict:
 
 def build_problem(
     record, vehicle, *, wheelset: int = 1, unknowns=("length",), nuisance=(), housings=None, channels=None,
-    orders=None, fixed=None, iterations: int = 1, dt: float = 2.0e-5, points_per_mesh: int = 64,
+    orders=None, fixed=None, iterations: int = 1, dt: float = DEFAULT_STEP, points_per_mesh: int = DEFAULT_POINTS_PER_MESH,
 ) -> Problem:
     """Validate (before compiling) and extract the record's features (arguments as `identify`'s)."""
     unknowns, nuisance = tuple(unknowns), tuple(nuisance)

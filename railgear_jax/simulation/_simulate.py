@@ -17,7 +17,7 @@ arithmetic to round-off; `_solvers`). Statuses are `railgear_jax.Status` codes
 (docs/design.md sec. 7).
 
 Precision: `dtype=jnp.float64` (default) or `jnp.float32`; the state is a perturbation about
-the rolling motion, so float32 keeps the spall's signature (tests/test_simulation_float32.py).
+the rolling motion, so float32 keeps the spall's signature (tests/simulation/test_simulation_float32.py).
 In float32 the case and its steady state are built in float64 when the process has it
 enabled, then rounded.
 

@@ -2,7 +2,7 @@
 
 The store a cluster writes equals a single-process run bit for bit, and a worker killed
 with SIGKILL in the middle of a chunk loses nothing: the chunk is computed again on another
-worker and entered in the store once. The spec has the shapes of tests/test_sweep.py (8
+worker and entered in the store once. The spec has the shapes of tests/study/test_sweep.py (8
 cases of 0.05 s, chunks of 2), so the in-process reference shares its compiled programs
 there; the workers share one persistent compilation cache for the module.
 """
@@ -164,7 +164,7 @@ def _benchmark_module():
     import importlib.util
     import pathlib
 
-    path = pathlib.Path(__file__).resolve().parents[1] / "benchmarks" / "sweep.py"
+    path = pathlib.Path(__file__).resolve().parents[2] / "benchmarks" / "sweep.py"
     spec = importlib.util.spec_from_file_location("railgear_benchmark_sweep", path)
     mod = importlib.util.module_from_spec(spec)
     spec.loader.exec_module(mod)

@@ -39,7 +39,7 @@ from railgear_jax.study.sweep import _compute, spec_from_flags
 # The scenario registry of the simulation layer (railgear_jax.vehicle.SCENARIOS by contract).
 from railgear_jax.vehicle import SCENARIOS
 
-REPO = pathlib.Path(__file__).resolve().parents[1]
+REPO = pathlib.Path(__file__).resolve().parents[2]
 
 SPEC_TOML = """
 [sweep]

@@ -255,7 +255,7 @@ def test_spalled_stiffness_against_an_independent_scipy_quad_implementation():
     import pathlib
     import sys
 
-    sys.path.insert(0, str(pathlib.Path(__file__).parents[1] / "benchmarks"))
+    sys.path.insert(0, str(pathlib.Path(__file__).parents[2] / "benchmarks"))
     import quad_reference
 
     angles = np.linspace(0.02, 1.7, 13) * MESH

@@ -1,7 +1,7 @@
 """Faults of a sweep store and careless inputs: each detected, reported, repaired or refused, nothing lost.
 
 One small reference sweep (3 chunks of 2 cases, 0.05 s each, the same batched leaves and
-shapes as tests/test_sweep.py, so the compiled programs are shared) is run once; every
+shapes as tests/study/test_sweep.py, so the compiled programs are shared) is run once; every
 fault test damages a copy of it and checks that a rerun restores the reference bit for bit.
 """
 

@@ -17,6 +17,7 @@ import time
 import pytest
 
 from railgear_jax import cli
+from _cli_args import fill, sim_args
 
 FAST_S = 3.0  # an in-process refusal takes milliseconds; a simulation compiles for 10+ s
 
@@ -30,61 +31,56 @@ def _package_imported(tmp_path_factory):
     assert cli.main(["simulate", "--speed-kmh", "60", "--track", "nosuch", "--out", str(out)]) == 2
 
 
-def _sim(*extra, out="OUT/x.nc"):
-    args = ["simulate", "--speed-kmh", "60", "--duration", "0.05"]
-    return args + list(extra) + (["--out", out] if out is not None else [])
-
-
 SIMULATE_CASES = {
     # silently wrong before: a negative or NaN spall ran a healthy gear
-    "spall-length-negative": (_sim("--spall-length-mm", "-5"), "--spall-length-mm"),
-    "spall-length-nan": (_sim("--spall-length-mm", "nan"), "--spall-length-mm"),
-    "spall-length-inf": (_sim("--spall-length-mm", "inf"), "--spall-length-mm"),
-    "spall-length-text": (_sim("--spall-length-mm", "four"), "--spall-length-mm"),
-    "spall-length-over-face-width": (_sim("--spall-length-mm", "400"), "--spall-length-mm"),
-    "spall-width-zero": (_sim("--spall-length-mm", "4", "--spall-width-mm", "0"), "--spall-width-mm"),
-    "spall-depth-negative": (_sim("--spall-length-mm", "4", "--spall-depth-mm", "-1"), "--spall-depth-mm"),
-    "spall-depth-too-deep": (_sim("--spall-length-mm", "4", "--spall-depth-mm", "40"), "--spall-depth-mm"),
-    "spall-tooth-negative": (_sim("--spall-length-mm", "4", "--spall-tooth", "-1"), "--spall-tooth"),
-    "spall-tooth-past-last": (_sim("--spall-length-mm", "4", "--spall-tooth", "22"), "--spall-tooth"),
-    "spall-tooth-without-spall": (_sim("--spall-tooth", "3"), "--spall-tooth"),
-    "spall-on-unknown": (_sim("--spall-length-mm", "4", "--spall-on", "wheel"), "--spall-on"),
-    "spall-wheelset-5": (_sim("--spall-length-mm", "4", "--spall-wheelset", "5"), "--spall-wheelset"),
-    "spall-wheelset-0": (_sim("--spall-length-mm", "4", "--spall-wheelset", "0"), "--spall-wheelset"),
+    "spall-length-negative": (sim_args("--spall-length-mm", "-5"), "--spall-length-mm"),
+    "spall-length-nan": (sim_args("--spall-length-mm", "nan"), "--spall-length-mm"),
+    "spall-length-inf": (sim_args("--spall-length-mm", "inf"), "--spall-length-mm"),
+    "spall-length-text": (sim_args("--spall-length-mm", "four"), "--spall-length-mm"),
+    "spall-length-over-face-width": (sim_args("--spall-length-mm", "400"), "--spall-length-mm"),
+    "spall-width-zero": (sim_args("--spall-length-mm", "4", "--spall-width-mm", "0"), "--spall-width-mm"),
+    "spall-depth-negative": (sim_args("--spall-length-mm", "4", "--spall-depth-mm", "-1"), "--spall-depth-mm"),
+    "spall-depth-too-deep": (sim_args("--spall-length-mm", "4", "--spall-depth-mm", "40"), "--spall-depth-mm"),
+    "spall-tooth-negative": (sim_args("--spall-length-mm", "4", "--spall-tooth", "-1"), "--spall-tooth"),
+    "spall-tooth-past-last": (sim_args("--spall-length-mm", "4", "--spall-tooth", "22"), "--spall-tooth"),
+    "spall-tooth-without-spall": (sim_args("--spall-tooth", "3"), "--spall-tooth"),
+    "spall-on-unknown": (sim_args("--spall-length-mm", "4", "--spall-on", "wheel"), "--spall-on"),
+    "spall-wheelset-5": (sim_args("--spall-length-mm", "4", "--spall-wheelset", "5"), "--spall-wheelset"),
+    "spall-wheelset-0": (sim_args("--spall-length-mm", "4", "--spall-wheelset", "0"), "--spall-wheelset"),
     "speed-zero": (["simulate", "--speed-kmh", "0", "--out", "OUT/x.nc"], "--speed-kmh"),
     "speed-negative": (["simulate", "--speed-kmh", "-60", "--out", "OUT/x.nc"], "--speed-kmh"),
     "speed-text": (["simulate", "--speed-kmh", "fast", "--out", "OUT/x.nc"], "--speed-kmh"),
-    "speed-and-traction": (_sim("--traction"), "--traction"),
+    "speed-and-traction": (sim_args("--traction"), "--traction"),
     "start-speed-nan": (["simulate", "--start-speed-kmh", "nan", "--out", "OUT/x.nc"], "--start-speed-kmh"),
-    "start-speed-with-constant-speed": (_sim("--start-speed-kmh", "20"), "--start-speed-kmh"),
-    "duration-zero": (_sim("--duration", "0"), "--duration"),
-    "duration-negative-exponent": (_sim("--duration", "-1e-1"), "--duration"),
+    "start-speed-with-constant-speed": (sim_args("--start-speed-kmh", "20"), "--start-speed-kmh"),
+    "duration-zero": (sim_args("--duration", "0"), "--duration"),
+    "duration-negative-exponent": (sim_args("--duration", "-1e-1"), "--duration"),
     # "--dt -2e-5" is read as a (negative) value, not as an unknown option
-    "dt-negative-exponent": (_sim("--dt", "-2e-5"), "--dt"),
-    "dt-nan": (_sim("--dt", "nan"), "--dt"),
-    "sample-rate-zero": (_sim("--sample-rate", "0"), "--sample-rate"),
-    "sample-rate-below-mesh": (_sim("--sample-rate", "100"), "--sample-rate-hz"),
-    "seed-negative": (_sim("--seed", "-1"), "--seed"),
-    "seed-text": (_sim("--seed", "abc"), "--seed"),
-    "seed-too-big": (_sim("--seed", str(2**70)), "--seed"),
+    "dt-negative-exponent": (sim_args("--dt", "-2e-5"), "--dt"),
+    "dt-nan": (sim_args("--dt", "nan"), "--dt"),
+    "sample-rate-zero": (sim_args("--sample-rate", "0"), "--sample-rate"),
+    "sample-rate-below-mesh": (sim_args("--sample-rate", "100"), "--sample-rate-hz"),
+    "seed-negative": (sim_args("--seed", "-1"), "--seed"),
+    "seed-text": (sim_args("--seed", "abc"), "--seed"),
+    "seed-too-big": (sim_args("--seed", str(2**70)), "--seed"),
     # silently ignored before: a traction run follows the motor curve
     "motor-torque-in-traction": (["simulate", "--motor-torque", "500", "--out", "OUT/x.nc"], "--motor-torque"),
     "motor-torque-nm-in-traction": (["simulate", "--traction", "--motor-torque-nm", "500", "--out", "OUT/x.nc"], "--motor-torque-nm"),
-    "motor-torque-nan": (_sim("--motor-torque-nm", "nan"), "--motor-torque-nm"),
-    "track-unknown": (_sim("--track", "cobblestones"), "--track"),
-    "solver-unknown": (_sim("--solver", "euler"), "--solver"),
-    "out-missing": (_sim(out=None), "--out"),
-    "unknown-flag": (_sim("--speed", "60"), "--speed"),
+    "motor-torque-nan": (sim_args("--motor-torque-nm", "nan"), "--motor-torque-nm"),
+    "track-unknown": (sim_args("--track", "cobblestones"), "--track"),
+    "solver-unknown": (sim_args("--solver", "euler"), "--solver"),
+    "out-missing": (sim_args(out=None), "--out"),
+    "unknown-flag": (sim_args("--speed", "60"), "--speed"),
 }
 
 OUTPUT_CASES = {
-    "out-in-missing-directory": (_sim(out="/nonexistent/dir/x.nc"), "--out"),
-    "out-is-a-directory": (_sim(out="OUT"), "--out"),
-    "out-in-proc": (_sim(out="/proc/x.nc"), "--out"),
-    "out-parent-is-a-file": (_sim(out="OUT/file.txt/x.nc"), "--out"),
-    "plot-in-missing-directory": (_sim("--plot", "/nonexistent/p.png"), "--plot"),
-    "plot-unknown-suffix": (_sim("--plot", "OUT/p.txt"), "--plot"),
-    "plot-is-out": (_sim("--plot", "OUT/x.nc"), "--plot"),
+    "out-in-missing-directory": (sim_args(out="/nonexistent/dir/x.nc"), "--out"),
+    "out-is-a-directory": (sim_args(out="OUT"), "--out"),
+    "out-in-proc": (sim_args(out="/proc/x.nc"), "--out"),
+    "out-parent-is-a-file": (sim_args(out="OUT/file.txt/x.nc"), "--out"),
+    "plot-in-missing-directory": (sim_args("--plot", "/nonexistent/p.png"), "--plot"),
+    "plot-unknown-suffix": (sim_args("--plot", "OUT/p.txt"), "--plot"),
+    "plot-is-out": (sim_args("--plot", "OUT/x.nc"), "--plot"),
     "reproduce-out-in-proc": (["reproduce", "--quick", "--out", "/proc/railgear"], "--out"),
     "reproduce-out-is-a-file": (["reproduce", "--quick", "--out", "OUT/file.txt"], "--out"),
     "reproduce-out-under-a-file": (["reproduce", "--quick", "--out", "OUT/file.txt/sub"], "--out"),
@@ -99,11 +95,6 @@ VEHICLE_SPECS = {
     "spec-text-value": ('kzp = "stiff"\n', "kzp"),
     "spec-negative-stiffness": ("kzp = -1.0\n", "kzp"),
 }
-
-
-def _fill(argv, tmp_path):
-    (tmp_path / "file.txt").write_text("not a directory")
-    return [a.replace("OUT", str(tmp_path)) for a in argv]
 
 
 def _assert_refused(capsys, argv, name, t0):
@@ -122,14 +113,14 @@ def _assert_refused(capsys, argv, name, t0):
 
 @pytest.mark.parametrize("argv,name", list(SIMULATE_CASES.values()), ids=list(SIMULATE_CASES))
 def test_simulate_refuses_bad_arguments(argv, name, tmp_path, capsys):
-    _assert_refused(capsys, _fill(argv, tmp_path), name, time.perf_counter())
+    _assert_refused(capsys, fill(argv, tmp_path), name, time.perf_counter())
     assert not (tmp_path / "x.nc").exists()
 
 
 @pytest.mark.parametrize("argv,name", list(OUTPUT_CASES.values()), ids=list(OUTPUT_CASES))
 def test_output_paths_are_checked_before_any_work(argv, name, tmp_path, capsys):
     before = sorted(p.name for p in tmp_path.iterdir()) + ["file.txt"]
-    _assert_refused(capsys, _fill(argv, tmp_path), name, time.perf_counter())
+    _assert_refused(capsys, fill(argv, tmp_path), name, time.perf_counter())
     assert sorted(p.name for p in tmp_path.iterdir()) == sorted(set(before)), "a refused command left files"
 
 

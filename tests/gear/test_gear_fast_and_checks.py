@@ -82,7 +82,7 @@ def test_window_is_the_contact_only_and_traced_angles_give_the_same_numbers():
 
 def test_angles_all_inside_the_window_against_the_quadrature_reference():
     # Every angle in the spalled tooth's contact (window = all angles), against scipy quad.
-    sys.path.insert(0, str(pathlib.Path(__file__).parents[1] / "benchmarks"))
+    sys.path.insert(0, str(pathlib.Path(__file__).parents[2] / "benchmarks"))
     import quad_reference
 
     tooth = 4
