@@ -45,7 +45,7 @@ FAST_S = 2.0  # a refusal takes milliseconds; the smallest compiled run takes 10
 COMPILE_S = 1.5  # no single compilation this long: op-by-op dispatch compiles one primitive in ~10 ms
 
 PAIR = GearPair()
-VEH = Vehicle()
+from _shared import VEHICLE as VEH
 KMH = 1 / 3.6
 SC = ConstantSpeed(60 * KMH, duration=0.02)
 NAN, INF = float("nan"), float("inf")

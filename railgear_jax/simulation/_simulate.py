@@ -40,8 +40,8 @@ import numpy as np
 from .._precision import require_x64
 from .._status import STATUS_MEANING, Status
 from ..gear._table import MeshStiffnessTable
-from ..vehicle._dynamics import N_STATE, Case, make_case
-from ..vehicle._scenario import AbstractScenario, ConstantSpeed, TractionRun, running_resistance
+from ..vehicle._dynamics import Case, make_case
+from ..vehicle._scenario import AbstractScenario, ConstantSpeed, TractionRun
 from ..vehicle._bodies import N_WHEELSETS
 from ..vehicle._vehicle import Vehicle
 from ._batching import Axes, as_array, axes, batch_info, case_axes

@@ -30,7 +30,7 @@ import jax.numpy as jnp
 import numpy as np
 from jaxtyping import Array, Float
 
-from ._dynamics import IQD, N_STATE, P_B, R_B, W_B, W_Z, Case, _evaluate, frozen
+from ._dynamics import IQD, P_B, R_B, W_B, W_Z, Case, _evaluate, frozen
 from ._bodies import AXLEBOX, BOGIE, CAR, GEARBOX, GRAVITY, MOTOR, N_DOF, PINION, ROTOR, WHEELSET
 from ._wheel_rail import hertz_force
 

@@ -11,13 +11,12 @@ import math
 import numpy as np
 import pytest
 
-import railgear_jax as rg
 from railgear_jax import KMH
 from railgear_jax.identification import RecordError, check_record, read_record_csv, record_from_arrays
 from railgear_jax.identification import _features as F
 from railgear_jax.identification import mesh_line
 
-VEH = rg.Vehicle()
+from _shared import VEHICLE as VEH
 V = 60.0 * KMH
 FS = 10_000.0
 

@@ -30,10 +30,10 @@ from railgear_jax import STATUS_MEANING, Status
 from railgear_jax.gear import Spall, spall_bounds
 from railgear_jax.simulation import SIGNALS, max_stable_step, simulate, track_extent, validate_inputs
 from railgear_jax.track import TrackProfile, sample_track
-from railgear_jax.vehicle import ConstantSpeed, Vehicle, mesh_frequency
+from railgear_jax.vehicle import ConstantSpeed, mesh_frequency
 
 KMH = 1 / 3.6
-VEH = Vehicle()
+from _shared import VEHICLE as VEH
 PAIR = VEH.gear
 DURATION = 0.02  # s simulated per case
 V_MAX = 120 * KMH

@@ -9,7 +9,7 @@ import jax.numpy as jnp
 import numpy as np
 import pytest
 
-from railgear_jax import ConstantSpeed, Vehicle
+from railgear_jax import ConstantSpeed
 from railgear_jax.gear import Spall
 from railgear_jax.simulation import build_case, integrate
 from railgear_jax.simulation import as_array
@@ -17,7 +17,9 @@ from railgear_jax.simulation import effective_step
 from railgear_jax.simulation import DEFAULT_SAMPLE_RATE, DEFAULT_STEP
 from railgear_jax.vehicle import equilibrium
 
-VEH = jax.tree.map(as_array, Vehicle())
+from _shared import VEHICLE
+
+VEH = jax.tree.map(as_array, VEHICLE)
 SC = jax.tree.map(as_array, ConstantSpeed(speed=60 / 3.6, duration=0.06))
 N_SUB, DT = effective_step(DEFAULT_SAMPLE_RATE, DEFAULT_STEP)
 N = 600  # 0.06 s at 10 kHz

@@ -6,11 +6,11 @@ import jax.numpy as jnp
 import numpy as np
 import pytest
 
-from railgear_jax import ConstantSpeed, Vehicle
+from railgear_jax import ConstantSpeed
 from railgear_jax.gear import Spall
 from railgear_jax.simulation import DEFAULT_INTEGRATOR, Integrator, prepare, run, simulate
 
-VEH = Vehicle()
+from _shared import VEHICLE as VEH
 
 
 @pytest.fixture(scope="module")

@@ -25,7 +25,7 @@ import jax.numpy as jnp
 import numpy as np
 import pytest
 
-from railgear_jax import ButterworthFilter, ConstantSpeed, Spall, TrackProfile, Vehicle, sample_track, simulate
+from railgear_jax import ButterworthFilter, ConstantSpeed, Spall, TrackProfile, sample_track, simulate
 
 FS = 10_000.0
 DURATION = 1.0  # s
@@ -33,7 +33,7 @@ RECORD = 0.7  # s: the last RECORD seconds are analysed
 N = 6
 LENGTHS_MM = np.array([0.0, 4.0, 8.0, 12.0, 16.0, 20.0])
 SPEEDS_KMH = np.array([30.0, 38.0, 46.0, 54.0, 62.0, 70.0])
-VEH = Vehicle()
+from _shared import VEHICLE as VEH
 
 
 @functools.lru_cache(maxsize=None)

@@ -25,7 +25,7 @@ from railgear_jax.vehicle import (
     mesh_frequency,
 )
 
-VEH = Vehicle()
+from _shared import VEHICLE as VEH
 SC = ConstantSpeed(speed=40 / 3.6, duration=0.05)
 OK = dict(sample_rate=10_000.0, dt=2e-5)
 

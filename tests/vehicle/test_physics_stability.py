@@ -16,9 +16,9 @@ from railgear_jax.simulation import (
     prepare,
     validate_inputs,
 )
-from railgear_jax.vehicle import ConstantSpeed, Vehicle
+from railgear_jax.vehicle import ConstantSpeed
 
-VEH = Vehicle()
+from _shared import VEHICLE as VEH
 SC = ConstantSpeed(speed=60 / 3.6, duration=0.02)
 
 

@@ -6,13 +6,13 @@ import numpy as np
 import pytest
 
 from railgear_jax.simulation import SIGNALS
-from railgear_jax.vehicle import BODY_GROUPS, NONLINEAR_FORCES, ConstantSpeed, NonlinearForce, Vehicle
+from railgear_jax.vehicle import BODY_GROUPS, NONLINEAR_FORCES, ConstantSpeed, NonlinearForce
 from railgear_jax.vehicle import _forces, _linear_elements
 from railgear_jax.vehicle import build_structure, generalised_forces, make_case
 from railgear_jax.vehicle import group, translation_row
 from railgear_jax.vehicle import BOGIE, CAR, N_BODIES, N_DOF
 
-VEH = Vehicle()
+from _shared import VEHICLE as VEH
 
 
 def test_mass_vector_from_the_body_table():

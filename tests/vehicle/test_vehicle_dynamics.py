@@ -17,9 +17,8 @@ from railgear_jax.simulation import chunk_runner
 from railgear_jax.gear import Spall
 from railgear_jax.gear import MeshStiffnessTable
 from railgear_jax.vehicle import N_DOF
-from railgear_jax.vehicle import Vehicle
 
-VEH = Vehicle()
+from _shared import VEHICLE as VEH
 V40 = 40 / 3.6
 FS = 10_000.0
 

@@ -16,7 +16,7 @@ from railgear_jax.vehicle import GRAVITY, N_DOF
 from railgear_jax.vehicle import Vehicle
 from railgear_jax.vehicle import adhesion_coefficient, adhesion_peak, hertz_force
 
-VEH = Vehicle()
+from _shared import VEHICLE as VEH
 
 
 @pytest.fixture(scope="module")
