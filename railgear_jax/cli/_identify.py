@@ -16,7 +16,8 @@ def register(subparsers) -> None:
         help="identify the spall size from a gearbox vibration record",
         description="Fit the simulator to a constant-speed record of gearbox-housing acceleration "
         "(netCDF as written by 'railgear simulate', or CSV with columns time_s, acc_z_<w>_m_s2, "
-        "speed_m_s) and report the spall length (and width, depth) with 95 %% intervals.",
+        "speed_m_s; units from the name suffixes: _ms, _mm_s2, _g, _km_h; docs/identification.md) "
+        "and report the spall length (and width, depth) with 95 % intervals.",
     )
     p.add_argument("record", help="record file (.nc or .csv)")
     p.add_argument("--unknowns", default="length", help="comma-separated subset of length,width,depth (default length)")
@@ -45,7 +46,8 @@ def _writable(path: str, what: str) -> None:
 
 
 def _load(path: str):
-    from ..identification._record import RecordError, read_record_csv
+    from ..identification._csv import read_record_csv
+    from ..identification._record import RecordError
 
     if not os.path.isfile(path):
         raise _Refused(f"record {path!r} does not exist")

@@ -16,10 +16,10 @@ from ._priors import NUISANCE as NUISANCE
 from ._priors import PRIORS as PRIORS
 from ._priors import UNKNOWNS as UNKNOWNS
 from ._priors import parameter_bounds as parameter_bounds
-from ._record import CSV_COLUMNS as CSV_COLUMNS
+from ._csv import CSV_COLUMNS as CSV_COLUMNS
+from ._csv import read_record_csv as read_record_csv
 from ._record import MIN_REVOLUTIONS as MIN_REVOLUTIONS
 from ._record import RecordError as RecordError
 from ._record import check_record as check_record
-from ._record import read_record_csv as read_record_csv
 from ._record import record_from_arrays as record_from_arrays
 from ._result import Identification as Identification

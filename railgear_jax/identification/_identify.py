@@ -94,7 +94,9 @@ def identify(
     batch = isinstance(record, (list, tuple))
     records = list(record) if batch else [record]
     if batch and not records:
-        raise ValueError("record: an empty batch")
+        from ._record import RecordError
+
+        raise RecordError("record: an empty batch; give at least one record Dataset")
     t0 = _time.perf_counter()
     from ._problem import build_problem, stack
 

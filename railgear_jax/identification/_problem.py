@@ -13,7 +13,7 @@ import numpy as np
 from . import _features as F
 from ._forward import PARAMETERS
 from ._priors import NUISANCE, PHASE_STARTS, PRIORS, UNKNOWNS, parameter_bounds, to_coordinate, to_physical
-from ._record import ACC_UNITS, MIN_REVOLUTIONS, RecordError, _units, check_record, mesh_line
+from ._record import MIN_REVOLUTIONS, RecordError, acceleration, check_record, mesh_line, select_housings
 
 MODEL_REVS = 8  # revolutions in each model window's TSA (docs/identification.md, "Optimiser")
 SETTLE_REVS = 1  # revolutions run before each window (the state is continued)
@@ -137,24 +137,14 @@ def stack(problems, **settings) -> Problem:
 
 def _channels(record, rec, wheelset, housings, channels):
     """(((signal, 0-based housing), ...), housings 1-based, {signal: (n, W) array}) present in the record."""
-    hs = (wheelset,) if housings is None else tuple(housings)
-    if housings == "all":
-        hs = tuple(int(w) for w in rec.wheelsets)
-    for h in hs:
-        if h not in list(rec.wheelsets):
-            raise RecordError(f"housings: the record holds housings {list(rec.wheelsets)}, not {h}")
+    hs = select_housings(housings, wheelset, rec.wheelsets)
     if channels is None:
         channels = ("gearbox_acc_z",) + (("gearbox_acc_x",) if "gearbox_acc_x" in record else ())
     sigs = {"gearbox_acc_z": rec.acc}
     if "gearbox_acc_x" in channels:
         if "gearbox_acc_x" not in record:
             raise RecordError("channels: the record has no 'gearbox_acc_x'")
-        ax = record["gearbox_acc_x"]
-        _units(ax, ACC_UNITS, "gearbox_acc_x")
-        ax = np.asarray(ax.transpose("time", "wheelset").values if "wheelset" in ax.dims else ax.values[:, None], dtype=float)
-        if not np.isfinite(ax).all():
-            raise RecordError(f"channel 'gearbox_acc_x' has {int((~np.isfinite(ax)).sum())} NaN or infinite samples")
-        sigs["gearbox_acc_x"] = ax
+        sigs["gearbox_acc_x"] = acceleration(record, "gearbox_acc_x", rec.wheelsets)
     for c in channels:
         if c not in sigs:
             raise ValueError(f"channels: {c!r} is not one of gearbox_acc_z, gearbox_acc_x")

@@ -2,16 +2,19 @@
 
 A record is an `xarray.Dataset` as `railgear simulate` writes it:
 
-* `gearbox_acc_z` (time, wheelset), m/s^2: vertical housing acceleration of one or more
-  housings (the `wheelset` coordinate numbers them 1..4, paper numbering);
-* `gearbox_acc_x` (time, wheelset), m/s^2, optional;
-* `speed` (time), m/s: the vehicle speed (only a first guess of the shaft speed: the
+* `gearbox_acc_z` (time, wheelset), acceleration: vertical housing acceleration of one or
+  more housings (the `wheelset` coordinate numbers them 1..N_WHEELSETS, paper numbering);
+* `gearbox_acc_x` (time, wheelset), acceleration, optional;
+* `speed` (time), speed: the vehicle speed (only a first guess of the shaft speed: the
   wheels creep, so the shaft speed is taken from the record's mesh line);
 * `tacho` (time), optional: a once-per-pinion-revolution pulse train (not required);
-* `time` coordinate, s, uniform.
+* `time` coordinate, uniform.
 
-Validation happens here, in numpy, before anything is compiled; every failure is a
-`RecordError` (a ValueError) naming the channel, the value and what is allowed.
+Each channel's `units` attribute names one of `UNITS` (SI factors; `UNIT_SPELLINGS` maps
+other spellings); the checks convert to SI. Validation happens here, in numpy, before
+anything is compiled; every failure is a `RecordError` (a ValueError) naming the channel,
+the value and what is allowed. The plausibility limits (`MAX_SPEED`, `MAX_ACC_RMS`,
+`MIN_SAMPLE_RATE`, `MAX_SAMPLE_RATE`) name the likely unit mistake.
 """
 
 from __future__ import annotations
@@ -20,27 +23,109 @@ import math
 
 import numpy as np
 
-from .._units import KMH
+from .._units import KMH, MM
+from ..vehicle._vehicle import N_WHEELSETS
 
 MIN_REVOLUTIONS = 8
 """Fewest whole pinion revolutions a record must hold: the TSA's noise is estimated from
 the revolution-to-revolution scatter (n - 1 degrees of freedom per order)."""
 
-ACC_UNITS = ("m/s^2", "m/s2", "m s-2", "m/s**2")
-SPEED_UNITS = ("m/s", "m s-1")
+STANDARD_GRAVITY = 9.80665
+"""m/s^2 in one g (standard gravity, ISO 80000-3), the unit of accelerometer data sheets."""
 
-CSV_COLUMNS = {
-    "time_s": "time, s (uniform)",
-    "acc_z_<w>_m_s2": "vertical housing acceleration of housing w (1..4), m/s^2 (at least one)",
-    "acc_x_<w>_m_s2": "longitudinal housing acceleration of housing w, m/s^2 (optional)",
-    "speed_m_s": "vehicle speed, m/s",
-    "tacho": "once-per-revolution pulse (optional)",
+UNITS = {
+    "acceleration": {"m/s^2": 1.0, "mm/s^2": MM, "g": STANDARD_GRAVITY},
+    "speed": {"m/s": 1.0, "km/h": KMH},
+    "time": {"s": 1.0, "ms": 1e-3},
 }
-"""Columns of a record CSV (header row required; `#` lines are comments)."""
+"""The accepted units of each quantity and their SI factors (SI value = value * factor): the one
+table both readers use (netCDF `units` attributes, CSV column suffixes `_csv.SUFFIXES`)."""
+
+UNIT_SPELLINGS = {
+    "m/s2": "m/s^2", "m s-2": "m/s^2", "m/s**2": "m/s^2", "m.s-2": "m/s^2",
+    "mm/s2": "mm/s^2", "mm s-2": "mm/s^2", "mm/s**2": "mm/s^2",
+    "m s-1": "m/s", "m.s-1": "m/s", "km h-1": "km/h", "kmh": "km/h", "kph": "km/h",
+    "seconds": "s", "second": "s", "sec": "s", "milliseconds": "ms", "millisecond": "ms",
+}
+"""Other spellings of the units of `UNITS` (CF/UDUNITS forms), whitespace collapsed."""
+
+MAX_SPEED = 100.0
+"""m/s (360 km/h): above the service speed of every wheel-rail vehicle (the fastest lines run
+at 350 km/h); a faster record most likely holds km/h in a m/s channel (3.6 times larger)."""
+
+MAX_ACC_RMS = 500.0
+"""m/s^2 (about 51 g), the largest RMS of a housing acceleration: gearbox accelerometers span
+about +-500 g (4900 m/s^2) and a spalled gear's impacts have crest factors of about 10, so a
+larger RMS would saturate the sensor; mm/s^2 in a m/s^2 channel reads 1000 times larger (a
+housing vibration above 0.5 m/s^2 RMS then exceeds this limit)."""
+
+MIN_SAMPLE_RATE = 200.0
+"""Hz: below twice the mesh frequency of the vehicle at a walking pace (140 Hz at 10 km/h for
+`Vehicle()`), useless for vibration; time in ms in a s channel reads a rate 1000 times lower
+(a 10 kHz record: 10 Hz)."""
+
+MAX_SAMPLE_RATE = 500.0e3
+"""Hz: above every vibration acquisition (typically 10-200 kHz); time in s in a ms channel
+reads a rate 1000 times higher (a 1 kHz record: 1 MHz)."""
+
+_HOUSINGS = f"integers 1..{N_WHEELSETS} (paper numbering)"
+_HOUSING = f"an integer 1..{N_WHEELSETS} (paper numbering)"
 
 
 class RecordError(ValueError):
     """A record that cannot be identified: the message names the channel and the problem."""
+
+
+def si_factor(unit, quantity: str, name: str) -> float:
+    """The SI factor of `unit` (a `units` attribute) for `quantity` of `UNITS`; channel `name` in errors."""
+    table = UNITS[quantity]
+    u = None if unit is None else " ".join(str(unit).split())
+    u = UNIT_SPELLINGS.get(u, u)
+    if u not in table:
+        raise RecordError(f"channel {name!r} has units {unit!r}; allowed for {quantity}: {', '.join(table)}")
+    return table[u]
+
+
+def check_label(label, what: str) -> int:
+    """One housing / wheelset number: an integer 1..N_WHEELSETS (an integral float is taken)."""
+    ok = isinstance(label, (int, np.integer, float, np.floating)) and not isinstance(label, (bool, np.bool_))
+    if not ok or not float(label).is_integer() or not 1 <= int(label) <= N_WHEELSETS:
+        raise RecordError(f"{what} must be {_HOUSING}, got {label!r}")
+    return int(label)
+
+
+def check_labels(labels, what: str) -> tuple[int, ...]:
+    """Housing / wheelset numbers: at least one, each an integer 1..N_WHEELSETS, distinct."""
+    items = list(np.asarray(labels, dtype=object).ravel()) if not isinstance(labels, str) else None
+    if items is None or np.ndim(labels) != 1:
+        raise RecordError(f"{what} must be a list of housing numbers, {_HOUSINGS}; got {labels!r}")
+    if not items:
+        raise RecordError(f"{what} is empty: give at least one housing number, {_HOUSINGS}")
+    out = tuple(check_label(x, f"{what}: each housing number") for x in items)
+    twice = sorted({h for h in out if out.count(h) > 1})
+    if twice:
+        raise RecordError(f"{what} names housing {', '.join(map(str, twice))} more than once ({list(out)}); each housing once")
+    return out
+
+
+def select_housings(housings, wheelset: int, present) -> tuple[int, ...]:
+    """The housings a selection names: None (the spalled drive's, `wheelset`), "all" (every
+    housing of the record, `present`), one number or a list of distinct numbers, each present."""
+    present = [int(w) for w in present]
+    if housings is None:
+        hs = (check_label(wheelset, "wheelset"),)
+    elif isinstance(housings, str):
+        if housings != "all":
+            raise RecordError(f"housings must be None, 'all' or a list of housing numbers ({_HOUSINGS}), got {housings!r}")
+        hs = tuple(present)
+    elif np.ndim(housings) == 0:
+        hs = (check_label(housings, "housings"),)
+    else:
+        hs = check_labels(housings, "housings")
+    missing = [h for h in hs if h not in present]
+    if missing:
+        raise RecordError(f"housings: the record holds housings {present}, not {', '.join(map(str, missing))}")
+    return hs
 
 
 def record_from_arrays(time, acc_z, speed, acc_x=None, tacho=None, *, wheelsets=None):
@@ -52,7 +137,7 @@ def record_from_arrays(time, acc_z, speed, acc_x=None, tacho=None, *, wheelsets=
         speed: (n,) or scalar, m/s, vehicle speed.
         acc_x: optional, like acc_z.
         tacho: optional (n,) once-per-revolution pulse train.
-        wheelsets: the housings' numbers 1..4 (default 1..H).
+        wheelsets: the housings' numbers, H distinct integers 1..N_WHEELSETS (default 1..H).
     """
     import xarray as xr
 
@@ -65,9 +150,9 @@ def record_from_arrays(time, acc_z, speed, acc_x=None, tacho=None, *, wheelsets=
     if z.ndim != 2 or z.shape[0] != t.shape[0]:
         raise RecordError(f"acc_z must have shape (n,) or (n, H) with n = len(time) = {t.shape[0]}, got {z.shape}")
     H = z.shape[1]
-    ws = np.arange(1, H + 1) if wheelsets is None else np.asarray(wheelsets, dtype=int)
-    if ws.shape != (H,):
-        raise RecordError(f"wheelsets must list {H} housing numbers, got {list(ws)}")
+    ws = tuple(range(1, H + 1)) if wheelsets is None else check_labels(wheelsets, "wheelsets")
+    if len(ws) != H:
+        raise RecordError(f"wheelsets must list {H} housing numbers (one per acc_z column), got {list(ws)}")
     v = np.broadcast_to(np.asarray(speed, dtype=float), t.shape)
     data = {
         "gearbox_acc_z": (("time", "wheelset"), z, {"units": "m/s^2"}),
@@ -81,40 +166,11 @@ def record_from_arrays(time, acc_z, speed, acc_x=None, tacho=None, *, wheelsets=
         data["gearbox_acc_x"] = (("time", "wheelset"), x, {"units": "m/s^2"})
     if tacho is not None:
         data["tacho"] = (("time",), np.asarray(tacho, dtype=float), {"units": "1"})
-    return xr.Dataset(data, coords={"time": ("time", t, {"units": "s"}), "wheelset": ws})
-
-
-def read_record_csv(path):
-    """Read a record CSV (columns `CSV_COLUMNS`) into a record Dataset."""
-    import csv
-
-    with open(path, newline="") as fh:
-        rows = [r for r in csv.reader(line for line in fh if not line.lstrip().startswith("#")) if r]
-    if len(rows) < 2:
-        raise RecordError(f"{path}: a header row and data rows are required")
-    head = [h.strip() for h in rows[0]]
-    try:
-        arr = np.array([[float(c) for c in r] for r in rows[1:]])
-    except ValueError as e:
-        raise RecordError(f"{path}: non-numeric value ({e})") from None
-    if arr.shape[1] != len(head):
-        raise RecordError(f"{path}: {arr.shape[1]} columns per row but {len(head)} names in the header")
-    col = {h: arr[:, i] for i, h in enumerate(head)}
-    for need in ("time_s", "speed_m_s"):
-        if need not in col:
-            raise RecordError(f"{path}: missing column {need!r} (columns: {', '.join(CSV_COLUMNS)})")
-    zs = sorted((int(h.split("_")[2]), h) for h in head if h.startswith("acc_z_") and h.split("_")[2].isdigit())
-    if not zs:
-        raise RecordError(f"{path}: missing column 'acc_z_<w>_m_s2' (vertical housing acceleration, w = 1..4)")
-    ws = [w for w, _ in zs]
-    z = np.stack([col[h] for _, h in zs], axis=1)
-    xs = [f"acc_x_{w}_m_s2" for w in ws]
-    x = np.stack([col[h] for h in xs], axis=1) if all(h in col for h in xs) else None
-    return record_from_arrays(col["time_s"], z, col["speed_m_s"], x, col.get("tacho"), wheelsets=ws)
+    return xr.Dataset(data, coords={"time": ("time", t, {"units": "s"}), "wheelset": np.array(ws)})
 
 
 class CheckedRecord:
-    """A validated record as numpy arrays (what `identify` works on)."""
+    """A validated record as numpy arrays in SI units (what `identify` works on)."""
 
     def __init__(self, time, acc, speed, wheelsets, sample_rate):
         self.time = time  # (n,) s
@@ -124,19 +180,59 @@ class CheckedRecord:
         self.sample_rate = sample_rate  # Hz
 
 
-def _units(var, allowed, name):
-    u = var.attrs.get("units")
-    if u is None or str(u).replace(" ", "") not in allowed:
-        raise RecordError(f"channel {name!r} has units {u!r}; allowed: {', '.join(allowed)}")
+def _finite(name, x):
+    bad = ~np.isfinite(x)
+    if bad.any():
+        raise RecordError(f"channel {name!r} has {int(bad.sum())} NaN or infinite samples (first at index {int(np.argmax(bad.ravel()))})")
+
+
+def acceleration(record, name: str, wheelsets) -> np.ndarray:
+    """(n, H) m/s^2: acceleration channel `name` of the housings `wheelsets`, its units converted
+    (`UNITS`); refused when not finite, constant (a dead sensor) or above `MAX_ACC_RMS`."""
+    var = record[name]
+    factor = si_factor(var.attrs.get("units"), "acceleration", name)
+    if set(var.dims) == {"time", "wheelset"}:
+        a = var.transpose("time", "wheelset").values
+    elif var.dims == ("time",):
+        a = var.values[:, None]
+    else:
+        raise RecordError(f"{name} must have dims (time, wheelset) or (time,), got {var.dims}")
+    a = np.asarray(a, dtype=float) * factor
+    _finite(name, a)
+    for j, h in enumerate(wheelsets):
+        col = a[:, j]
+        if col.size and np.ptp(col) == 0:
+            raise RecordError(
+                f"channel {name!r} of housing {h} is constant ({col[0]:g} m/s^2 throughout): a dead or "
+                "unconnected sensor carries no vibration; leave the channel out"
+            )
+        rms = float(np.std(col)) if col.size else 0.0
+        if rms > MAX_ACC_RMS:
+            raise RecordError(
+                f"channel {name!r} of housing {h} has an RMS of {rms:.4g} m/s^2, above {MAX_ACC_RMS:g} m/s^2 "
+                f"({MAX_ACC_RMS / STANDARD_GRAVITY:.0f} g): looks like mm/s^2 in a m/s^2 channel (CSV: a column "
+                "suffix _mm_s2; netCDF: units = 'mm/s^2')"
+            )
+    return a
+
+
+def _time(record) -> np.ndarray:
+    """The time coordinate in s (units `UNITS['time']`, default s; a decoded timedelta is taken)."""
+    tc = record["time"]
+    if np.issubdtype(tc.dtype, np.timedelta64):
+        return np.asarray(tc.values / np.timedelta64(1, "s"), dtype=float)
+    factor = si_factor(tc.attrs.get("units", "s"), "time", "time")
+    return np.asarray(tc.values, dtype=float) * factor
 
 
 def check_record(record, vehicle, wheelset: int) -> CheckedRecord:
-    """Validate a record Dataset for identification of drive `wheelset` (1..4).
+    """Validate a record Dataset for identification of drive `wheelset` (1..N_WHEELSETS).
 
-    Checks (each a RecordError naming it): the channels exist with SI units, no NaN/inf,
-    uniform time, positive speed, the housing of `wheelset` is present, the sample rate
-    is at least twice the mesh frequency, and the record holds at least
-    `MIN_REVOLUTIONS` pinion revolutions.
+    Checks (each a RecordError naming it): the channels exist with units of `UNITS`
+    (converted to SI), the `wheelset` coordinate holds distinct housing numbers, no NaN/inf,
+    no constant acceleration channel, uniform time, positive speed, the plausibility limits,
+    the housing of `wheelset` is present, the sample rate is at least twice the mesh
+    frequency, and the record holds at least `MIN_REVOLUTIONS` pinion revolutions.
     """
     try:
         import xarray as xr
@@ -149,42 +245,46 @@ def check_record(record, vehicle, wheelset: int) -> CheckedRecord:
             raise RecordError(f"record has no channel {name!r} (channels: {', '.join(map(str, record.data_vars)) or 'none'})")
     if "time" not in record.coords:
         raise RecordError("record has no 'time' coordinate (s)")
+    wheelset = check_label(wheelset, "wheelset")
     acc = record["gearbox_acc_z"]
-    _units(acc, ACC_UNITS, "gearbox_acc_z")
-    _units(record["speed"], SPEED_UNITS, "speed")
-    tu = record["time"].attrs.get("units", "s")
-    if str(tu) not in ("s", "seconds"):
-        raise RecordError(f"coordinate 'time' has units {tu!r}; allowed: s")
     if "wheelset" in acc.dims:
-        if acc.dims != ("time", "wheelset"):
-            acc = acc.transpose("time", "wheelset")
-        ws = np.asarray(record["wheelset"].values, dtype=int)
-        a = np.asarray(acc.values, dtype=float)
-    elif acc.dims == ("time",):
-        ws = np.array([wheelset])
-        a = np.asarray(acc.values, dtype=float)[:, None]
+        ws = np.array(check_labels(record["wheelset"].values, "coordinate 'wheelset'"))
     else:
-        raise RecordError(f"gearbox_acc_z must have dims (time, wheelset) or (time,), got {acc.dims}")
-    if not isinstance(wheelset, (int, np.integer)) or isinstance(wheelset, bool) or not 1 <= wheelset <= 4:
-        raise RecordError(f"wheelset must be an integer 1..4 (paper numbering), got {wheelset!r}")
+        ws = np.array([wheelset])
+    speed_factor = si_factor(record["speed"].attrs.get("units"), "speed", "speed")
+    t = _time(record)
+    a = acceleration(record, "gearbox_acc_z", ws)
     if wheelset not in ws:
         raise RecordError(f"the record holds housings {list(ws)}, not housing {wheelset} (wheelset={wheelset})")
-    t = np.asarray(record["time"].values, dtype=float)
-    v = np.asarray(record["speed"].values, dtype=float)
+    v = np.asarray(record["speed"].values, dtype=float) * speed_factor
     if t.ndim != 1 or t.size < 16:
         raise RecordError(f"time must be 1-D with at least 16 samples, got shape {t.shape}")
-    for name, x in (("time", t), ("gearbox_acc_z", a), ("speed", v)):
-        bad = ~np.isfinite(x)
-        if bad.any():
-            raise RecordError(f"channel {name!r} has {int(bad.sum())} NaN or infinite samples (first at index {int(np.argmax(bad.ravel()))})")
+    _finite("time", t)
+    _finite("speed", v)
     dt = np.diff(t)
     if not (dt > 0).all():
         raise RecordError("time must increase strictly")
     if np.max(np.abs(dt - dt.mean())) > 1e-6 * dt.mean() + 1e-12:
         raise RecordError(f"time is not uniform: steps range {dt.min():.6g}..{dt.max():.6g} s (resample the record first)")
     fs = 1.0 / dt.mean()
+    if fs < MIN_SAMPLE_RATE:
+        raise RecordError(
+            f"sample rate {fs:.6g} Hz is below {MIN_SAMPLE_RATE:g} Hz, implausible for vibration: time looks like ms "
+            "in a s channel (CSV: a column time_ms; netCDF: units = 'ms')"
+        )
+    if fs > MAX_SAMPLE_RATE:
+        raise RecordError(
+            f"sample rate {fs:.6g} Hz is above {MAX_SAMPLE_RATE:g} Hz, implausible for vibration: time looks like s "
+            "in a ms channel (CSV: a column time_s; netCDF: units = 's')"
+        )
     if not (v > 0).all():
         raise RecordError(f"speed must be > 0 m/s throughout, got a minimum of {v.min():.6g} m/s")
+    if v.max() > MAX_SPEED:
+        raise RecordError(
+            f"speed reaches {v.max():.6g} m/s ({v.max() / KMH:.0f} km/h), above {MAX_SPEED:g} m/s "
+            f"({MAX_SPEED / KMH:.0f} km/h): looks like km/h in a m/s channel (CSV: a column speed_km_h; "
+            "netCDF: units = 'km/h')"
+        )
     r_w = float(np.min(np.asarray(vehicle.wheel_radius)))
     v_max = float(v.max())
     f_mesh = vehicle.gear.gear_teeth * v_max / (2 * math.pi * r_w)
@@ -241,14 +341,3 @@ def mesh_line(signal, sample_rate: float, f_guess: float, rel_band: float = 0.04
         fm = fm + slope / (2 * np.pi)
     return float(fm)
 
-
-__all__ = [
-    "RecordError",
-    "record_from_arrays",
-    "read_record_csv",
-    "check_record",
-    "CheckedRecord",
-    "mesh_line",
-    "MIN_REVOLUTIONS",
-    "CSV_COLUMNS",
-]
