@@ -380,6 +380,8 @@ def test_housing_labels_outside_1_to_4_are_refused(tmp_path):
     z = np.zeros((20, 4))
     with pytest.raises(RecordError, match=r"wheelsets: each housing number must be an integer 1..4 \(paper numbering\), got 0"):
         record_from_arrays(np.arange(20.0), z, 1.0, wheelsets=[0, 1, 2, 3])
+    with pytest.raises(RecordError, match=r"wheelsets: each housing number must be an integer 1..4 .*got 5"):
+        record_from_arrays(np.arange(20.0), np.zeros((20, 5)), 1.0)
     for bad in (5, 1.5, True):
         with pytest.raises(RecordError, match=r"must be an integer 1..4"):
             record_from_arrays(np.arange(20.0), z[:, :1], 1.0, wheelsets=[bad])
@@ -429,3 +431,5 @@ def test_empty_selection_and_empty_batch_are_refused(monkeypatch):
         identify([])
     with pytest.raises(RecordError, match=r"wheelsets is empty"):
         record_from_arrays(np.arange(20.0), np.zeros((20, 0)), 1.0, wheelsets=[])
+    with pytest.raises(RecordError, match=r"acc_z has no housing column"):
+        record_from_arrays(np.arange(20.0), np.zeros((20, 0)), 1.0)

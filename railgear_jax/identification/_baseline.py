@@ -39,6 +39,7 @@ def indicator_information(record, vehicle=None, *, wheelset: int = 1, length: fl
     from ..vehicle._vehicle import Vehicle
     from ._forward import PARAMETERS
     from ._problem import build_problem
+    from ._record import check_record
     from ._residuals import model as forward_model
     from ._residuals import speed_and_cold_state
 
@@ -54,7 +55,8 @@ def indicator_information(record, vehicle=None, *, wheelset: int = 1, length: fl
                 out[f"{k} ({tag})"] = v
         return out
 
-    x = np.asarray(record["gearbox_acc_z"].sel(wheelset=wheelset).values, dtype=float)
+    rec = check_record(record, vehicle, wheelset)
+    x = rec.acc[:, list(rec.wheelsets).index(wheelset)]  # m/s^2, the record's units converted
     per = int(round(fs / float(problem.shaft)))
     nb = x.size // per
     whole = {k: float(v) for k, v in indicators(jnp.asarray(x)).items()}

@@ -56,8 +56,10 @@ at 350 km/h); a faster record most likely holds km/h in a m/s channel (3.6 times
 MAX_ACC_RMS = 500.0
 """m/s^2 (about 51 g), the largest RMS of a housing acceleration: gearbox accelerometers span
 about +-500 g (4900 m/s^2) and a spalled gear's impacts have crest factors of about 10, so a
-larger RMS would saturate the sensor; mm/s^2 in a m/s^2 channel reads 1000 times larger (a
-housing vibration above 0.5 m/s^2 RMS then exceeds this limit)."""
+larger RMS would saturate the sensor; it is also above the largest housing RMS the model reaches
+on a valid input (wheels lifting off a rough track, `ACC_RMS_BOUND` in tests/test_property.py).
+mm/s^2 in a m/s^2 channel reads 1000 times larger: any housing vibration above 0.5 m/s^2 RMS
+then exceeds this limit (docs/identification.md, "Units")."""
 
 MIN_SAMPLE_RATE = 200.0
 """Hz: below twice the mesh frequency of the vehicle at a walking pace (140 Hz at 10 km/h for
@@ -150,7 +152,9 @@ def record_from_arrays(time, acc_z, speed, acc_x=None, tacho=None, *, wheelsets=
     if z.ndim != 2 or z.shape[0] != t.shape[0]:
         raise RecordError(f"acc_z must have shape (n,) or (n, H) with n = len(time) = {t.shape[0]}, got {z.shape}")
     H = z.shape[1]
-    ws = tuple(range(1, H + 1)) if wheelsets is None else check_labels(wheelsets, "wheelsets")
+    if wheelsets is None and H == 0:
+        raise RecordError(f"acc_z has no housing column (shape {z.shape}); give at least one")
+    ws = check_labels(range(1, H + 1) if wheelsets is None else wheelsets, "wheelsets")
     if len(ws) != H:
         raise RecordError(f"wheelsets must list {H} housing numbers (one per acc_z column), got {list(ws)}")
     v = np.broadcast_to(np.asarray(speed, dtype=float), t.shape)
