@@ -137,6 +137,6 @@ from .identification._result import Identification as Identification
 from .identification._landscape import loss_landscape as loss_landscape
 from .identification._priors import parameter_bounds as parameter_bounds
 from .identification._record import record_from_arrays as record_from_arrays
-from .identification._record import read_record_csv as read_record_csv
+from .identification._csv import read_record_csv as read_record_csv
 from .identification._record import check_record as check_record
 from .identification._record import RecordError as RecordError
