@@ -335,6 +335,13 @@ def test_speed_in_kmh_in_a_m_s_column_is_refused_naming_the_unit(tmp_path):
     p = _csv(tmp_path / "s.csv", ["time_s", "acc_z_1_m_s2", "speed_m_s"], [t, z[:, 0], v_kmh])
     with pytest.raises(RecordError, match=r"speed reaches 120 m/s \(432 km/h\), above 100 m/s \(360 km/h\): looks like km/h in a m/s channel"):
         check_record(read_record_csv(p), VEH, 1)
+    # a metro at 60 km/h in a m/s column (216 km/h) is below MAX_SPEED: told by its mesh line
+    ds = _speed(V / KMH)
+    with pytest.raises(RecordError, match=r"mesh line is near 840.0 Hz, the mesh frequency at 16.67 m/s, and none is near "
+                       r"3023.9 Hz \(60 m/s\): the speed looks like km/h in a m/s channel"):
+        check_record(ds, VEH, 1)
+    ds["speed"].attrs["units"] = "km/h"
+    np.testing.assert_allclose(check_record(ds, VEH, 1).speed, V)
     # the same numbers in a km/h column are a record at 120 km/h
     p = _csv(tmp_path / "s.csv", ["time_s", "acc_z_1_m_s2", "speed_km_h"], [t, z[:, 0], v_kmh])
     np.testing.assert_allclose(read_record_csv(p).speed.values, 120.0 * KMH)

@@ -70,6 +70,12 @@ MAX_SAMPLE_RATE = 500.0e3
 """Hz: above every vibration acquisition (typically 10-200 kHz); time in s in a ms channel
 reads a rate 1000 times higher (a 1 kHz record: 1 MHz)."""
 
+LINE_PROMINENCE = 10.0
+"""A spectral line's least ratio of its peak magnitude (within 4 % of its frequency) to the
+median magnitude within 25 % of it: noise alone reaches about 3 (the largest of some hundred
+Rayleigh-distributed bins over their median). km/h in a m/s channel below `MAX_SPEED` is told by
+the mesh line: none at the mesh frequency of the speed channel, one at `KMH` times it."""
+
 _HOUSINGS = f"integers 1..{N_WHEELSETS} (paper numbering)"
 _HOUSING = f"an integer 1..{N_WHEELSETS} (paper numbering)"
 
@@ -236,7 +242,8 @@ def check_record(record, vehicle, wheelset: int) -> CheckedRecord:
     (converted to SI), the `wheelset` coordinate holds distinct housing numbers, no NaN/inf,
     no constant acceleration channel, uniform time, positive speed, the plausibility limits,
     the housing of `wheelset` is present, the sample rate is at least twice the mesh
-    frequency, and the record holds at least `MIN_REVOLUTIONS` pinion revolutions.
+    frequency, the record holds at least `MIN_REVOLUTIONS` pinion revolutions, and its mesh
+    line is not at `KMH` times the speed channel's (km/h in a m/s channel, `LINE_PROMINENCE`).
     """
     try:
         import xarray as xr
@@ -309,7 +316,27 @@ def check_record(record, vehicle, wheelset: int) -> CheckedRecord:
             f"speed varies by {100 * rel:.1f} % over the record; identification needs a constant-speed record "
             "(within 5 %): cut it into constant-speed pieces"
         )
+    f_guess = vehicle.gear.gear_teeth * float(np.mean(v)) / (2 * math.pi * r_w)
+    x = a[:, list(ws).index(wheelset)]
+    if _prominence(x, fs, f_guess) < LINE_PROMINENCE <= _prominence(x, fs, f_guess * KMH):
+        raise RecordError(
+            f"the record's mesh line is near {f_guess * KMH:.1f} Hz, the mesh frequency at {np.mean(v) * KMH:.4g} m/s, "
+            f"and none is near {f_guess:.1f} Hz ({np.mean(v):.4g} m/s): the speed looks like km/h in a m/s channel "
+            "(CSV: a column speed_km_h; netCDF: units = 'km/h')"
+        )
     return CheckedRecord(time=t, acc=a, speed=v, wheelsets=ws, sample_rate=fs)
+
+
+def _prominence(x, sample_rate: float, f: float) -> float:
+    """Peak magnitude within f (1 +- 4 %) over the median magnitude within f (1 +- 25 %) of the
+    Hann-windowed spectrum of x (0 where the band lies above the Nyquist frequency)."""
+    x = x - x.mean()
+    X = np.abs(np.fft.rfft(x * np.hanning(x.size)))
+    fr = np.fft.rfftfreq(x.size, 1.0 / sample_rate)
+    near, wide = np.abs(fr - f) < 0.04 * f, np.abs(fr - f) < 0.25 * f
+    if not near.any() or f * 1.25 > sample_rate / 2:
+        return 0.0
+    return float(X[near].max() / max(np.median(X[wide]), 1e-300))
 
 
 def mesh_line(signal, sample_rate: float, f_guess: float, rel_band: float = 0.04) -> float:
