@@ -7,6 +7,8 @@ by Levenberg-Marquardt with forward-mode Jacobians and returns an `Identificatio
 
 from ._baseline import indicator_information as indicator_information
 from ._baseline import tsa_information as tsa_information
+from ._csv import CSV_COLUMNS as CSV_COLUMNS
+from ._csv import read_record_csv as read_record_csv
 from ._identify import identify as identify
 from ._landscape import loss_landscape as loss_landscape
 from ._laplace import CONDITION_LIMIT as CONDITION_LIMIT
@@ -23,11 +25,13 @@ from ._priors import UNKNOWNS as UNKNOWNS
 from ._problem import build_problem as build_problem
 from ._problem import Problem as Problem
 from ._record import check_record as check_record
-from ._record import CSV_COLUMNS as CSV_COLUMNS
+from ._record import MAX_ACC_RMS as MAX_ACC_RMS
+from ._record import MAX_SPEED as MAX_SPEED
 from ._record import mesh_line as mesh_line
 from ._record import MIN_REVOLUTIONS as MIN_REVOLUTIONS
-from ._record import read_record_csv as read_record_csv
 from ._record import record_from_arrays as record_from_arrays
 from ._record import RecordError as RecordError
+from ._record import STANDARD_GRAVITY as STANDARD_GRAVITY
+from ._record import UNITS as UNITS
 from ._residuals import forward_model as forward_model
 from ._result import Identification as Identification
