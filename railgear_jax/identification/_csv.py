@@ -15,7 +15,7 @@ import re
 
 import numpy as np
 
-from ..vehicle._vehicle import N_WHEELSETS
+from ..vehicle._bodies import N_WHEELSETS
 from ._record import UNITS, RecordError, check_label, record_from_arrays
 
 SUFFIXES = {

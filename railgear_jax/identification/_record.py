@@ -24,7 +24,7 @@ import math
 import numpy as np
 
 from .._units import KMH, MM
-from ..vehicle._vehicle import N_WHEELSETS
+from ..vehicle._bodies import N_WHEELSETS
 
 MIN_REVOLUTIONS = 8
 """Fewest whole pinion revolutions a record must hold: the TSA's noise is estimated from
