@@ -76,6 +76,10 @@ def effective_step(sample_rate: float, dt: float) -> tuple[int, float]:
     return n_sub, 1.0 / (sample_rate * n_sub)
 
 
+MAX_SEED = 2**32 - 1
+"""The largest track seed: jax.random.PRNGKey takes seeds 0 .. 2**32 - 1."""
+
+
 # ---- scenarios ----------------------------------------------------------------------------
 DEFAULT_START_SPEED = 10.0 * KMH
 """The paper's start speed of the traction run, m/s (10 km/h, Section 4.2)."""

@@ -554,7 +554,7 @@ def test_sweep_spec_refused(d, names):
 
 SPEC_TABLE_AND_NAMES = [
     A({"sweep": {**_B, "points_per_mesh": 1}, "grid": _G}, ("points_per_mesh",), id="points-per-mesh-1-accepted",),
-    A({"sweep": _B, "grid": {**_G, "track": ["bogus"]}}, ("allowed: ['china",), id="track-message-lists-none-once",),
+    A({"sweep": _B, "grid": {**_G, "track": ["bogus"]}}, ("allowed names: 'none', 'fra1'", "'china_mainline'"), id="track-message-lists-none-once",),
 ]
 
 

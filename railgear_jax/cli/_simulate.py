@@ -17,6 +17,7 @@ from .._defaults import (
     DEFAULT_SPALL_SIZE,
     DEFAULT_STEP,
     DTYPES,
+    MAX_SEED,
     SOLVERS,
     TRACTION_STABLE_TIME,
     TRACTION_TIME,
@@ -65,7 +66,7 @@ def register(subparsers) -> None:
     )
     p.add_argument("--duration-s", "--duration", dest="duration_s", type=positive_float, default=None, help="simulated time, s (traction: stable 5 s + rest)")
     p.add_argument("--track", default="none", help="track spectrum name in railgear_jax.TRACK_SPECTRA ('none', the default: smooth track)")
-    p.add_argument("--seed", type=int_in(0, 2**32 - 1), default=0, help="random seed of the track sample")
+    p.add_argument("--seed", type=int_in(0, MAX_SEED), default=0, help="random seed of the track sample")
     p.add_argument("--sample-rate-hz", "--sample-rate", dest="sample_rate_hz", type=positive_float, default=DEFAULT_SAMPLE_RATE, help=f"output rate, Hz (default {DEFAULT_SAMPLE_RATE:g})")
     p.add_argument("--dt-s", "--dt", dest="dt_s", type=positive_float, default=DEFAULT_STEP, help=f"integration step, s (default {DEFAULT_STEP:g})")
     p.add_argument("--solver", choices=SOLVERS, default=DEFAULT_SOLVER)

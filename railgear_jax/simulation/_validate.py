@@ -17,7 +17,7 @@ from ..vehicle._scenario import AbstractScenario
 from ..vehicle._bodies import GRAVITY, N_BODIES, N_WHEELSETS
 from ..vehicle._vehicle import Vehicle, mesh_frequency
 from ._batching import batch_info, check_batch_rank
-from .._defaults import DEFAULT_POINTS_PER_MESH, MIN_POINTS_PER_MESH, RK4_STABILITY_LIMIT
+from .._defaults import DEFAULT_POINTS_PER_MESH, MAX_SEED, MIN_POINTS_PER_MESH, RK4_STABILITY_LIMIT
 from .._defaults import DTYPES as DTYPES
 from .._defaults import effective_step as effective_step
 from .._defaults import SMOOTH_TRACK_WORDS
@@ -97,8 +97,8 @@ def check_int(name: str, value, lo: int, hi: int | None = None, why: str = "") -
 
 
 def check_seed(seed) -> int:
-    """A track seed: an integer in 0 .. 2**32 - 1 (jax.random.PRNGKey's range)."""
-    return check_int("seed", seed, 0, 2**32 - 1)
+    """A track seed: an integer in 0 .. MAX_SEED (jax.random.PRNGKey's range)."""
+    return check_int("seed", seed, 0, MAX_SEED)
 
 
 def check_solver(solver):

@@ -207,13 +207,6 @@ def _constant(**kw):
     return ConstantSpeed(**{"speed": 1.0, **kw})
 
 
-def _track_name(v: str) -> None:
-    from ...track._spectra import TRACK_SPECTRA
-
-    if v not in D.SMOOTH_TRACK_WORDS and v not in TRACK_SPECTRA:
-        raise ValueError(f"track {v!r} is unknown; allowed: {sorted({'none', *TRACK_SPECTRA})}")
-
-
 def _scenario_name(v: str) -> None:
     from ...vehicle import SCENARIOS
 
@@ -248,7 +241,7 @@ PARAMS: dict[str, Param] = {
         Param("speed", "m/s", float, lambda v: _constant(speed=v), (("kmh", KMH), ("ms", 1.0))),
         Param("motor_torque", "N m", float, lambda v: _constant(motor_torque=v), (("nm", 1.0),)),
         Param("seed", "", int, V.check_seed, default=0),
-        Param("track", "", str, _track_name, static=True, default="none"),
+        Param("track", "", str, V.check_track_name, static=True, default="none"),
         Param("scenario", "", str, _scenario_name, static=True, default="constant"),
     )
 }
