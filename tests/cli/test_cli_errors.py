@@ -7,6 +7,7 @@ Most cases run in-process through `railgear_jax.cli.main` (fast); a few as a rea
 """
 
 import ast
+import json
 import os
 import pathlib
 import re
@@ -257,17 +258,56 @@ REFUSED_BEFORE_COMPILATION = {
 }
 
 
-@pytest.mark.parametrize("argv,words", list(REFUSED_BEFORE_COMPILATION.values()), ids=list(REFUSED_BEFORE_COMPILATION))
-def test_argument_errors_are_refused_before_compilation(argv, words, tmp_path):
+_OUTPUT_FLAGS = {"simulate": ["--out", "x.nc"], "tvms": ["--json", "x.json"], "identify": [], "sweep": ["--out", "store"]}
+
+
+@pytest.fixture(scope="module")
+def refusals(tmp_path_factory):
+    """Every case of REFUSED_BEFORE_COMPILATION and SWEEP_REFUSALS run by `railgear` in one
+    fresh process with JAX_LOG_COMPILES=1, each in its own empty directory: case id ->
+    (exit status, its error lines, the package's programs compiled while it ran, the files it
+    left). One process pays JAX's start once; a program compiled by one case would be
+    logged under that case, so a refusal that compiles is still seen as such."""
+    cases = []
+    for cid, (argv, _) in [*REFUSED_BEFORE_COMPILATION.items(), *SWEEP_REFUSALS.items()]:
+        d = tmp_path_factory.mktemp("refusal")
+        cases.append((cid, str(d), [*argv, *_OUTPUT_FLAGS[argv[0]]]))
+    probe = (
+        "import json, os, sys\n"
+        "from railgear_jax.cli import main\n"
+        "for cid, d, argv in json.loads(sys.argv[1]):\n"
+        "    os.chdir(d)\n"
+        "    print('@@case', cid, file=sys.stderr, flush=True)\n"
+        "    rc = main(argv)\n"
+        "    print('@@rc', rc, file=sys.stderr, flush=True)\n"
+    )
+    env = {**os.environ, "JAX_LOG_COMPILES": "1"}
+    env["PYTHONPATH"] = os.pathsep.join([os.getcwd(), os.environ.get("PYTHONPATH", "")])
+    p = subprocess.run([sys.executable, "-c", probe, json.dumps(cases)], capture_output=True, text=True, env=env,
+                       timeout=600)
+    assert "Traceback" not in p.stderr, p.stderr[-3000:]
+    package = _package_functions()
+    out = {}
+    for (cid, d, _), block in zip(cases, p.stderr.split("@@case ")[1:]):
+        assert block.startswith(cid + "\n"), (cid, block[:200])
+        rc = int(re.search(r"^@@rc (-?\d+)$", block, flags=re.MULTILINE).group(1))
+        errors = [ln for ln in block.splitlines() if ln.startswith("railgear")]
+        compiled = set(re.findall(r"Finished XLA compilation of jit\(([^)]*)\)", block)) & package
+        out[cid] = (rc, errors, compiled, sorted(x.name for x in pathlib.Path(d).iterdir()))
+    assert len(out) == len(cases), p.stderr[-3000:]
+    return out
+
+
+@pytest.mark.parametrize("case", list(REFUSED_BEFORE_COMPILATION))
+def test_argument_errors_are_refused_before_compilation(case, refusals):
     """Each argument error the model would refuse is refused before any of the package's
-    programs is compiled (a fresh process, compiles logged): one line naming it, exit 2, no
-    output file."""
-    out = {"simulate": ["--out", "x.nc"], "tvms": ["--json", "x.json"], "identify": [], "sweep": ["--out", "store"]}[argv[0]]
-    rc, errors, compiled = _run_logging_compiles([*argv, *out], tmp_path)
+    programs is compiled (compiles logged): one line naming it, exit 2, no output file."""
+    words = REFUSED_BEFORE_COMPILATION[case][1]
+    rc, errors, compiled, files = refusals[case]
     assert rc == 2, errors
     assert len(errors) == 1 and words in errors[0], errors
     assert compiled == set(), compiled
-    assert list(tmp_path.iterdir()) == []
+    assert files == []
 
 
 SWEEP_REFUSALS = {
@@ -288,16 +328,17 @@ SWEEP_REFUSALS = {
 }
 
 
-@pytest.mark.parametrize("argv,words", list(SWEEP_REFUSALS.values()), ids=list(SWEEP_REFUSALS))
-def test_sweep_spec_errors_are_refused_before_anything_is_compiled(argv, words, tmp_path):
+@pytest.mark.parametrize("case", list(SWEEP_REFUSALS))
+def test_sweep_spec_errors_are_refused_before_anything_is_compiled(case, refusals):
     """A bad sweep spec is refused by the library's own validators before any of the
-    package's programs is compiled (a fresh process, compiles logged): one line naming it as
-    a spec error, exit 2, no store."""
-    rc, errors, compiled = _run_logging_compiles([*argv, "--out", "store"], tmp_path)
+    package's programs is compiled (compiles logged): one line naming it as a spec error,
+    exit 2, no store."""
+    words = SWEEP_REFUSALS[case][1]
+    rc, errors, compiled, files = refusals[case]
     assert rc == 2, errors
     assert len(errors) == 1 and words in errors[0] and "spec error" in errors[0], errors
     assert compiled == set(), compiled
-    assert list(tmp_path.iterdir()) == []
+    assert files == []
 
 
 def test_every_leaf_of_the_vehicle_is_a_scalar():
