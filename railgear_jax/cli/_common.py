@@ -6,7 +6,8 @@ naming the parameter, and exit status 2; never a traceback:
 - `Parser` (the parser class of every command) reports argument errors in that form and
   accepts negative numbers in every notation as values (`--dt -1e-4` as well as `--dt=-1e-4`);
 - the argparse `type=` functions below check type, finiteness and range while parsing;
-- `check_output_file` / `check_output_dir` check output paths before any computation;
+- `check_output_file` / `check_output_dir` check output paths before any computation, and
+  `write_with_fallback` keeps a finished result when writing it fails at the end;
 - a bad value of the model is refused by the library's own validators (`check_track_name`,
   `spall_flag` name the flag of their messages) before anything is compiled;
 - `run_command` turns `CliError` and the library's ValueError/TypeError into that line.
@@ -193,6 +194,31 @@ def check_output_dir(path, flag: str) -> pathlib.Path:
     else:
         _probe_write(ancestor, flag)
     return p
+
+
+def write_with_fallback(path, write, what: str) -> pathlib.Path:
+    """Write a finished result to `path` with `write(path)`; if that fails (the disk filled, the
+    directory went away or lost its permission during a long run), write it instead to a file
+    of the same name in the system's temporary directory and say so on stderr.
+
+    The result of a long computation is never lost at its end: returns the path written.
+    Raises CliError only when the fallback cannot be written either.
+    """
+    p = pathlib.Path(path)
+    try:
+        write(p)
+        return p
+    except OSError as e:
+        first = e
+    fd, name = tempfile.mkstemp(prefix=f"railgear-{p.stem}-", suffix=p.suffix)
+    os.close(fd)
+    fallback = pathlib.Path(name)
+    try:
+        write(fallback)
+    except OSError as e:
+        raise CliError(None, f"cannot write the {what} to {str(p)!r} ({first.strerror or first}) nor to {name!r} ({e.strerror or e})") from None
+    print(f"railgear: warning: cannot write the {what} to {str(p)!r} ({first.strerror or first}); wrote it to {name!r} instead", file=sys.stderr)
+    return fallback
 
 
 def check_input_file(path, flag: str) -> pathlib.Path:
