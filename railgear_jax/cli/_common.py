@@ -28,6 +28,10 @@ EXIT_USAGE = 2
 
 #: Suffixes matplotlib writes without extra packages (for `--plot`).
 PLOT_SUFFIXES = (".png", ".pdf", ".svg", ".jpg", ".jpeg", ".eps", ".ps", ".tif", ".tiff", ".webp")
+#: Suffix of a netCDF output file.
+NETCDF_SUFFIXES = (".nc",)
+#: Suffix of a JSON output file.
+JSON_SUFFIXES = (".json",)
 
 # A negative number in any notation argparse's float() accepts: -5, -.5, -1e-4, -1E+3, -inf, -nan.
 _NEGATIVE_NUMBER = re.compile(r"^-(\d+\.?\d*|\.\d+)([eE][-+]?\d+)?$|^-(inf|infinity|nan)$", re.IGNORECASE)

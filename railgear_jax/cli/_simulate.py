@@ -24,6 +24,7 @@ from .._defaults import (
 )
 from .._units import KMH, MM
 from ._common import (
+    NETCDF_SUFFIXES,
     PLOT_SUFFIXES,
     CliError,
     check_output_file,
@@ -32,6 +33,7 @@ from ._common import (
     nonnegative_float,
     positive_float,
     spall_flag,
+    write_with_fallback,
 )
 
 #: A constant-speed run's duration when none is given, s.
@@ -72,7 +74,7 @@ def register(subparsers) -> None:
     p.add_argument("--solver", choices=SOLVERS, default=DEFAULT_SOLVER)
     p.add_argument("--dtype", choices=DTYPES, default=DTYPES[0], help=f"floating-point precision (default {DTYPES[0]})")
     p.add_argument("--plot", default=None, metavar="IMAGE", help=f"also write a quick-look plot ({', '.join(PLOT_SUFFIXES)})")
-    p.add_argument("--out", required=True, help="output netCDF file")
+    p.add_argument("--out", required=True, help=f"output netCDF file ({', '.join(NETCDF_SUFFIXES)})")
     p.set_defaults(func=main, check=check_arguments, validate=validate_arguments)
 
 
@@ -91,7 +93,7 @@ def check_arguments(args: argparse.Namespace) -> None:
         for flag, given in (("--spall-tooth", args.spall_tooth != 0), ("--spall-on", args.spall_on != "pinion")):
             if given:
                 raise CliError(flag, "describes a spall: give --spall-length-mm too")
-    check_output_file(args.out, "--out")
+    check_output_file(args.out, "--out", NETCDF_SUFFIXES)
     if args.plot is not None:
         check_output_file(args.plot, "--plot", PLOT_SUFFIXES)
         if str(args.plot) == str(args.out):
@@ -203,11 +205,12 @@ def main(args: argparse.Namespace) -> int:
     )
     ds.attrs["spall_mm"] = "none" if spall is None else f"{args.spall_length_mm} x {args.spall_width_mm} x {args.spall_depth_mm}"
     ds.attrs["spall_wheelset"] = args.spall_wheelset
-    ds.to_netcdf(args.out, engine="h5netcdf")
-    print(f"wrote {args.out}: {ds.sizes['time']} samples, status {int(ds.status.max())}")
+    # a path checked before the run can still fail after it (disk full, directory gone)
+    out = write_with_fallback(args.out, lambda p: ds.to_netcdf(p, engine="h5netcdf"), "netCDF result")
+    print(f"wrote {out}: {ds.sizes['time']} samples, status {int(ds.status.max())}")
     if args.plot:
-        quick_look(ds, args.plot)
-        print(f"wrote {args.plot}")
+        plot = write_with_fallback(args.plot, lambda p: quick_look(ds, p), "plot")
+        print(f"wrote {plot}")
     return 0
 
 
@@ -220,15 +223,17 @@ def quick_look(ds, path: str) -> None:
 
     t = ds.time.values
     fig, ax = plt.subplots(4, 1, figsize=(9, 9), sharex=True)
-    ax[0].plot(t, ds.speed.values / KMH)
-    ax[0].set_ylabel("speed (km/h)")
-    ax[1].plot(t, ds.gearbox_acc_z.isel(wheelset=0).values, lw=0.3)
-    ax[1].set_ylabel("gearbox 1 acc z (m/s²)")
-    ax[2].plot(t, ds.gearbox_acc_x.isel(wheelset=0).values, lw=0.3)
-    ax[2].set_ylabel("gearbox 1 acc x (m/s²)")
-    ax[3].plot(t, ds.mesh_force.isel(wheelset=0).values * 1e-3, lw=0.3)
-    ax[3].set_ylabel("mesh force 1 (kN)")
-    ax[3].set_xlabel("time (s)")
-    fig.tight_layout()
-    fig.savefig(path, dpi=120)
-    plt.close(fig)
+    try:
+        ax[0].plot(t, ds.speed.values / KMH)
+        ax[0].set_ylabel("speed (km/h)")
+        ax[1].plot(t, ds.gearbox_acc_z.isel(wheelset=0).values, lw=0.3)
+        ax[1].set_ylabel("gearbox 1 acc z (m/s²)")
+        ax[2].plot(t, ds.gearbox_acc_x.isel(wheelset=0).values, lw=0.3)
+        ax[2].set_ylabel("gearbox 1 acc x (m/s²)")
+        ax[3].plot(t, ds.mesh_force.isel(wheelset=0).values * 1e-3, lw=0.3)
+        ax[3].set_ylabel("mesh force 1 (kN)")
+        ax[3].set_xlabel("time (s)")
+        fig.tight_layout()
+        fig.savefig(path, dpi=120)
+    finally:  # a failed write is retried elsewhere (write_with_fallback): no figure left open
+        plt.close(fig)

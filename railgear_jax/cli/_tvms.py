@@ -17,7 +17,17 @@ import time
 
 from .._defaults import DEFAULT_POINTS_PER_MESH, DEFAULT_SPALL_SIZE, MIN_POINTS_PER_MESH
 from .._units import MM
-from ._common import CliError, check_output_dir, check_output_file, int_in, nonnegative_float, positive_float, spall_flag
+from ._common import (
+    JSON_SUFFIXES,
+    CliError,
+    check_output_dir,
+    check_output_file,
+    int_in,
+    nonnegative_float,
+    positive_float,
+    spall_flag,
+    write_with_fallback,
+)
 
 _DEFAULT_MM = DEFAULT_SPALL_SIZE / MM
 #: The study's folder when --out is not given.
@@ -39,7 +49,7 @@ def register(subparsers) -> None:
     p.add_argument("--spall-position-mm", type=positive_float, default=None, help="one case: radius of the spall centre, mm (default: pitch circle)")
     p.add_argument("--tooth", type=int_in(0), default=None, help="one case: index of the spalled tooth (default 0)")
     p.add_argument("--on", choices=("pinion", "gear"), default=None, help="one case: which gear carries the spall (default pinion)")
-    p.add_argument("--json", type=pathlib.Path, default=None, help="one case: write the summary and the curve here")
+    p.add_argument("--json", type=pathlib.Path, default=None, help=f"one case: write the summary and the curve here ({', '.join(JSON_SUFFIXES)})")
     p.add_argument(
         "--points-per-mesh",
         type=int_in(MIN_POINTS_PER_MESH),
@@ -69,7 +79,7 @@ def check_arguments(args: argparse.Namespace) -> None:
         raise CliError("--json", "one case needs the output file (with --spall-length-mm)")
     if args.out is not None:
         raise CliError("--out", "is the study's folder; one case (--spall-length-mm) writes only --json")
-    check_output_file(args.json, "--json")
+    check_output_file(args.json, "--json", JSON_SUFFIXES)
 
 
 def validate_arguments(args: argparse.Namespace) -> None:
@@ -119,11 +129,12 @@ def run(args) -> int:
         spall, spall_mm = _spall(args)
         res = study.one_case(spall, points_per_mesh=args.points_per_mesh)
         res["spall_mm"] = spall_mm
-        args.json.write_text(json.dumps(res))
+        text = json.dumps(res)
+        path = write_with_fallback(args.json, lambda p: p.write_text(text), "summary")
         print(
             f"mean {res['mean']:.4e} N/m, min {res['min']:.4e}, max {res['max']:.4e}; loss at the spall "
             f"{res['max_loss']:.4e} N/m ({100 * res['max_relative_loss']:.3f} %) over {math.degrees(res['loss_extent']):.2f} deg"
-            f" -> {args.json}"
+            f" -> {path}"
         )
         return 0
     out = DEFAULT_OUT if args.out is None else args.out

@@ -82,6 +82,10 @@ OUTPUT_CASES = {
     "plot-in-missing-directory": (sim_args("--plot", "/nonexistent/p.png"), "--plot"),
     "plot-unknown-suffix": (sim_args("--plot", "OUT/p.txt"), "--plot"),
     "plot-is-out": (sim_args("--plot", "OUT/x.nc"), "--plot"),
+    "out-not-netcdf": (sim_args(out="OUT/x.csv"), "--out"),
+    "tvms-json-not-json": (["tvms", "--spall-length-mm", "4", "--json", "OUT/case.txt"], "--json"),
+    "tvms-json-in-proc": (["tvms", "--spall-length-mm", "4", "--json", "/proc/case.json"], "--json"),
+    "tvms-out-is-a-file": (["tvms", "--out", "OUT/file.txt"], "--out"),
     "reproduce-out-in-proc": (["reproduce", "--quick", "--out", "/proc/railgear"], "--out"),
     "reproduce-out-is-a-file": (["reproduce", "--quick", "--out", "OUT/file.txt"], "--out"),
     "reproduce-out-under-a-file": (["reproduce", "--quick", "--out", "OUT/file.txt/sub"], "--out"),
@@ -123,6 +127,34 @@ def test_output_paths_are_checked_before_any_work(argv, name, tmp_path, capsys):
     before = sorted(p.name for p in tmp_path.iterdir()) + ["file.txt"]
     _assert_refused(capsys, fill(argv, tmp_path), name, time.perf_counter())
     assert sorted(p.name for p in tmp_path.iterdir()) == sorted(set(before)), "a refused command left files"
+
+
+def _never_called(*args, **kwargs):
+    raise AssertionError("the command went past its argument checks")
+
+
+@pytest.mark.parametrize(
+    "argv,flag,suffix",
+    [
+        (sim_args(out="OUT/run.txt"), "--out", ".nc"),
+        (sim_args("--plot", "OUT/look.nc"), "--plot", ".png"),
+        (["tvms", "--spall-length-mm", "4", "--json", "OUT/case.csv"], "--json", ".json"),
+    ],
+    ids=["simulate-out", "simulate-plot", "tvms-json"],
+)
+def test_simulate_out_with_wrong_suffix_is_refused_before_compiling(argv, flag, suffix, tmp_path, capsys, monkeypatch):
+    """A file name the command would not write in its format is refused by the argument
+    checks, before the model is built (the validation and the run are never reached), with
+    the suffixes allowed."""
+    from railgear_jax.cli import _simulate, _tvms
+
+    for module in (_simulate, _tvms):
+        monkeypatch.setattr(module, "validate_arguments", _never_called)
+    monkeypatch.setattr(_simulate, "main", _never_called)
+    monkeypatch.setattr(_tvms, "run", _never_called)
+    line = _assert_refused(capsys, fill(argv, tmp_path), flag, time.perf_counter())
+    assert "suffix" in line and suffix in line, line
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["file.txt"]
 
 
 @pytest.mark.parametrize("text,name", list(VEHICLE_SPECS.values()), ids=list(VEHICLE_SPECS))

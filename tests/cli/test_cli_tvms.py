@@ -1,7 +1,10 @@
 """`railgear tvms`: the study's files and the one-case JSON carry the physics, not just bytes."""
 
 import csv
+import errno
 import json
+import pathlib
+import tempfile
 
 import numpy as np
 import pytest
@@ -36,10 +39,12 @@ def test_study_writes_figures_data_and_a_table_with_the_paper_trends(study_dir):
     np.testing.assert_allclose(ds["stiffness_fig4_length"].values[4], np.asarray(direct), rtol=1e-12)
 
 
+ONE_CASE = ["tvms", "--spall-length-mm", "12", "--spall-width-mm", "3", "--spall-depth-mm", "2", "--points-per-mesh", "32"]
+
+
 def test_one_case_json(tmp_path):
     path = tmp_path / "case.json"
-    assert main(["tvms", "--spall-length-mm", "12", "--spall-width-mm", "3", "--spall-depth-mm", "2",
-                 "--json", str(path), "--points-per-mesh", "32"]) == 0
+    assert main([*ONE_CASE, "--json", str(path)]) == 0
     res = json.loads(path.read_text())
     k = np.array(res["stiffness"])
     kh = np.array(res["healthy_stiffness"])
@@ -84,3 +89,26 @@ def test_bad_cli_input_is_a_clear_message(tmp_path, capsys, argv, match):
     assert main(["tvms", *argv]) == 2
     err = capsys.readouterr().err.strip()
     assert len(err.splitlines()) == 1 and match in err and "Traceback" not in err
+
+
+def test_summary_written_to_fallback_when_json_fails_at_the_end(tmp_path, monkeypatch, capsys):
+    """--json passes its check, then writing it fails after the computation: the summary goes
+    to the temporary directory, stderr says where, and it is the one case's summary."""
+    lost, fallback_dir = tmp_path / "lost.json", tmp_path / "tmp"
+    fallback_dir.mkdir()
+    monkeypatch.setattr(tempfile, "tempdir", str(fallback_dir))
+    write_text = pathlib.Path.write_text
+
+    def disk_full_at(self, *args, **kwargs):
+        if self == lost:
+            raise OSError(errno.ENOSPC, "No space left on device")
+        return write_text(self, *args, **kwargs)
+
+    monkeypatch.setattr(pathlib.Path, "write_text", disk_full_at)
+    assert main([*ONE_CASE, "--json", str(lost)]) == 0
+    err = capsys.readouterr().err
+    (saved,) = fallback_dir.iterdir()
+    assert not lost.exists() and saved.suffix == ".json"
+    assert str(lost) in err and str(saved) in err, err
+    res = json.loads(saved.read_text())
+    assert res["spall_mm"]["length"] == 12.0 and res["healthy_mean"] > res["mean"]
