@@ -12,9 +12,9 @@ Outcome classes (the CASES tables below name one per case):
   usable: a non-zero `Status` with its meaning, a run-time error naming the check, or NaN.
 * ACCEPTED: a valid edge of the allowed range runs / constructs.
 
-The step check's one-time cost (the healthy stiffness table, compiled once per process, see
-`test_stability_check_runs_no_compiled_program`) is paid by a module fixture, so
-that the timing of the other refusals measures the refusal itself.
+The step check's eigenproblem (cached per vehicle; its healthy stiffness peak is evaluated
+eagerly, nothing compiled: `test_stability_check_runs_no_compiled_program`) is solved once
+by a module fixture, so that the timing of the other refusals measures the refusal itself.
 """
 
 from __future__ import annotations
@@ -105,7 +105,7 @@ class _Watch:
 
 @pytest.fixture(scope="module", autouse=True)
 def warm_step_check():
-    """The step check's healthy table and eigenproblem for Vehicle(), once per process."""
+    """The step check's eigenproblem for Vehicle(), once per process."""
     return max_stable_step(VEH)
 
 
@@ -478,10 +478,6 @@ class _CompiledProgramCalled(Exception):
     pass
 
 
-@pytest.mark.xfail(strict=True, raises=_CompiledProgramCalled, reason="simulation/_validate.py _omega_max: the step "
-                   "check runs the compiled healthy stiffness table (jit _stiffness_table: about 4 s of compilation in "
-                   "every new process, 15 s on a loaded machine) before it can refuse a step; the largest healthy "
-                   "stiffness could come from the PEM formulas eagerly, or from a table computed once and stored")
 def test_stability_check_runs_no_compiled_program(monkeypatch):
     from railgear_jax.gear import _tvms
     from railgear_jax.simulation import _validate

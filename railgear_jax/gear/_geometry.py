@@ -32,10 +32,25 @@ from jaxtyping import Array, ArrayLike, Float
 from .._assumptions import ASSUMPTIONS
 
 
+def array_namespace(*xs):
+    """The array module the model's formulas run on for these inputs (pytrees): NumPy when
+    every leaf is a Python or NumPy number, else jax.numpy (a JAX array, traced or not:
+    inside a trace even a concrete one's arithmetic is staged into the program).
+
+    Each formula of the gear, the mesh, the motor and the linear elements is written once
+    over this namespace. On JAX arrays it is JAX code (traced, differentiated, compiled
+    with its caller); on plain numbers, as the checks before a run see them, the same
+    formula runs in NumPy in microseconds, where JAX would compile a one-operation program
+    for each new operation it meets.
+    """
+    return jnp if any(isinstance(x, jax.Array) for x in jax.tree_util.tree_leaves(xs)) else np
+
+
 def involute(angle: ArrayLike) -> Float[Array, "..."]:
     """inv(a) = tan(a) - a."""
-    angle = jnp.asarray(angle)
-    return jnp.tan(angle) - angle
+    xp = array_namespace(angle)
+    angle = xp.asarray(angle)
+    return xp.tan(angle) - angle
 
 
 def _concrete(*xs) -> bool:
@@ -81,21 +96,24 @@ class ToothGeometry(eqx.Module):
 
     def point(self, t: ArrayLike) -> tuple[Float[Array, "..."], Float[Array, "..."]]:
         """(h, y) of the flank point with roll parameter t: half thickness and axial position, m."""
-        t = jnp.asarray(t)
+        xp = array_namespace(self, t)
+        t = xp.asarray(t)
         a = self.half_base_angle - t
-        h = self.base_radius * (jnp.sin(a) + t * jnp.cos(a))
-        y = self.base_radius * (jnp.cos(a) - t * jnp.sin(a))
+        h = self.base_radius * (xp.sin(a) + t * xp.cos(a))
+        y = self.base_radius * (xp.cos(a) - t * xp.sin(a))
         return h, y
 
     def dy_dt(self, t: ArrayLike) -> Float[Array, "..."]:
         """dy/dt = R_b t cos(alpha2 - t), m."""
-        t = jnp.asarray(t)
-        return self.base_radius * t * jnp.cos(self.half_base_angle - t)
+        xp = array_namespace(self, t)
+        t = xp.asarray(t)
+        return self.base_radius * t * xp.cos(self.half_base_angle - t)
 
     def roll(self, radius: ArrayLike) -> Float[Array, "..."]:
         """Roll parameter t = sqrt((r/R_b)^2 - 1) of the flank point at a radius (>= R_b)."""
-        ratio = jnp.asarray(radius) / self.base_radius
-        return jnp.sqrt(jnp.maximum(ratio * ratio - 1.0, 0.0))
+        xp = array_namespace(self, radius)
+        ratio = xp.asarray(radius) / self.base_radius
+        return xp.sqrt(xp.maximum(ratio * ratio - 1.0, 0.0))
 
     @property
     def root_below_base(self) -> Float[Array, ""]:
@@ -105,12 +123,12 @@ class ToothGeometry(eqx.Module):
     @property
     def involute_start_roll(self) -> Float[Array, ""]:
         """Roll parameter where the beam's involute part starts: 0 (scenario I) or at the root circle (II)."""
-        return self.roll(jnp.maximum(self.root_radius, self.base_radius))
+        return self.roll(array_namespace(self).maximum(self.root_radius, self.base_radius))
 
     @property
     def straight_half_thickness(self) -> Float[Array, ""]:
         """Half thickness R_b sin(alpha2) of the straight flank between root and base circle (scenario I)."""
-        return self.base_radius * jnp.sin(self.half_base_angle)
+        return self.base_radius * array_namespace(self).sin(self.half_base_angle)
 
     @property
     def root_axial_position(self) -> Float[Array, ""]:
@@ -119,16 +137,18 @@ class ToothGeometry(eqx.Module):
         Scenario I: where the straight flank meets the root circle; scenario II: the
         involute's point on the root circle.
         """
+        xp = array_namespace(self)
         _, y_inv = self.point(self.involute_start_roll)
         h_s = self.straight_half_thickness
-        y_straight = jnp.sqrt(jnp.maximum(self.root_radius**2 - h_s**2, 0.0))
-        return jnp.where(self.root_below_base, y_straight, y_inv)
+        y_straight = xp.sqrt(xp.maximum(self.root_radius**2 - h_s**2, 0.0))
+        return xp.where(self.root_below_base, y_straight, y_inv)
 
     def thickness(self, radius: ArrayLike) -> Float[Array, "..."]:
         """Circular tooth thickness on the involute at a radius r >= R_b, m:
         s(r) = 2 r (alpha2 - inv(alpha_r)), cos(alpha_r) = R_b / r."""
-        r = jnp.asarray(radius)
-        a_r = jnp.arccos(jnp.clip(self.base_radius / r, -1.0, 1.0))
+        xp = array_namespace(self, radius)
+        r = xp.asarray(radius)
+        a_r = xp.arccos(xp.clip(self.base_radius / r, -1.0, 1.0))
         return 2.0 * r * (self.half_base_angle - involute(a_r))
 
 
@@ -194,7 +214,7 @@ class GearPair(eqx.Module):
         )
         for name in positive:
             v = getattr(self, name)
-            if _concrete(v) and not bool(jnp.all(jnp.asarray(v) > 0)):
+            if _concrete(v) and not bool(np.all(np.asarray(v) > 0)):
                 raise ValueError(f"{name} must be > 0, got {v!r}")
         checks = (
             ("pressure_angle", self.pressure_angle, 0.0, math.pi / 3, "rad"),
@@ -203,19 +223,19 @@ class GearPair(eqx.Module):
         )
         for name, v, lo, hi, unit in checks:
             if _concrete(v):
-                a = jnp.asarray(v)
-                if not bool(jnp.all((a > lo) & (a < hi))):
+                a = np.asarray(v)
+                if not bool(np.all((a > lo) & (a < hi))):
                     raise ValueError(f"{name} must lie in ({lo:g}, {hi:g}) {unit}, got {v!r}")
         if not _concrete(*jax.tree_util.tree_leaves(self)):
             return
         for which in ("pinion", "gear"):
             g = getattr(self, which)
-            if bool(jnp.any(g.bore_radius >= g.root_radius)):
+            if bool(np.any(g.bore_radius >= g.root_radius)):
                 raise ValueError(
-                    f"{which}_bore_radius ({float(jnp.max(g.bore_radius)):.4g} m) must be smaller than "
-                    f"the {which}'s root radius ({float(jnp.min(g.root_radius)):.4g} m)"
+                    f"{which}_bore_radius ({float(np.max(g.bore_radius)):.4g} m) must be smaller than "
+                    f"the {which}'s root radius ({float(np.min(g.root_radius)):.4g} m)"
                 )
-            if bool(jnp.any(g.form_radius <= g.base_radius * (1 + 1e-12))):
+            if bool(np.any(g.form_radius <= g.base_radius * (1 + 1e-12))):
                 raise ValueError(
                     f"the {which} with {g.teeth} teeth is undercut by the basic rack (its involute "
                     f"would start at the base circle); use more teeth or a smaller dedendum"
@@ -223,34 +243,35 @@ class GearPair(eqx.Module):
         for which in ("pinion", "gear"):
             g = getattr(self, which)
             sap = self.start_of_active_profile(which)
-            if bool(jnp.any(sap < g.form_radius)):
+            if bool(np.any(sap < g.form_radius)):
                 raise ValueError(
-                    f"interference: the mesh reaches the {which} flank at radius {float(jnp.min(sap)):.5g} m, "
-                    f"below its form circle {float(jnp.max(g.form_radius)):.5g} m"
+                    f"interference: the mesh reaches the {which} flank at radius {float(np.min(sap)):.5g} m, "
+                    f"below its form circle {float(np.max(g.form_radius)):.5g} m"
                 )
         eps = self.contact_ratio
-        if bool(jnp.any(eps < 1.0)):
-            raise ValueError(f"contact ratio {float(jnp.min(eps)):.4f} < 1: the pair cannot mesh continuously")
+        if bool(np.any(eps < 1.0)):
+            raise ValueError(f"contact ratio {float(np.min(eps)):.4f} < 1: the pair cannot mesh continuously")
 
     # ---- the two gears -----------------------------------------------------------------
     def _tooth(self, z: int, bore) -> ToothGeometry:
-        m = jnp.asarray(self.module, dtype=float)
-        a0 = jnp.asarray(self.pressure_angle, dtype=float)
+        xp = array_namespace(self)
+        m = xp.asarray(self.module, dtype=float)
+        a0 = xp.asarray(self.pressure_angle, dtype=float)
         r_p = 0.5 * m * z
-        r_b = r_p * jnp.cos(a0)
+        r_b = r_p * xp.cos(a0)
         # The rack's straight flank ends h_l below the pitch line; the gear's involute starts
         # (form circle) where that point of the rack meets the line of action.
         rho = self.rack_tip_radius_coefficient * m
-        h_l = self.dedendum_coefficient * m - rho * (1.0 - jnp.sin(a0))
-        lever = r_p * jnp.sin(a0) - h_l / jnp.sin(a0)
-        r_form = jnp.sqrt(r_b**2 + jnp.maximum(lever, 0.0) ** 2)
+        h_l = self.dedendum_coefficient * m - rho * (1.0 - xp.sin(a0))
+        lever = r_p * xp.sin(a0) - h_l / xp.sin(a0)
+        r_form = xp.sqrt(r_b**2 + xp.maximum(lever, 0.0) ** 2)
         # The rack's flat tip (between its two tip roundings) generates the root circle. Its
         # half length is u; rolling on the pitch circle, it covers the half angle u / r_p
         # of the space, so the tooth meets the root circle at pi/z - u/r_p. The rounding
         # takes rho tan(pi/4 - alpha0/2) off each end of the tip line.
-        tip_width = 0.5 * jnp.pi * m - 2.0 * self.dedendum_coefficient * m * jnp.tan(a0)
-        flat = jnp.maximum(tip_width - 2.0 * rho * jnp.tan(0.25 * jnp.pi - 0.5 * a0), 0.0)
-        theta_f = jnp.pi / z - 0.5 * flat / r_p
+        tip_width = 0.5 * math.pi * m - 2.0 * self.dedendum_coefficient * m * xp.tan(a0)
+        flat = xp.maximum(tip_width - 2.0 * rho * xp.tan(0.25 * math.pi - 0.5 * a0), 0.0)
+        theta_f = math.pi / z - 0.5 * flat / r_p
         return ToothGeometry(
             teeth=z,
             base_radius=r_b,
@@ -258,8 +279,8 @@ class GearPair(eqx.Module):
             tip_radius=r_p + self.addendum_coefficient * m,
             root_radius=r_p - self.dedendum_coefficient * m,
             form_radius=r_form,
-            bore_radius=jnp.asarray(bore, dtype=float),
-            half_base_angle=jnp.pi / (2 * z) + involute(a0),
+            bore_radius=xp.asarray(bore, dtype=float),
+            half_base_angle=math.pi / (2 * z) + involute(a0),
             root_half_angle=theta_f,
         )
 
@@ -283,7 +304,7 @@ class GearPair(eqx.Module):
     @property
     def base_pitch(self) -> Float[Array, ""]:
         """p_b = 2 pi R_b1 / z_1, m: the distance along the line of action per mesh cycle."""
-        return 2 * jnp.pi * self.pinion.base_radius / self.pinion_teeth
+        return 2 * math.pi * self.pinion.base_radius / self.pinion_teeth
 
     # ---- line of action ----------------------------------------------------------------
     # Distances s are measured along the line of action from T1, the tangent point on the
@@ -293,19 +314,20 @@ class GearPair(eqx.Module):
     @property
     def line_of_action_length(self) -> Float[Array, ""]:
         """|T1 T2| = a sin(alpha0), m."""
-        return self.centre_distance * jnp.sin(jnp.asarray(self.pressure_angle, dtype=float))
+        xp = array_namespace(self)
+        return self.centre_distance * xp.sin(xp.asarray(self.pressure_angle, dtype=float))
 
     @property
     def contact_start(self) -> Float[Array, ""]:
         """s_A = |T1 T2| - sqrt(r_a2^2 - r_b2^2), m."""
         g = self.gear
-        return self.line_of_action_length - jnp.sqrt(g.tip_radius**2 - g.base_radius**2)
+        return self.line_of_action_length - array_namespace(self).sqrt(g.tip_radius**2 - g.base_radius**2)
 
     @property
     def contact_end(self) -> Float[Array, ""]:
         """s_E = sqrt(r_a1^2 - r_b1^2), m."""
         p = self.pinion
-        return jnp.sqrt(p.tip_radius**2 - p.base_radius**2)
+        return array_namespace(self).sqrt(p.tip_radius**2 - p.base_radius**2)
 
     @property
     def contact_ratio(self) -> Float[Array, ""]:
@@ -314,20 +336,22 @@ class GearPair(eqx.Module):
 
     def start_of_active_profile(self, which: str) -> Float[Array, ""]:
         """The lowest radius of `which` ("pinion" or "gear") flank that the mesh touches, m."""
+        xp = array_namespace(self)
         if which == "pinion":
-            return jnp.sqrt(self.pinion.base_radius**2 + self.contact_start**2)
+            return xp.sqrt(self.pinion.base_radius**2 + self.contact_start**2)
         if which == "gear":
             s2 = self.line_of_action_length - self.contact_end
-            return jnp.sqrt(self.gear.base_radius**2 + s2**2)
+            return xp.sqrt(self.gear.base_radius**2 + s2**2)
         raise ValueError(f"which must be 'pinion' or 'gear', got {which!r}")
 
     def contact_radius(self, s: ArrayLike, which: str) -> Float[Array, "..."]:
         """Radius on `which` gear of the contact point at distance s from T1, m."""
-        s = jnp.asarray(s)
+        xp = array_namespace(self, s)
+        s = xp.asarray(s)
         if which == "pinion":
-            return jnp.sqrt(self.pinion.base_radius**2 + s**2)
+            return xp.sqrt(self.pinion.base_radius**2 + s**2)
         if which == "gear":
-            return jnp.sqrt(self.gear.base_radius**2 + (self.line_of_action_length - s) ** 2)
+            return xp.sqrt(self.gear.base_radius**2 + (self.line_of_action_length - s) ** 2)
         raise ValueError(f"which must be 'pinion' or 'gear', got {which!r}")
 
     def single_contact_zone(self) -> tuple[Float[Array, ""], Float[Array, ""]]:
@@ -339,7 +363,7 @@ class GearPair(eqx.Module):
         """
         p = self.pinion
         start = (self.contact_ratio - 1.0) * self.base_pitch / p.base_radius
-        return start, jnp.asarray(2 * jnp.pi / self.pinion_teeth)
+        return start, array_namespace(self).asarray(2 * math.pi / self.pinion_teeth)
 
 
 def contact_ratio(pair: GearPair) -> Float[Array, ""]:

@@ -44,7 +44,7 @@ import numpy as np
 from jaxtyping import Array, ArrayLike, Float
 
 from .._assumptions import ASSUMPTIONS
-from ._geometry import GearPair, ToothGeometry
+from ._geometry import GearPair, ToothGeometry, array_namespace
 from ._spall import Spall, spall_position
 
 # Sainsot, Velex & Duverger (2004), J. Mech. Des. 126(4):748-752, Table 1: coefficients of
@@ -89,7 +89,7 @@ def _gauss(n: int) -> tuple[np.ndarray, np.ndarray]:
 
 def _lift(x, ndim: int) -> Array:
     """Prepend unit axes so that x has rank ndim (explicit broadcasting; no rank promotion)."""
-    x = jnp.asarray(x)
+    x = array_namespace(x).asarray(x)
     return x.reshape((1,) * (ndim - x.ndim) + x.shape)
 
 
@@ -141,16 +141,17 @@ class _Load(eqx.Module):
 
     @classmethod
     def at(cls, pair: GearPair, g: ToothGeometry, t_c: Array) -> "_Load":
+        xp = array_namespace(pair, g, t_c)
         alpha1 = t_c - g.half_base_angle
         h_c, y_c = g.point(t_c)
         return cls(
-            jnp.cos(alpha1),
-            jnp.sin(alpha1),
+            xp.cos(alpha1),
+            xp.sin(alpha1),
             h_c,
             y_c,
-            jnp.asarray(pair.youngs_modulus, dtype=float),
-            jnp.asarray(pair.poisson_ratio, dtype=float),
-            jnp.asarray(pair.face_width, dtype=float),
+            xp.asarray(pair.youngs_modulus, dtype=float),
+            xp.asarray(pair.poisson_ratio, dtype=float),
+            xp.asarray(pair.face_width, dtype=float),
         )
 
     def energy(self, h, y, dy, dA=0.0, dI=0.0):
@@ -184,27 +185,28 @@ def tooth_compliance(
     Returns:
         (1/k_b, 1/k_s, 1/k_a, 1/k_f), each of shape (...).
     """
+    xp = array_namespace(pair, g, t_c)
     xq, wq = _gauss(quadrature.nodes)
     load = _Load.at(pair, g, t_c)
 
     # -- the involute, from the root section (or base circle) to the contact point ---------
-    t0 = jnp.broadcast_to(g.involute_start_roll, t_c.shape)
+    t0 = xp.broadcast_to(g.involute_start_roll, t_c.shape)
     half = 0.5 * (t_c - t0)[..., None, None]  # (..., 1, 1): one segment
     t = 0.5 * (t_c + t0)[..., None, None] + half * _lift(xq, half.ndim)
     h, y = g.point(t)
     fb, fs, fa = load.energy(h, y, g.dy_dt(t))
     weights = half * _lift(wq, half.ndim)
-    cb, cs, ca = (jnp.sum(weights * f, axis=(-2, -1)) for f in (fb, fs, fa))
+    cb, cs, ca = (xp.sum(weights * f, axis=(-2, -1)) for f in (fb, fs, fa))
 
     # -- scenario I: the straight flank between root and base circle (zero length in II) ---
     _, y_start = g.point(g.involute_start_roll)
     y_root = g.root_axial_position
     ell = y_start - y_root
-    ys = jnp.broadcast_to(_lift(y_root + 0.5 * ell * (1.0 + xq), t_c.ndim + 2), t_c.shape + (1, xq.size))
-    hs = jnp.broadcast_to(g.straight_half_thickness, ys.shape)
-    fb, fs, fa = load.energy(hs, ys, jnp.ones(()))
+    ys = xp.broadcast_to(_lift(y_root + 0.5 * ell * (1.0 + xq), t_c.ndim + 2), t_c.shape + (1, xq.size))
+    hs = xp.broadcast_to(g.straight_half_thickness, ys.shape)
+    fb, fs, fa = load.energy(hs, ys, xp.ones(()))
     weights = _lift(0.5 * ell * wq, fb.ndim)
-    cb, cs, ca = (c + jnp.sum(weights * f, axis=(-2, -1)) for c, f in ((cb, fb), (cs, fs), (ca, fa)))
+    cb, cs, ca = (c + xp.sum(weights * f, axis=(-2, -1)) for c, f in ((cb, fb), (cs, fs), (ca, fa)))
 
     # -- fillet foundation (Sainsot et al. 2004) -------------------------------------------
     theta_f = g.root_half_angle
@@ -212,10 +214,10 @@ def tooth_compliance(
     s_f = 2.0 * r_f * theta_f
     tan1 = load.s1 / load.c1
     # u_f: from the chord joining the root points to where the load line crosses the axis.
-    u_f = load.y_c - load.h_c * tan1 - r_f * jnp.cos(theta_f)
+    u_f = load.y_c - load.h_c * tan1 - r_f * xp.cos(theta_f)
     h_fi = r_f / g.bore_radius
-    basis = jnp.stack([1 / theta_f**2, h_fi**2, h_fi / theta_f, 1 / theta_f, h_fi, jnp.ones_like(h_fi)])
-    l_s, m_s, p_s, q_s = jnp.asarray(_SAINSOT) @ basis
+    basis = xp.stack([1 / theta_f**2, h_fi**2, h_fi / theta_f, 1 / theta_f, h_fi, xp.ones_like(h_fi)])
+    l_s, m_s, p_s, q_s = xp.asarray(_SAINSOT) @ basis
     ratio = u_f / s_f
     cf = load.c1**2 / (load.E * load.L) * (l_s * ratio**2 + m_s * ratio + p_s * (1.0 + q_s * tan1**2))
     return cb, cs, ca, cf
@@ -326,10 +328,11 @@ def _antiderivative_matrix(n: int) -> np.ndarray:
 
 def hertz_compliance(pair: GearPair, contact_length_loss: ArrayLike = 0.0) -> Float[Array, "..."]:
     """1/k_h = 4 (1 - nu^2) / (pi E (L - Delta L)), m/N (eq. 26 with eq. 27a)."""
-    E = jnp.asarray(pair.youngs_modulus, dtype=float)
-    nu = jnp.asarray(pair.poisson_ratio, dtype=float)
-    L = jnp.asarray(pair.face_width, dtype=float)
-    return 4.0 * (1.0 - nu**2) / (jnp.pi * E * (L - jnp.asarray(contact_length_loss)))
+    xp = array_namespace(pair, contact_length_loss)
+    E = xp.asarray(pair.youngs_modulus, dtype=float)
+    nu = xp.asarray(pair.poisson_ratio, dtype=float)
+    L = xp.asarray(pair.face_width, dtype=float)
+    return 4.0 * (1.0 - nu**2) / (np.pi * E * (L - xp.asarray(contact_length_loss)))
 
 
 def _contact_roll(pair: GearPair, s, which: str):

@@ -26,7 +26,7 @@ from jaxtyping import Array, Float, Int
 
 from .._defaults import DEFAULT_SPALL_SIZE as DEFAULT_SPALL_SIZE
 from .._units import MM
-from ._geometry import GearPair, _concrete
+from ._geometry import GearPair, _concrete, array_namespace
 
 _MEMBERS = ("pinion", "gear")
 
@@ -85,21 +85,21 @@ class Spall(eqx.Module):
         for name, strict in (("length", False), ("width", True), ("depth", True)):
             v = getattr(self, name)
             if _concrete(v):
-                a = jnp.asarray(v)
+                a = np.asarray(v)
                 bad = (a <= 0) if strict else (a < 0)
-                if bool(jnp.any(bad | ~jnp.isfinite(a))):
+                if bool(np.any(bad | ~np.isfinite(a))):
                     rel = "> 0" if strict else ">= 0"
                     raise ValueError(
                         f"Spall.{name} must be finite and {rel} m, got {_show(a)} m "
                         f"(sizes are in metres: {DEFAULT_SPALL_SIZE / MM:g} mm is {DEFAULT_SPALL_SIZE:g})"
                     )
         if self.position is not None and _concrete(self.position):
-            p = jnp.asarray(self.position)
-            if bool(jnp.any(~(p > 0) | ~jnp.isfinite(p))):
+            p = np.asarray(self.position)
+            if bool(np.any(~(p > 0) | ~np.isfinite(p))):
                 raise ValueError(f"Spall.position is a radius and must be finite and > 0 m, got {_show(p)}")
         if _concrete(self.tooth):
-            t = jnp.asarray(self.tooth)
-            if not jnp.issubdtype(t.dtype, jnp.integer) or bool(jnp.any(t < 0)):
+            t = np.asarray(self.tooth)
+            if not np.issubdtype(t.dtype, np.integer) or bool(np.any(t < 0)):
                 raise ValueError(f"Spall.tooth must be a non-negative integer, got {_show(t)}")
 
 
@@ -144,10 +144,11 @@ def as_spall_tuple(spalls: Spall | Sequence[Spall] | None) -> tuple[Spall, ...]:
 
 def spall_position(pair: GearPair, spall: Spall) -> Float[Array, "*batch"]:
     """The spall's centre radius, m: its `position`, or the member's pitch radius if None."""
+    xp = array_namespace(pair, spall)
     g = getattr(pair, spall.on)
     if spall.position is None:
-        return jnp.broadcast_to(g.pitch_radius, jnp.shape(spall.length))
-    return jnp.asarray(spall.position, dtype=float)
+        return xp.broadcast_to(g.pitch_radius, xp.shape(spall.length))
+    return xp.asarray(spall.position, dtype=float)
 
 
 def validate_spalls(pair: GearPair, spalls: Sequence[Spall]) -> None:
@@ -217,9 +218,9 @@ def _validate(pair: GearPair, spalls: tuple[Spall, ...]) -> None:
             if a.on != b.on:
                 continue
             pa, pb = spall_position(pair, a), spall_position(pair, b)
-            same = jnp.asarray(a.tooth) == jnp.asarray(b.tooth)
-            overlap = jnp.abs(pa - pb) < 0.5 * (jnp.asarray(a.width) + jnp.asarray(b.width))
-            if bool(jnp.any(same & overlap)):
+            same = np.asarray(a.tooth) == np.asarray(b.tooth)
+            overlap = np.abs(pa - pb) < 0.5 * (np.asarray(a.width) + np.asarray(b.width))
+            if bool(np.any(same & overlap)):
                 raise ValueError(f"spalls {i} and {j} overlap on the same {a.on} tooth; merge them into one")
 
 

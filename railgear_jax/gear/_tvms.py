@@ -28,7 +28,7 @@ from jaxtyping import Array, ArrayLike, Float
 from .._precision import require_x64
 from .._defaults import DEFAULT_POINTS_PER_MESH
 from .._defaults import MIN_POINTS_PER_MESH as MIN_POINTS_PER_MESH
-from ._geometry import GearPair, _concrete
+from ._geometry import GearPair, _concrete, array_namespace
 from ._pem import (
     PEMQuadrature as PEMQuadrature,
     _healthy_pair_compliance,
@@ -66,30 +66,31 @@ class MeshState(eqx.Module):
 
 
 def mesh_state(pair: GearPair, pinion_angle: ArrayLike, max_pairs: int = 2) -> MeshState:
-    theta = jnp.asarray(pinion_angle, dtype=float)
-    xi = theta * (pair.pinion_teeth / (2.0 * jnp.pi))
+    xp = array_namespace(pair, pinion_angle)
+    theta = xp.asarray(pinion_angle, dtype=float)
+    xi = theta * (pair.pinion_teeth / (2.0 * math.pi))
     # A hair of tolerance puts samples at exact multiples of the mesh period (as a table's
     # are, up to round-off) on the side where the new pair has just entered.
-    n = jnp.floor(xi + 1e-9)
+    n = xp.floor(xi + 1e-9)
     f = xi - n
-    j = jnp.arange(max_pairs)
+    j = xp.arange(max_pairs)
     j = _lift(j, f.ndim + 1)
     s = pair.contact_start + (f[..., None] + j) * pair.base_pitch
     active = s <= pair.contact_end
     entry = n.astype(int)[..., None] - j
     return MeshState(
-        s=jnp.minimum(s, pair.contact_end),
+        s=xp.minimum(s, pair.contact_end),
         active=active,
-        pinion_tooth=jnp.mod(entry, pair.pinion_teeth),
-        gear_tooth=jnp.mod(entry, pair.gear_teeth),
+        pinion_tooth=xp.mod(entry, pair.pinion_teeth),
+        gear_tooth=xp.mod(entry, pair.gear_teeth),
     )
 
 
 def _check_pairs(pair: GearPair, quadrature: PEMQuadrature) -> None:
     eps = pair.contact_ratio
-    if not isinstance(eps, jax.core.Tracer) and bool(jnp.any(eps > quadrature.max_pairs)):
+    if _concrete(eps) and bool(np.any(eps > quadrature.max_pairs)):
         raise ValueError(
-            f"contact ratio {float(jnp.max(eps)):.4f} exceeds PEMQuadrature.max_pairs={quadrature.max_pairs}; "
+            f"contact ratio {float(np.max(eps)):.4f} exceeds PEMQuadrature.max_pairs={quadrature.max_pairs}; "
             f"raise max_pairs"
         )
 
@@ -159,7 +160,7 @@ def _window_size(pair: GearPair, theta, spalls: tuple[Spall, ...], max_pairs: in
     keys = np.concatenate([keys, keys + z])
     # The tooth is in contact for eps (the contact ratio) of those max_pairs mesh cycles.
     eps = pair.contact_ratio
-    span = float(min(float(jnp.max(eps)), max_pairs)) if _concrete(eps) else float(max_pairs)
+    span = float(min(float(np.max(eps)), max_pairs)) if _concrete(eps) else float(max_pairs)
     start = np.mod(np.arange(z) - 2 * _WINDOW_MARGIN, z)
     count = np.searchsorted(keys, start + span + 4 * _WINDOW_MARGIN) - np.searchsorted(keys, start)
     # Non-finite angles sort to the end and may fall inside any window.
@@ -280,6 +281,32 @@ def stiffness_table(
     return _stiffness_table(pair, spalls, int(points_per_mesh), quadrature)
 
 
+def _healthy_mesh_period(pair: GearPair, angles, quadrature: PEMQuadrature):
+    """The healthy pattern over one mesh period at pinion `angles` (rad, shape (n,) within
+    [0, 2 pi / z_p)): (MeshState, pair compliances (n, J), pair stiffnesses (n, J), 0 where
+    the slot's pair is out of contact)."""
+    st = mesh_state(pair, angles, quadrature.max_pairs)
+    c_h = _healthy_pair_compliance(pair, st.s, quadrature)
+    return st, c_h, array_namespace(c_h).where(st.active, 1.0 / c_h, 0.0)
+
+
+def healthy_stiffness_peak(
+    pair: GearPair, points_per_mesh: int = DEFAULT_POINTS_PER_MESH, quadrature: PEMQuadrature = PEMQuadrature()
+) -> float:
+    """The largest value of the healthy `stiffness_table(pair, None, points_per_mesh)`, N/m.
+
+    The healthy stiffness repeats every mesh period (the pinion angle enters only through
+    its phase), so one period's `points_per_mesh` samples hold the table's largest value.
+    They are evaluated eagerly by the table's own formulas (`_healthy_mesh_period`, NumPy
+    for a concrete pair, `array_namespace`): nothing is compiled, so a check before a run
+    (the step's stability limit) costs milliseconds. `pair`: one concrete pair.
+    """
+    step = 2.0 * math.pi / pair.pinion_teeth
+    angles = np.arange(points_per_mesh) / points_per_mesh * step
+    _, _, k_h = _healthy_mesh_period(pair, angles, quadrature)
+    return float(np.max(np.sum(k_h, axis=-1)))
+
+
 @eqx.filter_jit
 def _stiffness_table(pair, spalls, points_per_mesh, quadrature):
     spalls = checked_spalls(pair, spalls)
@@ -293,10 +320,7 @@ def _stiffness_table(pair, spalls, points_per_mesh, quadrature):
         values = _mesh_stiffness_general(pair, jnp.asarray(angles.ravel()), spalls, quadrature)
         return MeshStiffnessTable(values=values, period=float(period))
     (sp,) = spalls
-    # One mesh period of the healthy pattern: pair compliances per slot.
-    st = mesh_state(pair, jnp.asarray(frac * step), quadrature.max_pairs)
-    c_h = _healthy_pair_compliance(pair, st.s, quadrature)  # (ppm, J)
-    k_h = jnp.where(st.active, 1.0 / c_h, 0.0)
+    st, c_h, k_h = _healthy_mesh_period(pair, jnp.asarray(frac * step), quadrature)
     # The spalled tooth enters at cycle `tooth` and is in slot j of the j-th cycle after.
     # There, only that pair's compliance changes: K = K_h - k_pair + 1 / (1/k_pair + change).
     ms = _member_spalls(pair, spalls, sp.on)

@@ -44,7 +44,7 @@ def track_extent(vehicle: Vehicle, scenario: AbstractScenario) -> tuple[float, f
     v_max the scenario's speed bound and reach the outermost wheelset's distance from the car
     centre plus TRACK_MARGIN.
     """
-    reach = TRACK_MARGIN + float(jnp.max(jnp.abs(vehicle.wheelset_positions)))
+    reach = TRACK_MARGIN + float(np.max(np.abs(vehicle.wheelset_positions)))
     v_max = scenario.max_speed_bound(vehicle)
     length = v_max * scenario.duration + 2 * reach + 2 * TRACK_RUN_OUT
     return length, -reach - TRACK_RUN_OUT
@@ -127,16 +127,17 @@ def check_dtype(dtype):
 def _omega_max(vehicle: Vehicle, points_per_mesh: int) -> float:
     """Highest undamped natural angular frequency, rad/s, of the model linearised at rest.
 
-    K: the linear elements, the mesh at the healthy table's largest stiffness (a spall only
-    lowers it) and the Hertz contacts linearised at the static wheel load,
+    K: the linear elements, the mesh at the healthy table's largest stiffness
+    (`healthy_stiffness_peak`, nothing compiled; a spall only lowers it) and the Hertz
+    contacts linearised at the static wheel load,
     dN/dz = 1.5 N^(1/3) / G per wheel; omega_max^2 the largest eigenvalue of M^-1/2 K M^-1/2.
     """
-    from ..gear._tvms import stiffness_table
+    from ..gear._tvms import healthy_stiffness_peak
     from ..vehicle._forces import W_Z, mesh_rows
 
     K, _ = vehicle.elements().assemble(N_BODIES)
     K = np.asarray(K)
-    k_mesh = float(jnp.max(stiffness_table(vehicle.gear, None, points_per_mesh=points_per_mesh).values))
+    k_mesh = healthy_stiffness_peak(vehicle.gear, points_per_mesh)
     rows = np.asarray(mesh_rows(vehicle))
     K = K + k_mesh * rows.T @ rows
     load = float(vehicle.total_mass) * GRAVITY / (2 * N_WHEELSETS)
@@ -222,7 +223,7 @@ def check_step(vehicle, sample_rate, dt, points_per_mesh=DEFAULT_POINTS_PER_MESH
 def check_sample_rate(vehicle, sample_rate, v_max) -> None:
     """The output rate at least twice the highest mesh frequency the run reaches (speed
     bound `v_max`, m/s); else ValueError naming the rate, the mesh frequency and the speed."""
-    f_mesh = float(jnp.max(mesh_frequency(vehicle, v_max)))
+    f_mesh = float(np.max(mesh_frequency(vehicle, v_max)))
     if sample_rate < 2 * f_mesh:
         raise ValueError(
             f"sample_rate {sample_rate:g} Hz is below twice the highest mesh frequency "

@@ -27,27 +27,29 @@ terms of eqs. (11c)-(18c), several of which have sign or lever-arm typos (docs/d
 from __future__ import annotations
 
 import equinox as eqx
-import jax.numpy as jnp
 import numpy as np
 from jaxtyping import Array, ArrayLike, Float
+
+from ..gear._geometry import array_namespace
 
 DOF_PER_BODY = 3
 
 
 def translation_row(direction: str, lx: ArrayLike, lz: ArrayLike) -> Float[Array, "... 3"]:
     """B for a translational element along `direction` ("x" or "z") attached at (lx, lz), m."""
-    lx, lz = jnp.broadcast_arrays(jnp.asarray(lx, dtype=float), jnp.asarray(lz, dtype=float))
-    zero, one = jnp.zeros_like(lx), jnp.ones_like(lx)
+    xp = array_namespace(lx, lz)
+    lx, lz = xp.broadcast_arrays(xp.asarray(lx, dtype=float), xp.asarray(lz, dtype=float))
+    zero, one = xp.zeros_like(lx), xp.ones_like(lx)
     if direction == "x":
-        return jnp.stack([one, zero, -lz], axis=-1)
+        return xp.stack([one, zero, -lz], axis=-1)
     if direction == "z":
-        return jnp.stack([zero, one, lx], axis=-1)
+        return xp.stack([zero, one, lx], axis=-1)
     raise ValueError(f"direction must be 'x' or 'z', got {direction!r}")
 
 
 def torsion_row(shape: tuple[int, ...] = ()) -> Float[Array, "... 3"]:
     """B for a torsion element (relative rotation of two bodies)."""
-    return jnp.broadcast_to(jnp.asarray([0.0, 0.0, 1.0]), shape + (3,))
+    return np.broadcast_to(np.asarray([0.0, 0.0, 1.0]), shape + (3,))
 
 
 class ElementSet(eqx.Module):
@@ -77,19 +79,20 @@ class ElementSet(eqx.Module):
 
     def kinematic_matrix(self, n_bodies: int) -> Float[Array, "E dof"]:
         """G with Delta = G q, q the (n_bodies * 3,) body-major coordinate vector."""
-        E = self.size
-        G = jnp.zeros((E, n_bodies * DOF_PER_BODY), dtype=self.row_a.dtype)
-        rows = np.arange(E)[:, None]
+        xp = array_namespace(self)
+        # B_a and B_b placed at their bodies' columns by constant 0/1 selections (exact: one
+        # non-zero term per entry), which NumPy and jax.numpy evaluate alike
+        dofs = np.arange(n_bodies * DOF_PER_BODY)
         cols_a = np.asarray(self.body_a)[:, None] * DOF_PER_BODY + np.arange(DOF_PER_BODY)[None, :]
         cols_b = np.asarray(self.body_b)[:, None] * DOF_PER_BODY + np.arange(DOF_PER_BODY)[None, :]
-        G = G.at[rows, cols_a].add(self.row_a)
-        G = G.at[rows, cols_b].add(-self.row_b)
-        return G
+        at_a = (cols_a[:, :, None] == dofs).astype(self.row_a.dtype)  # (E, 3, dof)
+        at_b = (cols_b[:, :, None] == dofs).astype(self.row_b.dtype)
+        return xp.einsum("ek,ekd->ed", self.row_a, at_a) - xp.einsum("ek,ekd->ed", self.row_b, at_b)
 
     def assemble(self, n_bodies: int) -> tuple[Float[Array, "dof dof"], Float[Array, "dof dof"]]:
         """(K, C): the global stiffness and damping matrices, G^T diag(n k) G and G^T diag(n c) G."""
         G = self.kinematic_matrix(n_bodies)
-        n = jnp.asarray(self.multiplicity, dtype=G.dtype)
+        n = array_namespace(G).asarray(self.multiplicity, dtype=G.dtype)
         K = G.T @ ((n * self.stiffness)[:, None] * G)
         C = G.T @ ((n * self.damping)[:, None] * G)
         return K, C
@@ -101,18 +104,20 @@ class ElementSet(eqx.Module):
     def potential_energy(self, G: Float[Array, "E dof"], q: Float[Array, " dof"]) -> Float[Array, ""]:
         """Strain energy sum n k Delta^2 / 2, J."""
         d = G @ q
-        return 0.5 * jnp.sum(jnp.asarray(self.multiplicity, dtype=d.dtype) * self.stiffness * d * d)
+        xp = array_namespace(d)
+        return 0.5 * xp.sum(xp.asarray(self.multiplicity, dtype=d.dtype) * self.stiffness * d * d)
 
 
 def concatenate(groups: list[ElementSet]) -> ElementSet:
     """One ElementSet from several (element groups built per type, vectorised over wheelsets)."""
+    xp = array_namespace(groups)
     return ElementSet(
         body_a=sum((g.body_a for g in groups), ()),
         body_b=sum((g.body_b for g in groups), ()),
-        row_a=jnp.concatenate([g.row_a for g in groups]),
-        row_b=jnp.concatenate([g.row_b for g in groups]),
-        stiffness=jnp.concatenate([g.stiffness for g in groups]),
-        damping=jnp.concatenate([g.damping for g in groups]),
+        row_a=xp.concatenate([g.row_a for g in groups]),
+        row_b=xp.concatenate([g.row_b for g in groups]),
+        stiffness=xp.concatenate([g.stiffness for g in groups]),
+        damping=xp.concatenate([g.damping for g in groups]),
         multiplicity=sum((g.multiplicity for g in groups), ()),
         names=sum((g.names for g in groups), ()),
     )
@@ -132,15 +137,16 @@ def group(
     body_a = np.atleast_1d(np.asarray(body_a, dtype=int))
     body_b = np.atleast_1d(np.asarray(body_b, dtype=int))
     m = body_a.shape[0]
-    row_a = jnp.broadcast_to(jnp.asarray(row_a, dtype=float), (m, 3))
-    row_b = jnp.broadcast_to(jnp.asarray(row_b, dtype=float), (m, 3))
+    xp = array_namespace(row_a, row_b, stiffness, damping)
+    row_a = xp.broadcast_to(xp.asarray(row_a, dtype=float), (m, 3))
+    row_b = xp.broadcast_to(xp.asarray(row_b, dtype=float), (m, 3))
     return ElementSet(
         body_a=tuple(int(i) for i in body_a),
         body_b=tuple(int(i) for i in body_b),
         row_a=row_a,
         row_b=row_b,
-        stiffness=jnp.broadcast_to(jnp.asarray(stiffness, dtype=float), (m,)),
-        damping=jnp.broadcast_to(jnp.asarray(damping, dtype=float), (m,)),
+        stiffness=xp.broadcast_to(xp.asarray(stiffness, dtype=float), (m,)),
+        damping=xp.broadcast_to(xp.asarray(damping, dtype=float), (m,)),
         multiplicity=(int(multiplicity),) * m,
         names=tuple(f"{name}[{i}]" for i in range(m)),
     )

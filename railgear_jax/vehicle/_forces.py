@@ -30,6 +30,7 @@ from ._mesh import mesh_force, transmission_error
 from ._scenario import running_resistance
 from ._bodies import CAR, GEARBOX, MOTOR, N_DOF, N_WHEELSETS, PINION, ROTOR, WHEELSET
 from ._vehicle import Vehicle
+from ..gear._geometry import array_namespace
 from ._wheel_rail import adhesion_coefficient, hertz_force
 
 
@@ -103,15 +104,22 @@ and wheelset pitch, of each wheelset's drive."""
 
 def mesh_coefficients(vehicle: Vehicle) -> Float[Array, "4 6"]:
     """d(delta_i)/dq at the coordinates `MESH_DOFS[i]` (eq. 24a): n, -n, -r_bp, -r_bg."""
+    xp = array_namespace(vehicle)
     n = vehicle.mesh_normals
-    ones = jnp.ones(n.shape[0])
+    ones = np.ones(n.shape[0])
     rbp, rbg = vehicle.gear.pinion.base_radius, vehicle.gear.gear.base_radius
-    return jnp.stack([n[:, 0], n[:, 1], -n[:, 0], -n[:, 1], -rbp * ones, -rbg * ones], axis=1)
+    return xp.stack([n[:, 0], n[:, 1], -n[:, 0], -n[:, 1], -rbp * ones, -rbg * ones], axis=1)
+
+
+# (4, 6, 81): 1 where mesh i's coefficient j sits in its row (the coordinate MESH_DOFS[i, j])
+_MESH_PLACES = (MESH_DOFS[:, :, None] == np.arange(N_DOF)).astype(float)
 
 
 def mesh_rows(vehicle: Vehicle) -> Float[Array, "4 81"]:
     """d(delta)/dq of the four meshes, (4, 81): n . (q_p - q_w) - r_bp beta_p - r_bg beta_w (eq. 24a)."""
-    return jnp.zeros((N_WHEELSETS, N_DOF)).at[np.arange(N_WHEELSETS)[:, None], MESH_DOFS].set(mesh_coefficients(vehicle))
+    c = mesh_coefficients(vehicle)
+    # placed by a constant 0/1 selection (exact: one non-zero term per entry)
+    return array_namespace(c).einsum("ij,ijd->id", c, _MESH_PLACES.astype(c.dtype))
 
 
 def mesh_deflection(q: Float[Array, " 81"], coefficients: Float[Array, "4 6"]) -> Float[Array, " 4"]:

@@ -10,11 +10,14 @@ from __future__ import annotations
 import jax.numpy as jnp
 from jaxtyping import Array, ArrayLike, Float
 
+from ..gear._geometry import array_namespace
+
 
 def motor_curve(omega: ArrayLike, max_torque: ArrayLike, max_power: ArrayLike) -> Float[Array, "..."]:
     """Available torque T(omega) = min(T_max, P_max / |omega|), N m; omega in rad/s (paper
     Fig. 7), written P_max / max(|omega|, omega_b) with the base speed omega_b = P_max / T_max."""
-    return max_power / jnp.maximum(jnp.abs(jnp.asarray(omega)), max_power / max_torque)
+    xp = array_namespace(omega, max_torque, max_power)
+    return max_power / xp.maximum(xp.abs(xp.asarray(omega)), max_power / max_torque)
 
 
 def base_speed(max_torque: ArrayLike, max_power: ArrayLike) -> Float[Array, "..."]:

@@ -7,7 +7,6 @@ from typing import Any
 
 import equinox as eqx
 import jax
-import jax.numpy as jnp
 import numpy as np
 
 
@@ -51,5 +50,5 @@ def _check_real(name: str, v) -> None:
         kind = np.asarray(v).dtype.kind if not isinstance(v, jax.Array) else np.dtype(v.dtype).kind
         if kind not in "iuf":
             raise TypeError(f"{name} must be a float or an array of floats, got {v!r}")
-        if not bool(jnp.all(jnp.isfinite(jnp.asarray(v)))):
+        if not bool(np.all(np.isfinite(np.asarray(v)))):
             raise ValueError(f"{name} must be finite, got {v!r}")

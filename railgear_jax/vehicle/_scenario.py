@@ -56,9 +56,9 @@ def _positive(name, v, allow_zero=False):
             if kind not in "iuf":
                 raise TypeError(f"{name} must be a number (float or array of floats), got {v!r}")
         if _concrete(v):
-            a = jnp.asarray(v)
+            a = np.asarray(v)
             ok = (a >= 0) if allow_zero else (a > 0)
-            if not bool(jnp.all(ok & jnp.isfinite(a))):
+            if not bool(np.all(ok & np.isfinite(a))):
                 rel = ">= 0" if allow_zero else "> 0"
                 raise ValueError(f"{name} must be finite and {rel}, got {v!r}")
 
@@ -147,10 +147,10 @@ def traction_speed_bound(vehicle, v0: float, duration: float) -> float:
     """Upper bound of the speed after `duration` s of full traction from v0, m/s; over a batch
     of vehicles, the fastest combination (`full_traction_speed_bound`)."""
     return full_traction_speed_bound(
-        float(v0), float(duration), ratio_per_radius=vehicle.ratio / float(jnp.min(jnp.asarray(vehicle.wheel_radius))),
-        equivalent_mass=float(jnp.min(vehicle.total_mass + vehicle.rotating_equivalent_mass)),
-        max_torque=float(jnp.max(jnp.asarray(vehicle.motor_max_torque))),
-        max_power=float(jnp.max(jnp.asarray(vehicle.motor_max_power))),
+        float(v0), float(duration), ratio_per_radius=vehicle.ratio / float(np.min(vehicle.wheel_radius)),
+        equivalent_mass=float(np.min(vehicle.total_mass + vehicle.rotating_equivalent_mass)),
+        max_torque=float(np.max(vehicle.motor_max_torque)),
+        max_power=float(np.max(vehicle.motor_max_power)),
     )
 
 
@@ -162,13 +162,13 @@ def full_traction_speed_bound(v0: float, duration: float, *, ratio_per_radius: f
     Integrates v' = 4 T(omega(v)) (z_g/z_p) / (r_w (M + M_rot)) with omega = v (z_g/z_p) / r_w
     (`ratio_per_radius`, 1/m) and T the motor curve (`motor_curve`), no losses and no
     resistance, by explicit Euler steps of 10 ms; T(omega) is concave-decreasing, so Euler
-    overestimates. Concrete numbers only (evaluated eagerly, also while a caller is traced).
+    overestimates. Concrete numbers only (Python floats: `motor_curve` runs in NumPy, also
+    while a caller is traced).
     """
     v, dt = v0, 1e-2
-    with jax.ensure_compile_time_eval():
-        for _ in range(int(math.ceil(duration / dt))):
-            torque = float(motor_curve(v * ratio_per_radius, max_torque, max_power))
-            v += dt * 4 * torque * ratio_per_radius / equivalent_mass
+    for _ in range(int(math.ceil(duration / dt))):
+        torque = float(motor_curve(v * ratio_per_radius, max_torque, max_power))
+        v += dt * 4 * torque * ratio_per_radius / equivalent_mass
     return v
 
 
@@ -176,9 +176,8 @@ def held_torque_problem(torque: float, speed: float, vehicle) -> str | None:
     """Why a torque per motor held at `speed` (m/s) is not available from `vehicle`'s motor
     curve, or None: the message names the torque, the curve's value there (the smallest over
     a batch of vehicles) and the allowed range."""
-    omega = speed * vehicle.ratio / float(jnp.min(jnp.asarray(vehicle.wheel_radius)))
-    with jax.ensure_compile_time_eval():
-        avail = float(jnp.min(motor_curve(omega, jnp.asarray(vehicle.motor_max_torque), jnp.asarray(vehicle.motor_max_power))))
+    omega = speed * vehicle.ratio / float(np.min(vehicle.wheel_radius))
+    avail = float(np.min(motor_curve(omega, np.asarray(vehicle.motor_max_torque), np.asarray(vehicle.motor_max_power))))
     if torque > avail * (1 + 1e-9):
         return (f"{torque:.1f} N m exceeds the motor curve ({avail:.1f} N m at {omega:.0f} rad/s); "
                 f"allowed: 0 .. {avail:.1f} N m")
@@ -253,7 +252,7 @@ class TractionRun(AbstractScenario):
         return (1.0 - f) * held + f * limit
 
     def max_speed_bound(self, vehicle) -> float:
-        v0 = float(jnp.max(jnp.asarray(self.start_speed)))
+        v0 = float(np.max(self.start_speed))
         return traction_speed_bound(vehicle, v0, self.traction_time)
 
 
@@ -311,14 +310,14 @@ class ConstantSpeed(AbstractScenario):
         return pi_torque(self.feedforward_torque(vehicle), self.speed - v, integral, self.kp, self.ki, limit)
 
     def max_speed_bound(self, vehicle) -> float:
-        return float(jnp.max(jnp.asarray(self.speed)))
+        return float(np.max(self.speed))
 
     def validate(self, vehicle) -> None:
         """The held torque must be available from the motor curve at the held speed."""
         if self.motor_torque is None:
             return
         problem = held_torque_problem(
-            float(jnp.max(jnp.asarray(self.motor_torque))), float(jnp.max(jnp.asarray(self.speed))), vehicle
+            float(np.max(self.motor_torque)), float(np.max(self.speed)), vehicle
         )
         if problem is not None:
             raise ValueError(f"ConstantSpeed.motor_torque {problem}")

@@ -24,7 +24,7 @@ from . import _linear_elements
 from ._bodies import BODY_GROUPS, BOGIE_SIDE, N_BODIES, PINION, ROTOR, WHEELSET, WHEELSET_BOGIE, WHEELSET_SIDE
 from ._elements import ElementSet, concatenate
 from ._parameters import _all_paths, _check_real, _leaf_paths, _replace
-from ..gear._geometry import GearPair, _concrete
+from ..gear._geometry import GearPair, _concrete, array_namespace
 
 
 def _a(name: str) -> float:
@@ -167,11 +167,11 @@ class Vehicle(eqx.Module):
                     _check_real(f"Vehicle.{f.name}", getattr(self, f.name))
             for name in _POSITIVE:
                 v = getattr(self, name)
-                if _concrete(v) and not bool(jnp.all(jnp.asarray(v) > 0)):
+                if _concrete(v) and not bool(np.all(np.asarray(v) > 0)):
                     raise ValueError(f"Vehicle.{name} must be > 0, got {v!r}")
             for name in _NON_NEGATIVE:
                 v = getattr(self, name)
-                if _concrete(v) and not bool(jnp.all(jnp.asarray(v) >= 0)):
+                if _concrete(v) and not bool(np.all(np.asarray(v) >= 0)):
                     raise ValueError(f"Vehicle.{name} must be >= 0, got {v!r}")
             if _concrete(self.l_pbgh, self.l_gbgh) and float(self.l_pbgh + self.l_gbgh) >= float(
                 self.gear.centre_distance
@@ -190,20 +190,21 @@ class Vehicle(eqx.Module):
     @property
     def half_wheelbase(self) -> Float[Array, ""]:
         """Axle to bogie centre, m: l_epkb - l_epka (= l_ipkb + l_ipka = 1.1 m by Table 1)."""
-        return jnp.asarray(self.l_epkb - self.l_epka)
+        return array_namespace(self).asarray(self.l_epkb - self.l_epka)
 
     @property
     def wheelset_positions(self) -> Float[Array, " 4"]:
         """Longitudinal positions of the wheelsets from the car centre, m (front first)."""
         # the sign tables in the lengths' dtype: numpy float64 would promote a float32 vehicle
+        xp = array_namespace(self)
         dtype = jnp.result_type(self.l_skc)
-        bogie, side = jnp.asarray(BOGIE_SIDE[WHEELSET_BOGIE], dtype), jnp.asarray(WHEELSET_SIDE, dtype)
+        bogie, side = xp.asarray(BOGIE_SIDE[WHEELSET_BOGIE], dtype), xp.asarray(WHEELSET_SIDE, dtype)
         return bogie * self.l_skc + side * self.half_wheelbase
 
     @property
     def drive_horizontal(self) -> Float[Array, ""]:
         """Horizontal axle-pinion distance l_pbgh + l_gbgh, m."""
-        return jnp.asarray(self.l_pbgh + self.l_gbgh, dtype=float)
+        return array_namespace(self).asarray(self.l_pbgh + self.l_gbgh, dtype=float)
 
     @property
     def drive_rise(self) -> Float[Array, ""]:
@@ -213,27 +214,28 @@ class Vehicle(eqx.Module):
         (0.3875 m): the centre line rises about 21 deg from the axle to the pinion.
         """
         a = self.gear.centre_distance
-        return jnp.sqrt(a * a - self.drive_horizontal**2)
+        return array_namespace(self).sqrt(a * a - self.drive_horizontal**2)
 
     @property
     def multiplicity(self) -> Float[Array, " 27"]:
         """Physical bodies per modelled body (2 for the axleboxes, left and right)."""
-        return jnp.asarray(np.concatenate([np.full(g.count, g.multiplicity) for g in BODY_GROUPS]))
+        return array_namespace(self).asarray(np.concatenate([np.full(g.count, g.multiplicity) for g in BODY_GROUPS]))
 
     @property
     def mass_vector(self) -> Float[Array, " 81"]:
         """Diagonal of the mass matrix (body-major: m, m, I per body; axleboxes counted twice)."""
+        xp = array_namespace(self)
         blocks = []
         for g in BODY_GROUPS:
-            m, i = jnp.asarray(getattr(self, g.mass)), jnp.asarray(getattr(self, g.inertia))
-            per = g.multiplicity * jnp.stack([m, m, i]).astype(float)
-            blocks.append(jnp.broadcast_to(per, (g.count, 3)))
-        return jnp.concatenate(blocks, axis=0).reshape(-1)
+            m, i = xp.asarray(getattr(self, g.mass)), xp.asarray(getattr(self, g.inertia))
+            per = g.multiplicity * xp.stack([m, m, i]).astype(float)
+            blocks.append(xp.broadcast_to(per, (g.count, 3)))
+        return xp.concatenate(blocks, axis=0).reshape(-1)
 
     @property
     def total_mass(self) -> Float[Array, ""]:
         """Sum of all masses, kg (both axleboxes of each wheelset)."""
-        return jnp.sum(self.mass_vector.reshape(N_BODIES, 3)[:, 0])
+        return array_namespace(self).sum(self.mass_vector.reshape(N_BODIES, 3)[:, 0])
 
     @property
     def rolling_rates(self) -> Float[Array, " 81"]:
@@ -241,17 +243,13 @@ class Vehicle(eqx.Module):
 
         The pinion turns the other way (external mesh); the rotor is coaxial with it.
         """
-        r = jnp.zeros((N_BODIES, 3))
-        r = r.at[WHEELSET, 2].set(1.0 / self.wheel_radius)
-        r = r.at[PINION, 2].set(-self.ratio / self.wheel_radius)
-        r = r.at[ROTOR, 2].set(-self.ratio / self.wheel_radius)
-        return r.reshape(-1)
+        return (_WHEELSET_PITCH - self.ratio * _DRIVE_PITCH) / array_namespace(self).asarray(self.wheel_radius, dtype=float)
 
     @property
     def rotating_equivalent_mass(self) -> Float[Array, ""]:
         """Sum I rho^2 over the rolling parts, kg: the rotating-inertia equivalent mass."""
         i = self.mass_vector * self.rolling_rates**2
-        return jnp.sum(i)
+        return array_namespace(self).sum(i)
 
     @property
     def mesh_normals(self) -> Float[Array, "4 2"]:
@@ -264,11 +262,12 @@ class Vehicle(eqx.Module):
         are then the same for every wheelset (-r_bp beta_p - r_bg beta_w): neighbouring
         gearboxes are mirror images, so their tooth forces point differently.
         """
-        a0 = jnp.asarray(self.gear.pressure_angle, dtype=float)
-        side = jnp.asarray(WHEELSET_SIDE)
-        phi = jnp.arctan2(-self.drive_rise * jnp.ones(4), -side * self.drive_horizontal)
-        nx0, nz0 = -jnp.sin(a0), jnp.cos(a0)
-        return jnp.stack([nx0 * jnp.cos(phi) - nz0 * jnp.sin(phi), nx0 * jnp.sin(phi) + nz0 * jnp.cos(phi)], axis=-1)
+        xp = array_namespace(self)
+        a0 = xp.asarray(self.gear.pressure_angle, dtype=float)
+        side = np.asarray(WHEELSET_SIDE)
+        phi = xp.arctan2(-self.drive_rise * np.ones(4), -side * self.drive_horizontal)
+        nx0, nz0 = -xp.sin(a0), xp.cos(a0)
+        return xp.stack([nx0 * xp.cos(phi) - nz0 * xp.sin(phi), nx0 * xp.sin(phi) + nz0 * xp.cos(phi)], axis=-1)
 
     def mesh_equivalent_mass(self) -> Float[Array, ""]:
         """m_e of the mesh: 1/m_e = 1/m_p + r_bp^2/I_p + 1/M_w + r_bg^2/I_w, kg."""
@@ -323,6 +322,17 @@ class Vehicle(eqx.Module):
         `LINEAR_ELEMENTS` (90 elements for the paper's vehicle)."""
         # read from its module at each call, so that an entry added to the table takes effect
         return concatenate([g for build in _linear_elements.LINEAR_ELEMENTS for g in build(self)])
+
+
+def _pitch_selection(bodies) -> np.ndarray:
+    """(81,) 1 at the pitch coordinate of each of `bodies`, 0 elsewhere."""
+    r = np.zeros((N_BODIES, 3))
+    r[bodies, 2] = 1.0
+    return r.reshape(-1)
+
+
+_WHEELSET_PITCH = _pitch_selection(WHEELSET)
+_DRIVE_PITCH = _pitch_selection(np.concatenate([np.atleast_1d(PINION), np.atleast_1d(ROTOR)]))
 
 
 def mesh_frequency(vehicle: Vehicle, speed) -> float | Array:

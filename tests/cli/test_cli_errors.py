@@ -258,16 +258,16 @@ def test_the_compile_log_sees_the_packages_programs(tmp_path):
 
 
 def test_an_unstable_cli_step_is_refused_before_the_simulation_compiles(tmp_path):
-    """The step limit needs the model's highest natural frequency, from the healthy stiffness
-    table: that table is the one program compiled (tests/test_bad_inputs.py
-    `test_stability_check_runs_no_compiled_program`); nothing of the simulation is."""
+    """The step limit needs the model's highest natural frequency, with the healthy mesh
+    stiffness's peak evaluated eagerly (tests/test_bad_inputs.py
+    `test_stability_check_runs_no_compiled_program`): no program of the package is compiled."""
     rc, errors, compiled = _run_logging_compiles(
         ["simulate", "--speed-kmh", "60", "--duration", "0.1", "--dt", "1.5e-4", "--sample-rate", "3333.3333333333",
          "--out", str(tmp_path / "x.nc")], tmp_path,
     )
     assert rc == 2
     assert len(errors) == 1 and "--dt-s" in errors[0] and "stability limit" in errors[0], errors
-    assert compiled == {"_stiffness_table"}, compiled
+    assert compiled == set(), compiled
     assert not (tmp_path / "x.nc").exists()
 
 
