@@ -255,6 +255,13 @@ def _remove_bins(x: Array, mask: Array) -> Array:
     return jnp.fft.irfft(spec * keep, n=n, axis=-1)
 
 
+def _without_regular_components(x, sample_rate, components: MeshComponents, sidebands: bool) -> Array:
+    """x with the DFT bins of the shaft and mesh harmonics (and, with `sidebands`, their
+    sidebands) set to zero: the difference (sidebands) and residual signals."""
+    x = _signal(x)
+    return _remove_bins(x, components.removal_mask(x.shape[-1], sample_rate, sidebands=sidebands))
+
+
 def difference_signal(
     x: Float[ArrayLike, "... n"], sample_rate: float | ArrayLike, components: MeshComponents
 ) -> Float[Array, "... n"]:
@@ -270,9 +277,7 @@ def difference_signal(
         sample_rate: Hz, or samples per revolution for an order-domain signal.
         components: mesh and shaft frequencies (Hz or orders) and band half-width.
     """
-    x = _signal(x)
-    mask = components.removal_mask(x.shape[-1], sample_rate, sidebands=True)
-    return _remove_bins(x, mask)
+    return _without_regular_components(x, sample_rate, components, sidebands=True)
 
 
 def residual_signal(
@@ -283,9 +288,7 @@ def residual_signal(
     As `difference_signal` but the sidebands are kept (Zakrajsek et al. 1993, sec. "NA4"):
     they carry the modulation that grows as damage spreads.
     """
-    x = _signal(x)
-    mask = components.removal_mask(x.shape[-1], sample_rate, sidebands=False)
-    return _remove_bins(x, mask)
+    return _without_regular_components(x, sample_rate, components, sidebands=False)
 
 
 def fm0(

@@ -39,20 +39,16 @@ from .._defaults import SOLVERS as SOLVERS
 from .._defaults import DIVERGENCE_DISPLACEMENT, DIVERGENCE_MESH_RATE, DIVERGENCE_ROTATION
 
 
-class Integrator(enum.Enum):
-    """How `simulate` integrates: the same classical RK4 at the same step either way.
+# The members are the names of `_defaults.SOLVERS` (DIFFRAX = "diffrax", SCAN = "scan"): the
+# list of integrators is written there once, for the command line too, which imports no JAX.
+Integrator = enum.Enum("Integrator", [(name.upper(), name) for name in SOLVERS], module=__name__)
+Integrator.__doc__ = """How `simulate` integrates: the same classical RK4 at the same step either way.
 
-    DIFFRAX: `RK4Substeps` through `diffrax.diffeqsolve` (default; reverse-mode gradients in
-    bounded memory by checkpointing, forward mode by `diffrax.ForwardMode`).
-    SCAN: a hand-written `lax.scan` of the RK4 step (an independent implementation the tests
-    compare against; its reverse-mode memory grows with the window).
-    """
-
-    DIFFRAX = "diffrax"
-    SCAN = "scan"
-
-
-assert {i.value for i in Integrator} == set(SOLVERS), "Integrator and _defaults.SOLVERS name the same integrators"
+DIFFRAX: `RK4Substeps` through `diffrax.diffeqsolve` (default; reverse-mode gradients in
+bounded memory by checkpointing, forward mode by `diffrax.ForwardMode`).
+SCAN: a hand-written `lax.scan` of the RK4 step (an independent implementation the tests
+compare against; its reverse-mode memory grows with the window).
+"""
 DEFAULT_INTEGRATOR = Integrator(DEFAULT_SOLVER)
 
 
