@@ -7,8 +7,8 @@ Measures, each as the best of --repeat fresh processes (`sys.executable`):
   * `railgear --help` and one argparse usage error (`railgear simulate --speed-kmh -5`), s
     (no JAX imported), and bad values refused by the library's validators on the default
     vehicle (spall geometry, sample rate, step, track name, a missing record), s (JAX and the
-    package imported, nothing of the simulation compiled; the step's check compiles the
-    healthy stiffness table);
+    package imported, none of the package's programs compiled), each also as the excess over
+    `import jax` alone measured in the same run;
   * `import railgear_jax` against `import jax` alone, s;
   * `railgear simulate --speed-kmh 60 --duration-s D --out ...` three ways: without a
     cache, with an empty cache directory (cold: it compiles and writes the cache), and again
@@ -77,7 +77,7 @@ def main() -> None:
     t_pkg = _best(args.repeat, [py, "-c", "import jax, railgear_jax"])
     print(f"railgear --help: {t_help:.3f} s; a usage error: {t_err:.3f} s (no JAX imported)")
     for k, t in t_model.items():
-        print(f"  bad value, {k}: {t:.3f} s (target <= 3 s)")
+        print(f"  bad value, {k}: {t:.3f} s (target <= 3 s; {t - t_jax:+.3f} s over import jax)")
     print(f"import jax: {t_jax:.3f} s; import jax, railgear_jax: {t_pkg:.3f} s "
           f"({t_pkg - t_jax:+.3f} s; target <= 0.5 s more)")
 
