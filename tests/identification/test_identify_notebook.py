@@ -5,35 +5,17 @@ the marker "NOTEBOOK_RESULTS ". Part of the default suite: the quick form simula
 0.6 s record and identifies it in about a minute.
 """
 
-import json
-import os
-import pathlib
-
 import pytest
 
-nbformat = pytest.importorskip("nbformat")
-nbclient = pytest.importorskip("nbclient")
+from _shared import notebook_results
 
-NOTEBOOK = pathlib.Path(__file__).resolve().parents[2] / "notebooks" / "identify.ipynb"
-MARKER = "NOTEBOOK_RESULTS "
+pytest.importorskip("nbformat")
+pytest.importorskip("nbclient")
 
 
 @pytest.fixture(scope="module")
 def results(tmp_path_factory):
-    nb = nbformat.read(NOTEBOOK, as_version=4)
-    before = os.environ.pop("RAILGEAR_FULL", None)  # the quick form
-    os.environ.setdefault("MPLBACKEND", "Agg")
-    try:
-        client = nbclient.NotebookClient(nb, timeout=1800, kernel_name="python3",
-                                         resources={"metadata": {"path": str(tmp_path_factory.mktemp("nb"))}})
-        client.execute()
-    finally:
-        if before is not None:
-            os.environ["RAILGEAR_FULL"] = before
-    texts = [o.get("text", "") for c in nb.cells if c.cell_type == "code" for o in c.get("outputs", []) if o.get("output_type") == "stream"]
-    line = [ln for t in texts for ln in t.splitlines() if ln.startswith(MARKER)]
-    assert len(line) == 1
-    return json.loads(line[0][len(MARKER):])
+    return notebook_results("identify.ipynb", {"RAILGEAR_FULL": None}, tmp_path_factory.mktemp("nb"), timeout=1800)  # the quick form
 
 
 def test_notebook_finds_the_hidden_spall(results):

@@ -4,38 +4,19 @@ The notebook is executed with nbclient in a fresh kernel (RAILGEAR_QUICK=1); its
 prints its numbers as JSON after the marker "NOTEBOOK_RESULTS ".
 """
 
-import json
 import math
-import os
-import pathlib
 
 import pytest
 
-nbformat = pytest.importorskip("nbformat")
-nbclient = pytest.importorskip("nbclient")
+from _shared import notebook_results
 
-NOTEBOOK = pathlib.Path(__file__).resolve().parents[2] / "notebooks" / "paper_study.ipynb"
-MARKER = "NOTEBOOK_RESULTS "
+pytest.importorskip("nbformat")
+pytest.importorskip("nbclient")
 
 
 @pytest.fixture(scope="module")
 def results(tmp_path_factory):
-    nb = nbformat.read(NOTEBOOK, as_version=4)
-    env_before = os.environ.get("RAILGEAR_QUICK")
-    os.environ["RAILGEAR_QUICK"] = "1"  # the kernel inherits the environment
-    os.environ.setdefault("MPLBACKEND", "Agg")
-    try:
-        client = nbclient.NotebookClient(nb, timeout=300, kernel_name="python3", resources={"metadata": {"path": str(tmp_path_factory.mktemp("nb"))}})
-        client.execute()  # raises CellExecutionError on any failing cell
-    finally:
-        if env_before is None:
-            os.environ.pop("RAILGEAR_QUICK", None)
-        else:
-            os.environ["RAILGEAR_QUICK"] = env_before
-    texts = [o.get("text", "") for c in nb.cells if c.cell_type == "code" for o in c.get("outputs", []) if o.get("output_type") == "stream"]
-    line = [ln for t in texts for ln in t.splitlines() if ln.startswith(MARKER)]
-    assert len(line) == 1, "the last cell must print the results once"
-    return json.loads(line[0][len(MARKER) :])
+    return notebook_results("paper_study.ipynb", {"RAILGEAR_QUICK": "1"}, tmp_path_factory.mktemp("nb"), timeout=300)
 
 
 def test_notebook_ran_in_quick_form(results):
