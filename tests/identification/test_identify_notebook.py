@@ -6,7 +6,6 @@ the marker "NOTEBOOK_RESULTS ". Part of the default suite: the quick form simula
 """
 
 import pytest
-
 from _shared import notebook_results
 
 pytest.importorskip("nbformat")

@@ -7,7 +7,6 @@ prints its numbers as JSON after the marker "NOTEBOOK_RESULTS ".
 import math
 
 import pytest
-
 from _shared import notebook_results
 
 pytest.importorskip("nbformat")
