@@ -75,6 +75,7 @@ _PUBLIC: dict[str, str] = {
     "ASSUMPTIONS": "._assumptions",
     "Assumption": "._assumptions",
     "assumptions_table": "._assumptions",
+    "with_assumption": "._assumption_model",
     "require_x64": "._precision",
     # unit factors of the edges (SI inside)
     "KMH": "._units",
