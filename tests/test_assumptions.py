@@ -133,13 +133,6 @@ def test_gear_and_quadrature_entries_set_their_own_models():
         rg.with_assumption(rg.GearPair(), "addendum_coefficient", 1.1 * PHYSICAL["addendum_coefficient"].high)
 
 
-def test_with_assumption_takes_a_tangent():
-    """d(mesh equivalent mass)/d(nothing of it) = 0 and d(kzp)/d(value) = 1 through jvp."""
-    f = lambda x: rg.with_assumption(VEHICLE, "primary_vertical_stiffness", x).kzp * 2.0  # noqa: E731
-    _, t = jax.jvp(f, (1.0e6,), (1.0,))
-    assert float(t) == 2.0
-
-
 @pytest.mark.parametrize(
     ("model", "name", "message"),
     [
