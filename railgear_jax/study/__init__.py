@@ -1,7 +1,8 @@
 """Many runs: the TVMS study (`_tvms_study`), sweeps (`railgear_jax.study.sweep`) and the
-paper's Section 4 study (`railgear_jax.study.reproduce`)."""
+paper's Section 4 study (`railgear_jax.study.reproduce`) and its findings as measured
+quantities (`railgear_jax.study.findings`)."""
 
-_SUBPACKAGES = ("sweep", "reproduce")
+_SUBPACKAGES = ("sweep", "reproduce", "findings")
 
 
 def __getattr__(name: str):

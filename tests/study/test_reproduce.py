@@ -186,8 +186,9 @@ def test_quick_run_is_at_speeds_where_the_mesh_clears_the_highpass(summary, sign
 
 
 def test_quick_run_states_the_papers_fig8_finding(summary, signals):
-    """Paper, Fig. 8: at 20 mm the crest factor rises by several % (about 8 %), RMS, kurtosis and
-    variance by less than 1 % (last record, smooth track, vertical), recomputed from the signal."""
+    """Paper, Fig. 8: at 20 mm the crest factor rises by about 8 %, RMS, kurtosis and variance by
+    less than 1 % (last record, smooth track, vertical), recomputed from the signal; the printed
+    verdicts are the findings registry's."""
     fs = summary["sample_rate_hz"]
     m = round(summary["last_record"]["seconds"] * fs)
     x = signals.acc_z.values[0, :, -m:]  # smooth track: healthy, 10 mm, 20 mm
@@ -198,10 +199,25 @@ def test_quick_run_states_the_papers_fig8_finding(summary, signals):
         assert abs(change[k]) < 1.0, (k, change)
     # monotonic in spall length, as the paper finds for all four
     assert np.all(np.diff(ref["crest_factor"]) > 0)
-    # and the printed lines say so, with these numbers
-    lines = summary["headline"]
-    assert "reproduced" in lines[-1] and "NOT" not in lines[-1]
+    # the printed lines give these numbers, and their verdicts are the findings registry's
+    # predicates of them: the paper's "about +8 %" is 6-10 %, "below 1 %" is below 1 %
+    lines, findings = summary["headline"], summary["findings"]
     assert f"crest factor {change['crest_factor']:+.3f} %" in lines[0]
+    cf_holds = abs(change["crest_factor"] - 8.0) <= 0.25 * 8.0
+    others_holds = max(abs(change[k]) for k in ("rms", "kurtosis", "variance")) < 1.0
+    assert findings["cf_change_20mm"]["value"] == pytest.approx(change["crest_factor"], rel=1e-9)
+    assert findings["cf_change_20mm"]["holds"] is cf_holds
+    assert findings["others_below_1pct"]["holds"] is others_holds
+    assert "about +8 % at 20 mm" in lines[1] and ("NOT reproduced" in lines[1]) is not cf_holds
+    assert "less than 1 %" in lines[2] and ("NOT reproduced" in lines[2]) is not others_holds
+    # the quick form spans 69-74 km/h: the speed trends of the full run are not measured
+    v = signals.speed.values[0, 0]
+    assert v.max() / v.min() < 2.0
+    for key in ("cf_speed_slope", "longitudinal_cf_oscillates_more", "highpass_loses_speed_dependence"):
+        assert findings[key]["holds"] is None and findings[key]["value"] is None
+    # the last line counts every finding's verdict
+    counts = [sum(f["holds"] is h for f in findings.values()) for h in (True, False, None)]
+    assert lines[3].startswith(f"all {len(findings)} findings: {counts[0]} reproduced, {counts[1]} NOT reproduced, {counts[2]} not measurable")
 
 
 TINY = dataclasses.replace(

@@ -30,11 +30,6 @@ from ._config import (
 from ._indicator_results import CUTOFF_MARGIN
 from ._figures import TVMS_FIGURES
 
-#: The paper's Fig. 8 finding (last 2 s, smooth track, vertical, 20 mm vs healthy): the crest
-#: factor rises by several percent (about 8 %), RMS, kurtosis and variance by less than 1 %.
-HEADLINE_INDICATOR = "crest_factor"
-HEADLINE_MIN_CHANGE_PERCENT = 2.0
-HEADLINE_OTHERS_BELOW_PERCENT = 1.0
 
 
 def _log(msg: str, progress: bool) -> None:
@@ -168,6 +163,9 @@ def reproduce(out, config: StudyConfig = FULL, *, vehicle=None, force: bool = Fa
         "jax_version": jax.__version__,
         "git": _git_revision(),
     }
+    from ..findings import to_json as findings_json
+
+    summary["findings"] = findings_json(summary)
     summary["headline"] = headline(summary)
     (out / "summary.json").write_text(json.dumps(_finite(summary), indent=1))
     _log(f"done in {timings['total_s']:.1f} s -> {out}/", progress)
@@ -175,13 +173,16 @@ def reproduce(out, config: StudyConfig = FULL, *, vehicle=None, force: bool = Fa
 
 
 def headline(summary: dict) -> list[str]:
-    """The study's answer to the paper's Fig. 8 finding, as printable lines.
+    """The study's answer to the paper's Fig. 8 findings, as printable lines.
 
     The first line gives eq. (30) of the largest spall for the four indicators (last record,
-    smooth track, vertical); the second says whether the paper's finding holds (the crest
-    factor up by at least HEADLINE_MIN_CHANGE_PERCENT, the others within
-    HEADLINE_OTHERS_BELOW_PERCENT) and, where not, why.
+    smooth track, vertical); the next two the verdicts of the findings registry
+    (`railgear_jax.study.findings`) on the crest factor's size ("cf_change_20mm") and on the
+    other three staying below 1 % ("others_below_1pct"), each with its criterion; the last
+    counts the verdicts of every finding (summary["findings"]), with the caveats of the run.
     """
+    from ..findings import FINDINGS, evaluate
+
     last = summary["last_record"]
     ch = last["vertical"]["smooth"]["max_length_change_percent"]
     L = summary["spall_length_mm"][-1]
@@ -190,26 +191,21 @@ def headline(summary: dict) -> list[str]:
         f"last {last['seconds']:g} s ({v0:.0f}-{v1:.0f} km/h), smooth track, vertical, {L:g} mm vs healthy: "
         + ", ".join(f"{INDICATORS[k].label} {ch[k]:+.3f} %" for k in PAPER_INDICATORS)
     ]
-    cf = ch[HEADLINE_INDICATOR]
-    others = {k: ch[k] for k in PAPER_INDICATORS if k != HEADLINE_INDICATOR}
-    big = [k for k, v in others.items() if not abs(v) < HEADLINE_OTHERS_BELOW_PERCENT]
-    paper = f"paper, Fig. 8: crest factor about +8 % at 20 mm, the others below {HEADLINE_OTHERS_BELOW_PERCENT:g} %"
-    reasons = []
-    if not cf >= HEADLINE_MIN_CHANGE_PERCENT:
-        reasons.append(f"the crest factor changes by {cf:+.2f} %, less than {HEADLINE_MIN_CHANGE_PERCENT:g} %")
-    if big:
-        reasons.append(", ".join(f"{INDICATORS[k].label} changes by {others[k]:+.2f} %" for k in big))
+    verdicts = evaluate(summary)
+    for key, what in (("cf_change_20mm", "crest factor"), ("others_below_1pct", "largest of the others")):
+        f, v = FINDINGS[key], verdicts[key]
+        lines.append(f"paper, {f.figure}: {f.claim}: {v.word} ({what} {float(v.value):+.2f} %; criterion: {f.criterion})")
+    counts = {w: sum(v.word == w for v in verdicts.values()) for w in ("reproduced", "NOT reproduced", "not measurable here")}
+    caveats = []
     above = summary["windows"]["mesh_above_cutoff"]
     if above and not above[-1]:
-        reasons.append(f"the mesh frequency of the last window is below {CUTOFF_MARGIN:g} x the high-pass cut-off (the run is too slow)")
-    if L < 20.0:
-        reasons.append(f"the largest spall is {L:g} mm, the paper's 20 mm")
+        caveats.append(f"the mesh frequency of the last window is below {CUTOFF_MARGIN:g} x the high-pass cut-off (the run is too slow)")
     if any(s != 0 for row in summary["status"] for s in row):
-        reasons.append("some cases failed (status in summary.json)")
-    if reasons:
-        lines.append(f"{paper}: NOT reproduced here: " + "; ".join(reasons))
-    else:
-        lines.append(f"{paper}: reproduced (crest factor {cf:+.2f} %, the others within {max(abs(v) for v in others.values()):.2f} %)")
+        caveats.append("some cases failed (status in summary.json)")
+    lines.append(
+        f"all {len(verdicts)} findings: " + ", ".join(f"{n} {w}" for w, n in counts.items())
+        + " (summary.json \"findings\")" + ("; " + "; ".join(caveats) if caveats else "")
+    )
     return lines
 
 

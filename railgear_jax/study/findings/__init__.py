@@ -1,0 +1,20 @@
+"""The paper's findings as measured quantities with the paper's claim as a predicate.
+
+`FINDINGS` (one registry, key -> `Finding`) reads a study's summary (`reproduce`'s result,
+summary.json) and says by how much each finding holds: e.g. "cf_change_20mm" the vertical
+CF change at the largest spall (paper: about +8 %), "cf_linear_in_length" the R^2 of the CF
+against length, "cf_speed_slope" the log-log slope of the healthy CF against speed,
+"longitudinal_cf_oscillates_more" the longitudinal over the vertical CF spread,
+"highpass_rms_orders" the ordering margin of the high-passed RMS. `evaluate(summary)` gives
+every verdict (True, False, or None where the study cannot measure it); `reproduce` takes
+its printed verdicts from here.
+"""
+
+from ._registry import ABOUT as ABOUT
+from ._registry import FINDINGS as FINDINGS
+from ._registry import MIN_SPEED_SPAN as MIN_SPEED_SPAN
+from ._registry import Finding as Finding
+from ._registry import Verdict as Verdict
+from ._registry import evaluate as evaluate
+from ._registry import findings_table as findings_table
+from ._registry import to_json as to_json

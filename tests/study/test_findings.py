@@ -1,0 +1,143 @@
+"""The findings registry: each predicate where the paper's claim must hold and where it must
+fail, and the measures on hand-made summaries whose answers are known by construction."""
+
+from __future__ import annotations
+
+import copy
+import math
+
+import numpy as np
+import pytest
+
+from railgear_jax.study.findings import ABOUT, FINDINGS, MIN_SPEED_SPAN, evaluate, findings_table
+
+#: key -> (a value where the claim holds, one where it fails), by the criterion each states
+CASES = {
+    "tvms_shape": ([6.2, 0.05, 1.7, 0.5], [6.2, 0.15, 1.7, 0.5]),  # the extent widens by 15 %
+    "indicators_monotonic": (0.03, -0.01),
+    "cf_change_20mm": (8.0 * (1 - 0.9 * ABOUT), 3.25),  # the quick form's +3.25 % is not "about +8 %"
+    "others_below_1pct": (0.33, 1.2),
+    "cf_linear_in_length": (0.985, 0.964),  # the full run's R^2 at two steps
+    "longitudinal_order": ([0.05, 2.0, 0.9], [0.05, -0.1, 0.9]),  # another indicator beats the CF
+    "longitudinal_gap": (3.5, 4.6),
+    "smooth_cf_orders_windows": (1.0, 5 / 12),
+    "cf_speed_slope": (0.1, -0.32),  # the full run's slope: the opposite direction
+    "irregular_cf_disordered": (0.4, 0.8),
+    "longitudinal_cf_oscillates_more": (1.2, 0.94 / 1.33),  # the full run's spreads
+    "no_sidebands": (1.27, 6.0),
+    "highpass_matches_smooth": (0.01, 0.3),
+    "highpass_rms_orders": (0.04, -0.02),
+    "highpass_loses_speed_dependence": (0.19 / 1.63, 0.29 / 0.33),  # FRA 4 vs FRA 6 (the trend tests)
+}
+
+
+def test_every_finding_has_a_case_and_a_row_of_the_comparison():
+    assert set(CASES) == set(FINDINGS)
+    assert sorted({f.row for f in FINDINGS.values()}) == list(range(1, 15))
+
+
+@pytest.mark.parametrize("key", list(CASES))
+def test_the_predicate_holds_on_its_good_case_and_fails_on_its_bad_one(key):
+    good, bad = CASES[key]
+    f = FINDINGS[key]
+    assert f.holds(good) is True
+    assert f.holds(bad) is False
+    assert f.holds(np.full(np.shape(good), np.nan)) is None
+
+
+def test_about_is_read_as_within_a_quarter():
+    f = FINDINGS["cf_change_20mm"]
+    assert f.holds(8.0 * (1 + ABOUT) - 1e-9) and f.holds(8.0 * (1 - ABOUT) + 1e-9)
+    assert not f.holds(8.0 * (1 + ABOUT) + 1e-6) and not f.holds(8.0 * (1 - ABOUT) - 1e-6)
+
+
+# ---- hand-made summaries -------------------------------------------------------------------
+
+LENGTHS = [0.0, 4.0, 8.0, 12.0, 16.0, 20.0]
+SPEEDS = [10.0, 20.0, 40.0, 70.0]  # km/h, window means
+
+
+def _record(cf, others):
+    changes = {"crest_factor": cf, **{k: others for k in ("rms", "kurtosis", "variance")}}
+    return {"relative_change_percent": changes, "linearity_r2": {"crest_factor": _r2(LENGTHS[1:], cf[1:])}}
+
+
+def _r2(x, y):
+    x, y = np.asarray(x), np.asarray(y)
+    p = np.polyfit(x, y, 1)
+    res = y - np.polyval(p, x)
+    return float(1 - res @ res / ((y - y.mean()) @ (y - y.mean())))
+
+
+def _win(values, healthy_cf=None, ordered=1.0, slope=0.2, spread=0.3):
+    return {"values": values, "ordered_fraction": ordered, "healthy_loglog_speed_slope": slope, "healthy_spread": spread}
+
+
+def paper_like() -> dict:
+    """A summary in which every claim of the paper holds, by construction."""
+    cf_z = [0.0, 1.6, 3.2, 4.8, 6.4, 8.0]  # linear, +8 % at 20 mm
+    cf_x = [c - 3.0 * c / 8.0 for c in cf_z]  # 3 points below at 20 mm
+    small = [0.0, 0.1, 0.2, 0.3, 0.4, 0.5]
+    rms_hp = [[1.0, 1.0, 1.0, 1.0], [1.001, 1.001, 1.001, 1.001]] + [[1.0 + 0.001 * (i + 2)] * 4 for i in range(4)]
+    tvms = [{"study": "fig4_length", "length_mm": L, "depth_mm": 4.0, "max_loss_percent": 0.2 * L, "loss_extent_deg": 21.0} for L in LENGTHS[1:]]
+    tvms += [{"study": "fig5_width", "length_mm": 10.0, "depth_mm": 4.0, "max_loss_percent": 1.5, "loss_extent_deg": 15.0 + 3 * w} for w in range(5)]
+    tvms += [{"study": "fig6_depth", "length_mm": 10.0, "depth_mm": d, "max_loss_percent": 1.3 + 0.1 * d, "loss_extent_deg": 21.0} for d in range(1, 6)]
+    return {
+        "spall_length_mm": LENGTHS,
+        "tvms": tvms,
+        "last_record": {"vertical": {"smooth": _record(cf_z, small)}, "longitudinal": {"smooth": _record(cf_x, small)}},
+        "windows": {"mean_speed_kmh": SPEEDS, "mesh_above_cutoff": [False, True, True, True]},
+        "per_window": {
+            "raw": {
+                "vertical": {"smooth": {"crest_factor": _win(None, spread=0.3)}, "irregular": {"crest_factor": _win(None, ordered=0.25)}},
+                "longitudinal": {"smooth": {"crest_factor": _win(None, spread=0.6)}},
+            },
+            "highpass": {"vertical": {"irregular": {"rms": _win(rms_hp)}}},
+        },
+        "spectrogram": {"order_spectrum_last_record": {"smooth": {"sideband_to_mesh": [0.010, 0.012]}}},
+        "time_histories": {"rms_ratio_highpass_irregular_to_raw_smooth": [0.2, 0.95, 1.02, 0.99]},
+        "filtered_indicators": {"rms": {"highpass_spread_mesh_above_cutoff": 0.1, "raw_spread_mesh_above_cutoff": 0.5}},
+    }
+
+
+def test_a_summary_built_to_agree_with_the_paper_reproduces_every_finding():
+    s = paper_like()
+    v = evaluate(s)
+    assert {k: x.holds for k, x in v.items()} == {k: True for k in FINDINGS}
+    assert v["cf_change_20mm"].value == pytest.approx(8.0)
+    assert v["cf_linear_in_length"].value == pytest.approx(1.0)
+    assert v["longitudinal_gap"].value == pytest.approx(3.0)
+    assert v["longitudinal_cf_oscillates_more"].value == pytest.approx(2.0)
+    assert v["no_sidebands"].value == pytest.approx(10 * math.log10(1.2))
+    # the first window (mesh below the cut-off, ratio 0.2) does not count
+    assert v["highpass_matches_smooth"].value == pytest.approx(0.05)
+    # smallest rise of the high-passed RMS: 0.1 % (healthy -> 4 mm)
+    assert v["highpass_rms_orders"].value == pytest.approx(0.1)
+    np.testing.assert_allclose(v["tvms_shape"].value, [5.0, 0.0, 27.0 / 15.0, 0.1 / 0.2])
+    table = findings_table(s)
+    assert table.count("| reproduced |") == len(FINDINGS)
+
+
+def test_a_bent_summary_fails_exactly_the_findings_it_bends():
+    s = copy.deepcopy(paper_like())
+    s["last_record"]["vertical"]["smooth"]["relative_change_percent"]["crest_factor"] = [0.0, 0.3, 0.8, 1.5, 2.3, 3.25]
+    s["per_window"]["raw"]["vertical"]["smooth"]["crest_factor"]["healthy_loglog_speed_slope"] = -0.32
+    s["per_window"]["highpass"]["vertical"]["irregular"]["rms"]["values"][3][2] = 0.999  # misorders one window
+    held = {k: x.holds for k, x in evaluate(s).items()}
+    # the vertical CF change (+3.25 %) now lies below the longitudinal one (+5 %): the gap and
+    # the "below the vertical" part of the longitudinal finding fail with it
+    bent = {"cf_change_20mm", "cf_speed_slope", "highpass_rms_orders", "longitudinal_gap", "longitudinal_order"}
+    assert {k for k, h in held.items() if h is False} == bent
+    # the linearity is read from the record's R^2, which this edit leaves as it was
+    assert held["cf_linear_in_length"] is True
+
+
+def test_speed_trends_and_the_papers_sizes_are_not_measurable_on_a_narrow_study():
+    s = copy.deepcopy(paper_like())
+    s["windows"]["mean_speed_kmh"] = [69.0, 70.0, 71.0, 69.0 * MIN_SPEED_SPAN * 0.99]
+    s["spall_length_mm"] = [0.0, 4.0, 8.0, 12.0, 16.0, 18.0]
+    held = {k: x.holds for k, x in evaluate(s).items()}
+    unmeasured = {"cf_speed_slope", "longitudinal_cf_oscillates_more", "highpass_loses_speed_dependence",
+                  "cf_change_20mm", "others_below_1pct", "longitudinal_gap"}
+    assert {k for k, h in held.items() if h is None} == unmeasured
+    assert "not measurable here" in findings_table(s)
