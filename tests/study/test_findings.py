@@ -141,3 +141,52 @@ def test_speed_trends_and_the_papers_sizes_are_not_measurable_on_a_narrow_study(
                   "cf_change_20mm", "others_below_1pct", "longitudinal_gap"}
     assert {k for k, h in held.items() if h is None} == unmeasured
     assert "not measurable here" in findings_table(s)
+
+
+# ---- local sensitivities through the whole chain (forward mode vs central differences) -----
+
+SENSITIVITY_NAMES = (
+    "coupling_torsional_stiffness",
+    "mesh_damping_ratio",
+    "manufacturing_error",
+    "face_width",
+    "primary_vertical_stiffness",
+    "gearbox_suspender_longitudinal_stiffness",
+)
+
+
+@pytest.fixture(scope="module")
+def forward_sensitivities():
+    from railgear_jax.study.findings import local_sensitivities, short_cf_change
+
+    value, scaled = local_sensitivities(short_cf_change, SENSITIVITY_NAMES)
+    return float(value), np.asarray(scaled)
+
+
+@pytest.mark.slow
+def test_forward_sensitivities_equal_central_differences(forward_sensitivities):
+    """(high - low) dF/dtheta of the short form of #3 (eq. 30 of the smooth CF, 20 mm vs
+    healthy, 70 km/h) by jax.jacfwd through stiffness table, vehicle, steady state and RK4,
+    against central differences of the same function, to 1e-4 relative."""
+    import jax
+
+    import railgear_jax as rg
+    from railgear_jax.study.findings import short_cf_change
+
+    value, scaled = forward_sensitivities
+
+    def at(theta):
+        v = rg.Vehicle()
+        for i, name in enumerate(SENSITIVITY_NAMES):
+            v = rg.with_assumption(v, name, theta[i])
+        return short_cf_change(v)
+
+    f = jax.jit(at)
+    theta0 = np.array([rg.ASSUMPTIONS[n].value for n in SENSITIVITY_NAMES])
+    assert float(f(theta0)) == pytest.approx(value, rel=1e-12)
+    for i, name in enumerate(SENSITIVITY_NAMES):
+        a = rg.ASSUMPTIONS[name]
+        e = np.zeros(len(SENSITIVITY_NAMES))
+        e[i] = h = 1e-4 * a.value
+        fd = (float(f(theta0 + e)) - float(f(theta0 - e))) / (2 * h) * (a.high - a.low)
+        assert abs(scaled[i] - fd) <= 1e-4 * abs(fd), (name, scaled[i], fd)

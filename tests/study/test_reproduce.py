@@ -203,8 +203,8 @@ def test_quick_run_states_the_papers_fig8_finding(summary, signals):
     # predicates of them: the paper's "about +8 %" is 6-10 %, "below 1 %" is below 1 %
     lines, findings = summary["headline"], summary["findings"]
     assert f"crest factor {change['crest_factor']:+.3f} %" in lines[0]
-    cf_holds = abs(change["crest_factor"] - 8.0) <= 0.25 * 8.0
-    others_holds = max(abs(change[k]) for k in ("rms", "kurtosis", "variance")) < 1.0
+    cf_holds = bool(abs(change["crest_factor"] - 8.0) <= 0.25 * 8.0)
+    others_holds = bool(max(abs(change[k]) for k in ("rms", "kurtosis", "variance")) < 1.0)
     assert findings["cf_change_20mm"]["value"] == pytest.approx(change["crest_factor"], rel=1e-9)
     assert findings["cf_change_20mm"]["holds"] is cf_holds
     assert findings["others_below_1pct"]["holds"] is others_holds

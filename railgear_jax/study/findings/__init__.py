@@ -8,6 +8,11 @@ against length, "cf_speed_slope" the log-log slope of the healthy CF against spe
 "highpass_rms_orders" the ordering margin of the high-passed RMS. `evaluate(summary)` gives
 every verdict (True, False, or None where the study cannot measure it); `reproduce` takes
 its printed verdicts from here.
+
+`local_sensitivities(finding, names)` differentiates a finding's short form (e.g.
+`short_cf_change`: #3 on a constant-speed window, with the smooth crest factor
+`smooth_crest_factor`) with respect to physical assumptions by forward mode, each derivative
+scaled by the assumption's plausible range.
 """
 
 from ._registry import ABOUT as ABOUT
@@ -18,3 +23,7 @@ from ._registry import Verdict as Verdict
 from ._registry import evaluate as evaluate
 from ._registry import findings_table as findings_table
 from ._registry import to_json as to_json
+from ._sensitivity import SMOOTH_CF_ORDER as SMOOTH_CF_ORDER
+from ._sensitivity import local_sensitivities as local_sensitivities
+from ._sensitivity import short_cf_change as short_cf_change
+from ._sensitivity import smooth_crest_factor as smooth_crest_factor
