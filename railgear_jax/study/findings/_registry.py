@@ -67,7 +67,7 @@ class Finding:
         v = np.asarray(value, dtype=float)
         return None if np.any(np.isnan(v)) else bool(self.predicate(v))
 
-    def verdict(self, summary: dict) -> "Verdict":
+    def verdict(self, summary: dict) -> Verdict:
         value = self.measure(summary)
         return Verdict(self.key, value, self.holds(value))
 

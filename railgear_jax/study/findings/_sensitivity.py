@@ -21,7 +21,12 @@ import jax
 import jax.numpy as jnp
 
 from ..._assumption_model import assumption, with_assumption
-from ..._defaults import DEFAULT_SAMPLE_RATE, DEFAULT_SPALL_SIZE, DEFAULT_STEP, effective_step
+from ..._defaults import (
+    DEFAULT_SAMPLE_RATE,
+    DEFAULT_SPALL_SIZE,
+    DEFAULT_STEP,
+    effective_step,
+)
 from ..._units import KMH, MM
 
 #: Order p of the smooth crest factor CF_p (even, so that x^p is smooth and non-negative).
@@ -50,7 +55,7 @@ def short_cf_change(vehicle, *, speed: float = SHORT_SPEED, duration: float = SH
     from ...vehicle import ConstantSpeed, equilibrium
 
     n_sub, dt = effective_step(DEFAULT_SAMPLE_RATE, DEFAULT_STEP)
-    n, k = int(round(duration * DEFAULT_SAMPLE_RATE)), int(round(skip * DEFAULT_SAMPLE_RATE))
+    n, k = round(duration * DEFAULT_SAMPLE_RATE), round(skip * DEFAULT_SAMPLE_RATE)
     scenario = ConstantSpeed(speed=speed, duration=duration)
 
     def cf(length):
@@ -88,8 +93,13 @@ def local_sensitivities(finding, names: Sequence[str], vehicle=None):
     `Vehicle()`) and (high - low) dF/dtheta for each assumption of `names` (k,), by forward
     mode: one tangent per assumption, batched (jax.jacfwd).
 
+    "dedendum_coefficient" has no finite derivative at its default: the ISO 53 A rack's tip
+    radius (0.38 m) is the largest its clearance (0.25 m) admits, so the fillet is at its
+    geometric limit there; a non-finite tangent spreads through the batch, so leave it out.
+
     Raises:
-        ValueError: a name that is not a physical assumption on the Vehicle.
+        ValueError: a name that is not a physical assumption on the Vehicle; derivatives
+            that are not finite.
     """
     from ...vehicle import Vehicle
 
@@ -101,5 +111,13 @@ def local_sensitivities(finding, names: Sequence[str], vehicle=None):
     def f(th):
         return finding(_on_vehicle(vehicle, names, th))
 
-    value, jac = jax.jit(lambda th: (f(th), jax.jacfwd(f)(th)))(theta)
+    def f_and_value(th):
+        y = f(th)
+        return y, y
+
+    # the value comes with the tangents from the same primal pass
+    jac, value = jax.jit(jax.jacfwd(f_and_value, has_aux=True))(theta)
+    if not bool(jnp.all(jnp.isfinite(jac))):
+        raise ValueError(f"local_sensitivities: derivatives not finite for {list(names)}; an entry at a limit of its model "
+                         "(dedendum_coefficient at its default) spreads nan through the batch: leave it out")
     return value, jac * span
