@@ -192,7 +192,9 @@ def test_forward_sensitivities_equal_central_differences(forward_sensitivities):
 
     f = jax.jit(at)
     theta0 = np.array([rg.ASSUMPTIONS[n].value for n in SENSITIVITY_NAMES])
-    assert float(f(theta0)) == pytest.approx(value, rel=1e-12)
+    # the same value from another compiled program (the vmapped primal of jacfwd): round-off,
+    # amplified by the window's sensitivity (measured 5e-10)
+    assert float(f(theta0)) == pytest.approx(value, rel=1e-8)
     for i, name in enumerate(SENSITIVITY_NAMES):
         a = rg.ASSUMPTIONS[name]
         e = np.zeros(len(SENSITIVITY_NAMES))
