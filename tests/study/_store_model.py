@@ -26,20 +26,20 @@ import numpy as np
 from railgear_jax import Status
 from railgear_jax.study.sweep import ChunkContext, SweepSpec, _compute, _store
 
-_FAST = {"duration_s": 0.01, "channels": ["gearbox_acc_z"], "indicators": ["rms", "kurtosis"]}
+_FAST = {"duration_s": 0.01, "channels": ["gearbox_acc_z"], "indicators": ["rms"]}
+_SPALL = {"spall_width_mm": 4, "spall_depth_mm": 4}
 
-#: The sweeps of the property test: a ragged grid, a grid whose static axis is the fastest
-#: (its chunks hold cases out of case order), a list grouped by track, one with a stored signal.
+#: The sweeps of the property test (2-3 chunks of 2-3 cases each, so that a sequence of runs
+#: stays cheap): a grid, a ragged grid, a grid whose static axis is the fastest (its chunks
+#: hold cases out of case order), a list grouped by track (ragged and out of order), a grid
+#: with a stored signal.
 SPECS = {
-    "grid": {"sweep": {**_FAST, "chunk_size": 2}, "grid": {"speed_kmh": [40, 60, 80], "spall_length_mm": [0, 4]},
-             "fixed": {"spall_width_mm": 4, "spall_depth_mm": 4}},
-    "ragged": {"sweep": {**_FAST, "chunk_size": 3}, "grid": {"speed_kmh": [40, 50, 60, 70, 80], "spall_length_mm": [0, 4]},
-               "fixed": {"spall_width_mm": 4, "spall_depth_mm": 4}},
-    "static_last": {"sweep": {**_FAST, "chunk_size": 2}, "grid": {"speed_kmh": [40, 60, 80], "track": ["none", "fra6"]}},
-    "list": {"sweep": {**_FAST, "chunk_size": 2},
-             "case": [{"speed_kmh": 40 + 5 * i, "track": ("none", "fra6")[i % 3 == 1]} for i in range(8)]},
+    "grid": {"sweep": {**_FAST, "chunk_size": 2}, "grid": {"speed_kmh": [40, 60, 80], "spall_length_mm": [0, 4]}, "fixed": _SPALL},
+    "ragged": {"sweep": {**_FAST, "chunk_size": 3}, "grid": {"speed_kmh": [40, 50, 60, 70], "spall_length_mm": [0, 4]}, "fixed": _SPALL},
+    "static_last": {"sweep": {**_FAST, "chunk_size": 3}, "grid": {"speed_kmh": [40, 60, 80], "track": ["none", "fra6"]}},
+    "list": {"sweep": {**_FAST, "chunk_size": 3}, "case": [{"speed_kmh": 40 + 5 * i, "track": ("none", "fra6")[i % 3 == 1]} for i in range(7)]},
     "signal": {"sweep": {**_FAST, "chunk_size": 3, "signals": ["gearbox_acc_z"], "signal_rate_hz": 5000},
-               "grid": {"speed_kmh": [40, 60], "spall_length_mm": [0, 2, 4]}, "fixed": {"spall_width_mm": 4, "spall_depth_mm": 4}},
+               "grid": {"speed_kmh": [40, 60], "spall_length_mm": [0, 2, 4]}, "fixed": _SPALL},
 }
 
 

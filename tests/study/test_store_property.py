@@ -122,17 +122,14 @@ class StoreMachine(RuleBasedStateMachine):
             assert not set(rep.repaired) & set(intact)
             assert rep.complete == all(s == "intact" for s in after.values())
 
-    @precondition(lambda self: self.manifest != "damaged")
     @rule(max_chunks=st.none() | st.integers(0, 3))
     def run(self, max_chunks):
         self._run(max_chunks)
 
-    @precondition(lambda self: self.manifest != "damaged")
     @rule(kind=st.sampled_from(["kill_mid", "kill_after", "signal", "enospc"]), k=st.integers(1, 5))
     def run_killed_at_a_write(self, kind, k):
         self._run(None, "write", kind, k)
 
-    @precondition(lambda self: self.manifest != "damaged")
     @rule(kind=st.sampled_from(["signal", "crash"]), k=st.integers(1, 4))
     def run_killed_in_a_computation(self, kind, k):
         self._run(None, "compute", kind, k)
@@ -200,6 +197,10 @@ class StoreMachine(RuleBasedStateMachine):
     # -- reading ---------------------------------------------------------------------------------
     @rule(allow_partial=st.booleans())
     def open(self, allow_partial):
+        self.check_open(allow_partial)
+
+    def check_open(self, allow_partial):
+        """Open the store; the values read, where it opens."""
         if self.manifest != "ok":
             with pytest.raises(SweepStoreError) as e:
                 open_sweep(self.root.root, allow_partial=allow_partial)
@@ -231,7 +232,7 @@ class StoreMachine(RuleBasedStateMachine):
             assert not told
         done = {i for k in range(n) if k not in lost for i in self.spec.chunk(k)}
         assert ds.attrs["complete"] == int(not lost) and ds.attrs["n_done"] == len(done)
-        self._check_values(ds, done, tampered)
+        return self._check_values(ds, done, tampered)
 
     def _check_listing(self, message, lost):
         got = listed(message)
@@ -261,6 +262,7 @@ class StoreMachine(RuleBasedStateMachine):
                 assert values["status"][pos] == NOT_COMPUTED and values["message"][pos] == _compute.case_message(NOT_COMPUTED)
                 for v in set(values) - {"status", "message"}:
                     assert np.all(np.isnan(values[v][pos])), (v, i)
+        return values
 
     def teardown(self):
         try:
@@ -270,10 +272,10 @@ class StoreMachine(RuleBasedStateMachine):
                 self.repair_manifest_as_told()
             self._run(None)
             assert all(s == "intact" for s in self.states().values()) and not self.root.lock_path.exists()
-            self.open(False)
-            got, want = open_sweep(self.root.root), _clean(self.name)
-            for v in want.data_vars:
-                np.testing.assert_array_equal(got[v].values, want[v].values, err_msg=v)
+            got, want = self.check_open(False), _clean(self.name)
+            assert sorted(got) == sorted(want)
+            for v in want:
+                np.testing.assert_array_equal(got[v], want[v], err_msg=v)
         finally:
             shutil.rmtree(self.tmp, ignore_errors=True)
 
@@ -286,7 +288,8 @@ def _clean(name):
     if name not in _CLEAN:
         root = tempfile.mkdtemp(prefix="rg-store-clean-")
         assert run_sweep(SPECS[name], f"{root}/s", progress=False).complete
-        _CLEAN[name] = open_sweep(f"{root}/s").load()
+        ds = open_sweep(f"{root}/s")
+        _CLEAN[name] = {v: ds[v].values for v in ds.data_vars if v not in ("chunk", "case_index")}
         shutil.rmtree(root)
     return _CLEAN[name]
 
@@ -310,7 +313,63 @@ def test_store_reports_exactly_what_it_holds(faults):
     run_state_machine_as_test(
         StoreMachine,
         settings=settings(
-            max_examples=N_EXAMPLES, stateful_step_count=10, deadline=None, derandomize=True, database=None,
+            max_examples=N_EXAMPLES, stateful_step_count=8, deadline=None, derandomize=True, database=None,
             suppress_health_check=[HealthCheck.too_slow, HealthCheck.filter_too_much],
         ),
     )
+
+
+# ---- the same steps on the real simulator --------------------------------------------------------
+def test_interrupted_damaged_and_resumed_real_sweep_holds_each_case_as_computed_alone(tmp_path, monkeypatch):
+    """Run one chunk, SIGINT in the next computation, resume one chunk, truncate the first,
+    add counts to the manifest, open, resume: every case the store
+    reports done equals the simulator's result for that case alone (a spec of it twice, the
+    same compiled program), and the lost ones are named, then recomputed."""
+    import signal
+
+    from test_sweep_faults import SPEC
+
+    from railgear_jax.study.sweep import ChunkContext, SweepSpec, _runner, compute_chunk
+
+    spec, root = SweepSpec.from_dict(SPEC), tmp_path / "s"
+    st_ = _store.Store(root)
+
+    def alone_real(case):
+        one = SweepSpec.from_dict({"sweep": SPEC["sweep"], "fixed": SPEC["fixed"], "case": [case, case]})
+        ds = compute_chunk(ChunkContext(one), 0)
+        return {v: ds[v].values[0] for v in ds.data_vars if v != "chunk"}
+
+    def check(ds, done):
+        for pos, case in labels(ds, spec):
+            i = int(ds["case_index"].values[pos])
+            if i in done:
+                want = alone_real(case)
+                for v in want:
+                    np.testing.assert_array_equal(ds[v].values[pos], want[v], err_msg=f"{v} of {case}")
+            else:
+                assert ds["status"].values[pos] == NOT_COMPUTED and np.all(np.isnan(ds["rms"].values[pos]))
+
+    assert run_sweep(SPEC, root, progress=False, max_chunks=1).computed == [0]
+
+    def interrupted(ctx, k):
+        os.kill(os.getpid(), signal.SIGINT)
+        return compute_chunk(ctx, k)
+
+    monkeypatch.setattr(_runner, "compute_chunk", interrupted)
+    with pytest.raises(SweepInterrupted):
+        run_sweep(SPEC, root, progress=False)
+    monkeypatch.undo()
+    assert sorted(st_.chunk_files()) == [0]
+    assert run_sweep(SPEC, root, progress=False, max_chunks=1).computed == [1]
+    truncate(st_.chunk_path(0), 0.5)
+    assert not edit_manifest(st_.manifest_path, "counts")
+    with pytest.raises(SweepStoreError) as e:
+        open_sweep(root)
+    assert listed(str(e.value)).keys() == {0, 2} and listed(str(e.value))[2] == "missing"
+    with pytest.warns(SweepStoreWarning):
+        ds = open_sweep(root, allow_partial=True)
+    assert ds.attrs["complete"] == 0
+    check(ds, set(spec.chunk(1)))
+    rep = run_sweep(SPEC, root, progress=False)
+    assert rep.repaired == [0] and rep.computed == [0, 2] and rep.skipped == [1] and rep.complete
+    check(open_sweep(root), set(range(spec.n_cases)))
