@@ -13,10 +13,7 @@ from ..._status import Status
 from ._compute import STATUS_DOC, case_message
 from ._spec import FORMAT, SweepSpec
 from ._schema import parse_key
-from ._store import DIGEST_ATTR, Store, SweepStoreError, read_variable
-
-#: max_cases of a spec read back from a store: its size was accepted when it was run.
-_NO_LIMIT = 2**62
+from ._store import DIGEST_ATTR, NO_LIMIT, Store, SweepStoreError, read_variable
 
 
 class SweepStoreWarning(UserWarning):
@@ -188,13 +185,10 @@ def open_sweep(store: str | os.PathLike, *, allow_partial: bool = False):
         raise SweepStoreError(f"{st.root} is not a sweep store (no such directory)")
     m = st.read_manifest()
     if m is None:
+        if st.is_store():
+            raise SweepStoreError(f"{st.manifest_path} is missing; run the same `railgear sweep` (same spec, same --out) again to write it anew")
         raise SweepStoreError(f"{st.root} is not a sweep store (no manifest.json)")
-    try:
-        spec = SweepSpec.from_canonical(m["spec"], max_cases=_NO_LIMIT)
-    except (KeyError, TypeError, ValueError) as e:
-        raise SweepStoreError(f"{st.manifest_path} is damaged (its spec cannot be read: {e}); it can be written anew by running the same spec again") from None
-    if spec.hash != m["spec_hash"]:
-        raise SweepStoreError(f"{st.manifest_path} is damaged (its spec does not give its spec_hash); it can be written anew by running the same spec again")
+    spec = SweepSpec.from_canonical(m["spec"], max_cases=NO_LIMIT)  # read_manifest checked it
     n = spec.n_cases
     good = _check_chunks(st, spec, allow_partial)
     # the arrays' dask names: the same stored files give the same names (and cached reads)

@@ -23,7 +23,10 @@ from collections.abc import Callable
 import numpy as np
 
 from ..._status import Status
-from ._spec import FORMAT
+from ._spec import FORMAT, SweepSpec
+
+#: max_cases of a spec read back from a store: its size was accepted when it was run.
+NO_LIMIT = 2**62
 
 #: An unreadable (e.g. empty) lock younger than this may be another process's lock being
 #: written; older, it is stale.
@@ -231,7 +234,9 @@ class Store:
             raise SweepStoreError(f"--out {self.root} cannot be written ({e.strerror or e}); choose a writable directory") from None
 
     def is_store(self) -> bool:
-        return self.manifest_path.exists() or self.chunk_dir.is_dir()
+        """Its manifest or chunk directory exists, or only the manifest's temporary file (a
+        first run killed while writing it)."""
+        return self.manifest_path.exists() or self.chunk_dir.is_dir() or any(self.root.glob(f".{self.manifest_path.name}.*.tmp"))
 
     # -- the description --------------------------------------------------------------------------
     def read_manifest(self) -> dict | None:
@@ -249,6 +254,15 @@ class Store:
             ) from None
         if m.get("format") != FORMAT:
             raise SweepStoreError(f"{self.root} is not a {FORMAT} store (format {m.get('format')!r}); use a new --out directory")
+        try:
+            problem = None if SweepSpec.from_canonical(m["spec"], max_cases=NO_LIMIT).hash == m["spec_hash"] else "its spec does not give its spec_hash"
+        except (KeyError, TypeError, ValueError) as e:
+            problem = f"its spec cannot be read: {e}"
+        if problem:
+            raise SweepStoreError(
+                f"{self.manifest_path} is damaged ({problem}): it was edited. Nothing was touched: move it aside and "
+                "run the same spec again to write it anew"
+            )
         return m
 
     def write_manifest(self, spec) -> None:
