@@ -24,7 +24,7 @@ import sys
 import numpy as np
 
 from railgear_jax import Status
-from railgear_jax.study.sweep import ChunkContext, SweepSpec, _compute, _store
+from railgear_jax.study.sweep import ChunkContext, SweepSpec, _compute
 
 _FAST = {"duration_s": 0.01, "channels": ["gearbox_acc_z"], "indicators": ["rms"]}
 _SPALL = {"spall_width_mm": 4, "spall_depth_mm": 4}
@@ -213,7 +213,7 @@ def edit_manifest(path: pathlib.Path, how: str) -> bool:
     else:  # counts and a chunk list that only a store which believed its manifest would read
         chunks = m.get("chunks")
         if isinstance(chunks, dict) and chunks:
-            chunks.pop(sorted(chunks)[0])
+            chunks.pop(min(chunks))
         m.update(n_chunks=1, complete=True, n_done=1)
         damaged = False
     path.write_text(json.dumps(m))

@@ -18,6 +18,7 @@ deterministic stand-in (tests/study/_store_model.py), so hundreds of sequences f
 
 from __future__ import annotations
 
+import functools
 import os
 import re
 import shutil
@@ -26,16 +27,38 @@ import warnings
 
 import numpy as np
 import pytest
-from _store_model import SPECS, Faults, Killed, alone, edit_manifest, labels, sha, spec_of, tamper, truncate
+from _store_model import (
+    SPECS,
+    Faults,
+    Killed,
+    alone,
+    edit_manifest,
+    labels,
+    sha,
+    spec_of,
+    tamper,
+    truncate,
+)
 from hypothesis import HealthCheck, settings
 from hypothesis import strategies as st
-from hypothesis.stateful import RuleBasedStateMachine, initialize, precondition, rule, run_state_machine_as_test
+from hypothesis.stateful import (
+    RuleBasedStateMachine,
+    initialize,
+    precondition,
+    rule,
+    run_state_machine_as_test,
+)
 
 import railgear_jax as rg
 from railgear_jax import SweepStoreError, open_sweep, run_sweep
-from railgear_jax.study.sweep import SweepInterrupted, SweepStoreWarning, _compute, _store
+from railgear_jax.study.sweep import (
+    SweepInterrupted,
+    SweepStoreWarning,
+    _compute,
+    _store,
+)
 
-N_EXAMPLES = int(os.environ.get("RG_PROP_EXAMPLES", 200))
+N_EXAMPLES = 200
 NOT_COMPUTED = rg.Status.NOT_COMPUTED
 LISTING = re.compile(r"chunk\(s\) (.*) are missing or damaged")
 
@@ -297,7 +320,7 @@ def _clean(name):
 @pytest.fixture
 def faults(monkeypatch):
     """The stand-in computation and the fault plan, in place of the real ones in every module that holds them."""
-    import railgear_jax.study.sweep as sweep
+    from railgear_jax.study import sweep
 
     f = Faults(_store.atomic_write)
     monkeypatch.setattr(_store, "atomic_write", f.atomic_write)
@@ -320,6 +343,7 @@ def test_store_reports_exactly_what_it_holds(faults):
 
 
 # ---- the same steps on the real simulator --------------------------------------------------------
+@pytest.mark.slow  # 77 s of CPU (compilation, and each case simulated twice: in the sweep and alone)
 def test_interrupted_damaged_and_resumed_real_sweep_holds_each_case_as_computed_alone(tmp_path, monkeypatch):
     """Run one chunk, SIGINT in the next computation, resume one chunk, truncate the first,
     add counts to the manifest, open, resume: every case the store
@@ -334,10 +358,14 @@ def test_interrupted_damaged_and_resumed_real_sweep_holds_each_case_as_computed_
     spec, root = SweepSpec.from_dict(SPEC), tmp_path / "s"
     st_ = _store.Store(root)
 
-    def alone_real(case):
-        one = SweepSpec.from_dict({"sweep": SPEC["sweep"], "fixed": SPEC["fixed"], "case": [case, case]})
+    @functools.cache
+    def _alone(case):
+        one = SweepSpec.from_dict({"sweep": SPEC["sweep"], "fixed": SPEC["fixed"], "case": [dict(case)] * 2})
         ds = compute_chunk(ChunkContext(one), 0)
         return {v: ds[v].values[0] for v in ds.data_vars if v != "chunk"}
+
+    def alone_real(case):
+        return _alone(tuple(sorted(case.items())))
 
     def check(ds, done):
         for pos, case in labels(ds, spec):
