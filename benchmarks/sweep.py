@@ -3,14 +3,15 @@
     python benchmarks/sweep.py [--store DIR] [--chunk-size 16] [--duration 0.15] [--window 0.1]
                                [--max-chunks K] [--track fra6|none]
     python benchmarks/sweep.py --workers [--n-lengths 8] [--chunk-size 16] [--duration 0.15]
-    python benchmarks/sweep.py --open-at-scale [--scale-cases 1000 100] [--chunk-size 64] [--store DIR]
+    python benchmarks/sweep.py --open-at-scale [--scale-cases 1000 100] [--chunk-size 16] [--store DIR] [--baseline COMMIT]
 
 --workers: the same sweep on a Dask LocalCluster of 1 and then of 2 single-threaded worker
 processes, back to back, cases per hour of each and the ratio, plus the first chunk's time
 with a cold and with a warm compilation cache. --open-at-scale: a synthetic store of
-LENGTHS x SPEEDS cases (100,000 by default; random indicators entered by the runner's own
-writer, no simulation), the time `open_sweep` takes to open it and to read one indicator
-of every case.
+LENGTHS x SPEEDS cases (100,000 by default; random indicators in the store's file format,
+no simulation), the time `open_sweep` takes to open it and to read one indicator
+of every case, in this process and in a fresh one, against `--baseline`'s open_sweep (a
+commit, extracted with `git archive`) on the same store in the same run.
 
 The sweep (a grid, 1,000 cases by default): spall length 0..18 mm (10 values) x spall
 depth 2..5 mm (4) x speed 30..70 km/h (5) x track seed 0..4 (5 samples of the track
@@ -43,8 +44,9 @@ import time
 
 def machine() -> dict:
     import jax
-
-    from _machine import cpu_name  # here, not at the top: the tests load this file by path
+    from _machine import (
+        cpu_name,  # here, not at the top: the tests load this file by path
+    )
 
     cpu = cpu_name()
     mem = ""
@@ -77,44 +79,81 @@ def synthetic_spec(n_lengths: int, n_speeds: int, chunk_size: int) -> dict:
 def write_synthetic_store(store: pathlib.Path, spec_dict: dict, seed: int = 0) -> None:
     """A complete store of `spec_dict` whose chunks hold random indicators (no simulation).
 
-    Each chunk is the dataset `compute_chunk` would return (built by the same code) and is
-    entered by the runner's own writer (`take_result`: the chunk file with its record, the log),
-    so the store is laid out exactly as a real run leaves it.
+    Each chunk is the dataset `compute_chunk` would return (built by the same code). The
+    first chunk of each size is written by the store's own writer (`Store.write_chunk`);
+    the others are copies of it with their values, chunk number and case indices put in
+    place and sealed again (`seal`: every variable's digest, the checksum), so every file
+    is in the store's format, byte layout included, at a fraction of the writer's cost
+    (its xarray encoding is most of a chunk's 70 ms). The manifest is the store's own.
     """
+    import shutil
+
+    import h5py
     import numpy as np
 
-    from railgear_jax.study.sweep import SweepSpec
+    from railgear_jax.study.sweep import Store, SweepSpec
     from railgear_jax.study.sweep import _compute as C
-    from railgear_jax.study.sweep import _runner as R
-    from railgear_jax.study.sweep import Store
+    from railgear_jax.study.sweep import _store as S
 
     spec = SweepSpec.from_dict(spec_dict)
     st = Store(store)
     st.check_place()
     st.acquire()
     try:
-        with R._Interrupts() as intr:
-            run = R._Run(spec, st, intr, progress=False)
-            run.open()
-            run.compute_pending(0)  # sets up the bookkeeping; computes nothing
-            s = spec.settings
-            window = int(round(s.window_s * s.sample_rate_hz))
-            rng = np.random.default_rng(seed)
-            for cid in range(spec.n_chunks):
-                cases = spec.chunk(cid)
-                res = C._ChunkResult(s, cases, window, 0, {})
-                res.ind[...] = rng.random(res.ind.shape)
-                res.status[:] = 0
-                run.take_result(cid, C._chunk_dataset(s, cid, cases, res, window, 1, 0), 0.0, "synthetic")
+        st.write_manifest(spec)
+        st.chunk_dir.mkdir(exist_ok=True)
+        s = spec.settings
+        window = int(round(s.window_s * s.sample_rate_hz))
+        rng = np.random.default_rng(seed)
+        template: dict[int, pathlib.Path] = {}
+        for cid in range(spec.n_chunks):
+            cases = spec.chunk(cid)
+            res = C._ChunkResult(s, cases, window, 0, {})
+            res.ind[...] = rng.random(res.ind.shape)
+            res.status[:] = 0
+            ds = C._chunk_dataset(s, cid, cases, res, window, 1, 0).assign_attrs(wall_s=0.0, finished=S.now())
+            if len(cases) not in template:
+                st.write_chunk(spec, cid, ds)
+                template[len(cases)] = st.chunk_path(cid)
+                continue
+
+            def write(tmp, ds=ds, cid=cid):
+                shutil.copyfile(template[len(ds["case"])], tmp)
+                with h5py.File(tmp, "r+") as f:
+                    for name in [*ds.data_vars, "case"]:
+                        v = ds[name].values
+                        f[name][...] = v.astype(object) if v.dtype.kind == "U" else v  # h5py writes text as objects
+                    f.attrs.modify("chunk", np.array([cid]))
+                    S.seal(f)
+
+            S.atomic_write(st.chunk_path(cid), write)
+        st.log("synthetic_store", n_chunks=spec.n_chunks)
     finally:
         st.release()
 
 
-def open_at_scale(n_lengths: int = 1000, n_speeds: int = 100, chunk_size: int = 64, store: pathlib.Path | None = None) -> dict:
-    """Time `open_sweep` of a synthetic store of n_lengths x n_speeds cases, and reading one indicator."""
+_OPEN_AND_READ = """
+import sys, time, json
+import jax
+jax.config.update("jax_enable_x64", True)
+from {package} import open_sweep
+t0 = time.perf_counter()
+ds = open_sweep(sys.argv[1])
+t1 = time.perf_counter()
+rms = ds["rms"].sel(channel="gearbox_acc_z", wheelset=1).values
+print(json.dumps([t1 - t0, time.perf_counter() - t1, int(rms.size)]))
+"""
+
+
+def open_at_scale(n_lengths: int = 1000, n_speeds: int = 100, chunk_size: int = 64, store: pathlib.Path | None = None, baseline: str | None = None) -> dict:
+    """Time `open_sweep` of a synthetic store of n_lengths x n_speeds cases, and reading one
+    indicator: in this process (the spec already checked once, as after a run), and in a
+    fresh process as a user opening a store meets it; `baseline` (a commit): its open_sweep
+    on the same store in the same way, and the ratios."""
+    import subprocess
+
     import numpy as np
 
-    from railgear_jax import open_sweep
 
     tmp = None
     if store is None:
@@ -122,24 +161,37 @@ def open_at_scale(n_lengths: int = 1000, n_speeds: int = 100, chunk_size: int = 
         store = pathlib.Path(tmp) / "store"
     try:
         t0 = time.perf_counter()
+        spec_dict = synthetic_spec(n_lengths, n_speeds, chunk_size)
         if not (store / "manifest.json").exists():
-            write_synthetic_store(store, synthetic_spec(n_lengths, n_speeds, chunk_size))
+            write_synthetic_store(store, spec_dict)
         t_write = time.perf_counter() - t0
-        t0 = time.perf_counter()
-        ds = open_sweep(store)
-        t_open = time.perf_counter() - t0
-        t0 = time.perf_counter()
-        rms = ds["rms"].sel(channel="gearbox_acc_z", wheelset=1).values
-        t_read = time.perf_counter() - t0
-        return {
-            "n_cases": int(rms.size),
-            "chunk_size": chunk_size,
-            "n_chunk_files": len(list((store / "chunks").glob("chunk_*.nc"))),
-            "write_s": t_write,
-            "open_s (target <= 5)": t_open,
-            "read_one_indicator_s (target <= 10)": t_read,
-            "all_finite": bool(np.all(np.isfinite(rms))),
-        }
+        for p in store.rglob("*.nc"):  # every file in the page cache, for whichever version runs first
+            p.read_bytes()
+        versions = {"this": ("railgear_jax", os.path.dirname(os.path.dirname(os.path.abspath(__file__))))}
+        if baseline:
+            from simulate import extract_baseline
+
+            versions["baseline"] = ("railgear_jax_base", extract_baseline(baseline))
+        out = {"n_cases": n_lengths * n_speeds, "chunk_size": chunk_size, "n_chunk_files": len(list((store / "chunks").glob("chunk_*.nc"))), "write_s": t_write}
+        for label, (package, path) in versions.items():
+            sys.path.insert(0, path)
+            mod = __import__(package)
+            mod.SweepSpec.from_dict(spec_dict)  # as after a run: whatever checking a spec compiles is compiled
+            t0 = time.perf_counter()
+            ds = mod.open_sweep(store)
+            t_open = time.perf_counter() - t0
+            t0 = time.perf_counter()
+            rms = ds["rms"].sel(channel="gearbox_acc_z", wheelset=1).values
+            out[label] = {"open_s": t_open, "read_one_indicator_s": time.perf_counter() - t0, "all_finite": bool(np.all(np.isfinite(rms)))}
+            code = _OPEN_AND_READ.format(package=package)
+            fresh = subprocess.run([sys.executable, "-c", code, str(store)], capture_output=True, text=True, env={**os.environ, "PYTHONPATH": path}, check=True)
+            t_open, t_read, _ = json.loads(fresh.stdout.strip().splitlines()[-1])
+            out[label].update({"open_s (fresh process)": t_open, "read_one_indicator_s (fresh process)": t_read, "load_average": os.getloadavg()})
+        if baseline:
+            out["baseline"]["commit"] = baseline
+            out["speedup (baseline / this)"] = {k: out["baseline"][k] / out["this"][k] for k in out["this"] if "_s" in k}
+        out["targets"] = "open_s <= 5, read_one_indicator_s <= 10"
+        return out
     finally:
         if tmp is not None:
             shutil.rmtree(tmp, ignore_errors=True)
@@ -220,6 +272,7 @@ def main() -> None:
     ap.add_argument("--workers", action="store_true", help="instead: 2 Dask worker processes vs 1 on the same sweep, back to back")
     ap.add_argument("--n-lengths", type=int, default=8, help="with --workers: spall lengths of the grid (x 4 speeds)")
     ap.add_argument("--open-at-scale", action="store_true", help="instead: open_sweep of a synthetic store (no simulation)")
+    ap.add_argument("--baseline", default="1cad801", help="with --open-at-scale: the commit whose open_sweep is timed on the same store ('': none)")
     ap.add_argument("--scale-cases", type=int, nargs=2, default=(1000, 100), metavar=("LENGTHS", "SPEEDS"), help="with --open-at-scale: grid size")
     args = ap.parse_args()
 
@@ -228,15 +281,14 @@ def main() -> None:
     jax.config.update("jax_enable_x64", True)
     if args.open_at_scale or args.workers:
         info = machine()
-        res = open_at_scale(*args.scale_cases, chunk_size=args.chunk_size, store=args.store) if args.open_at_scale else compare_workers(args)
+        res = open_at_scale(*args.scale_cases, chunk_size=args.chunk_size, store=args.store, baseline=args.baseline) if args.open_at_scale else compare_workers(args)
         res["machine"] = info
         res["load_average_end"] = os.getloadavg()
         print(json.dumps(res, indent=1, default=str))
         if args.json:
             args.json.write_text(json.dumps(res, indent=1, default=str))
         return
-    from railgear_jax import SweepSpec, open_sweep, run_sweep
-    from railgear_jax import Status
+    from railgear_jax import Status, SweepSpec, open_sweep, run_sweep
 
     spec = SweepSpec.from_dict(
         {

@@ -65,13 +65,24 @@ def check_arguments(args) -> None:
     anything is compiled) and the store path."""
     if args.spec is not None:
         check_input_file(args.spec, "SPEC")
+    from ..study.sweep._runner import check_run_options
+
     check_output_dir(args.out, "--out")
+    try:
+        check_run_options(args.max_chunks, args.workers, args.scheduler)
+    except ValueError as e:
+        raise CliError(None, str(e).removeprefix("run_sweep: ")) from None
     _spec(args)
 
 
 def _spec(args):
     """The spec of the SPEC file and the flags. Raises CliError ("spec error: ...")."""
-    from ..study.sweep import SweepSpec, SweepSpecError, load_sweep_spec, spec_from_flags
+    from ..study.sweep import (
+        SweepSpec,
+        SweepSpecError,
+        load_sweep_spec,
+        spec_from_flags,
+    )
 
     try:
         flags = spec_from_flags(args.grid, args.fixed, args.settings)
@@ -85,7 +96,12 @@ def _spec(args):
 
 
 def run(args) -> int:
-    from ..study.sweep import SweepClusterError, SweepInterrupted, SweepStoreError, run_sweep
+    from ..study.sweep import (
+        SweepClusterError,
+        SweepInterrupted,
+        SweepStoreError,
+        run_sweep,
+    )
 
     spec = _spec(args)
     if not args.quiet:

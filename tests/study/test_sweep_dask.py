@@ -153,7 +153,7 @@ def test_an_unreachable_scheduler_is_a_clear_error(tmp_path, capsys):
     with dask.config.set({"distributed.comm.timeouts.connect": "1s"}):
         with pytest.raises(SweepClusterError, match="scheduler 'tcp://127.0.0.1:9'.*cannot connect"):
             run_sweep(SPEC, tmp_path / "s", scheduler="tcp://127.0.0.1:9", progress=False)
-        assert not (tmp_path / "s" / ".lock").exists() and (tmp_path / "s" / "manifest.json").exists()
+        assert not (tmp_path / "s").exists()  # connected before anything is written
         argv = ["sweep", "--set", "duration_s=0.05", "--grid", "speed_kmh=40", "--out", str(tmp_path / "c"), "--scheduler", "tcp://127.0.0.1:9"]
         assert main(argv) == 2
     assert "cluster error: scheduler 'tcp://127.0.0.1:9'" in capsys.readouterr().err

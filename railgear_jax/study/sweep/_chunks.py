@@ -70,3 +70,17 @@ class ChunkPlan:
         for a, v in zip(self.other_axes, other_idx, strict=True):
             full[a] = np.asarray(v, dtype=np.int64)
         return tuple(int(i) for i in np.ravel_multi_index(full, self.shape))
+
+    def assignment(self, n: int) -> tuple[np.ndarray, np.ndarray]:
+        """(chunk (n,), row in the chunk's file (n,)) of every case: the inverse of `chunk`,
+        all cases at once (for reading a store; a grid's by index arithmetic)."""
+        if self.lists is not None:
+            chunk_of, row_of = np.empty(n, dtype=np.int64), np.empty(n, dtype=np.int64)
+            for k, members in enumerate(self.lists):
+                chunk_of[list(members)], row_of[list(members)] = k, np.arange(len(members))
+            return chunk_of, row_of
+        idx = np.unravel_index(np.arange(n, dtype=np.int64), self.shape)
+        flat = lambda axes: np.ravel_multi_index([idx[i] for i in axes], [self.shape[i] for i in axes]) if axes else 0
+        member = flat(self.other_axes) + np.zeros(n, dtype=np.int64)
+        return flat(self.static_axes) * self.per_chunk_group + member // self.size, member % self.size
+

@@ -123,9 +123,6 @@ class ChunkContext:
             self._extent[key] = (end - start, start)
         return self._extent[key]
 
-    def record_s(self, static: Mapping[str, str]) -> float:
-        return self.spec.record_s(static.get("scenario", "constant"))
-
 
 # ---- the simulator and the analysis programs ---------------------------------------------------
 def simulate_batch(s: SweepSettings, cols, static, swept, extent) -> tuple[dict[str, np.ndarray], np.ndarray, float]:
@@ -240,8 +237,7 @@ def compute_chunk(ctx: ChunkContext, chunk_id: int):
     invalid: dict[int, str] = {}
     find_invalid(s, lambda m: ctx.take(m), list(cases), static, ctx.swept, invalid)
     valid = [i for i in cases if i not in invalid]
-    fs = s.sample_rate_hz
-    window = int(round((s.window_s if s.window_s is not None else ctx.record_s(static)) * fs))
+    window = ctx.spec.window_samples(static.get("scenario", "constant"))
     stride = s.stride
     n_sig = len(range(0, window, stride))
     res = _ChunkResult(s, cases, window, n_sig, invalid)

@@ -21,6 +21,9 @@ from ._store import SweepClusterError
 
 #: XLA flags that keep one worker process on one thread (one Eigen pool, no intra-op split),
 #: so N single-threaded workers use N cores without oversubscribing them.
+#: Seconds to wait for a scheduler: a reachable one answers in well under this.
+CONNECT_TIMEOUT_S = 5.0
+
 SINGLE_THREAD_XLA_FLAGS = ("--xla_cpu_multi_thread_eigen=false", "intra_op_parallelism_threads=1")
 
 
@@ -101,8 +104,25 @@ def cache_is_cold(cache_dir: str | None) -> bool:
     return not (p.is_dir() and any(p.iterdir()))
 
 
-def run_on_cluster(run, pending, max_chunks, *, workers, scheduler, cache_dir, on_result) -> None:
-    """Compute the `pending` chunks as tasks on a Dask cluster; `on_result(cid, ds, wall, where)` records each.
+def connect(scheduler: str, timeout_s: float = CONNECT_TIMEOUT_S):
+    """A Client of the scheduler at `scheduler` (an address, or the JSON file `dask scheduler
+    --scheduler-file` writes); SweepClusterError within about `timeout_s` if it cannot be reached."""
+    from distributed import Client
+
+    try:
+        if os.path.isfile(scheduler):
+            return Client(scheduler_file=scheduler, timeout=timeout_s)
+        return Client(scheduler, timeout=timeout_s)
+    except (OSError, TimeoutError, ValueError) as e:
+        raise SweepClusterError(
+            f"scheduler {scheduler!r}: cannot connect within {timeout_s:g} s ({type(e).__name__}: {e}); give a running "
+            "scheduler's address (tcp://host:8786) or its scheduler file; nothing was written"
+        ) from None
+
+
+def run_on_cluster(run, pending, max_chunks, *, workers, scheduler, client, cache_dir, on_result) -> None:
+    """Compute the `pending` chunks as tasks on a Dask cluster (`client`'s, else a LocalCluster of
+    `workers`); `on_result(cid, ds, wall, where)` records each.
 
     At most about two tasks per worker thread are submitted ahead (the pending chunks are
     produced lazily: a sweep may have very many). On a cold compilation cache the first
@@ -113,20 +133,9 @@ def run_on_cluster(run, pending, max_chunks, *, workers, scheduler, cache_dir, o
     from distributed import Client, KilledWorker, as_completed
 
     cluster = None
-    if scheduler is None:
+    if client is None:
         cluster = local_cluster(workers)
         client = Client(cluster)
-    else:
-        try:
-            if os.path.isfile(scheduler):
-                client = Client(scheduler_file=scheduler)  # the JSON file `dask scheduler --scheduler-file` writes
-            else:
-                client = Client(scheduler)
-        except (OSError, TimeoutError, ValueError) as e:
-            raise SweepClusterError(
-                f"scheduler {scheduler!r}: cannot connect ({type(e).__name__}: {e}); give a running scheduler's address "
-                "(tcp://host:8786) or its scheduler file"
-            ) from None
     try:
         client.register_plugin(WorkerSetup(jax.config.jax_enable_x64, cache_dir), name=WorkerSetup.name)
         spec_f = client.scatter(run.spec, broadcast=True)
@@ -169,11 +178,9 @@ def run_on_cluster(run, pending, max_chunks, *, workers, scheduler, cache_dir, o
             while ac.count() < 2 * n_threads and submit_next(ac):
                 pass
     finally:
-        try:
+        if cluster is not None:  # a given client is closed by its owner
             client.close(timeout=10)
-        finally:
-            if cluster is not None:
-                cluster.close(timeout=10)
+            cluster.close(timeout=10)
 
 
 def default_cache_dir(store_root: pathlib.Path, given: str | os.PathLike | None) -> str:

@@ -8,12 +8,21 @@ import pathlib
 import warnings
 
 import numpy as np
+from xarray.backends import BackendArray
+from xarray.core import indexing
 
 from ..._status import Status
 from ._compute import STATUS_DOC, case_message
-from ._spec import FORMAT, SweepSpec
 from ._schema import parse_key
-from ._store import DIGEST_ATTR, Store, SweepStoreError, read_variable
+from ._spec import FORMAT, SweepSpec
+from ._store import (
+    DIGEST_ATTR,
+    Store,
+    SweepStoreError,
+    _text,
+    check_record,
+    read_variable,
+)
 
 #: max_cases of a spec read back from a store: its size was accepted when it was run.
 _NO_LIMIT = 2**62
@@ -23,15 +32,26 @@ class SweepStoreWarning(UserWarning):
     """A chunk of the store is missing or damaged; its cases read as not computed."""
 
 
-def _check_chunks(st: Store, spec: SweepSpec, allow_partial: bool) -> dict[int, pathlib.Path]:
-    """{chunk: file} of the chunks whose file is whole chunk k of `spec`. A chunk missing or
-    damaged raises SweepStoreError naming it, or (allow_partial) is warned about."""
+def _identity(path: pathlib.Path) -> tuple[int, int, int]:
+    st = path.stat()
+    return st.st_ino, st.st_mtime_ns, st.st_size
+
+
+def _check_chunks(st: Store, spec: SweepSpec, chunk_of: np.ndarray, row_of: np.ndarray, allow_partial: bool) -> dict[int, tuple]:
+    """{chunk: (file, its identity)} of the chunks whose file's record is chunk k of `spec`
+    (spec hash, chunk number, case indices). A chunk missing or damaged raises
+    SweepStoreError naming it, or (allow_partial) is warned about."""
+    order = np.lexsort((row_of, chunk_of))  # the cases in chunk order, each chunk's in row order
+    counts = np.bincount(chunk_of, minlength=spec.n_chunks)
+    ends = np.cumsum(counts)
     good, bad = {}, {}
     for cid, path in st.chunk_files().items():
-        problem, _ = st.check_chunk(spec, cid, path, full=False)
+        if not 0 <= cid < spec.n_chunks:
+            continue  # not a chunk of this sweep: never read (a run moves it aside)
+        problem = check_record(path, spec.hash, cid, order[ends[cid] - counts[cid] : ends[cid]])
         if problem is None:
-            good[cid] = path
-        elif 0 <= cid < spec.n_chunks:
+            good[cid] = (path, _identity(path))
+        else:
             bad[cid] = problem
     missing = [k for k in range(spec.n_chunks) if k not in good and k not in bad]
     if bad or missing:
@@ -55,7 +75,7 @@ def _layout(path: pathlib.Path):
     """The variables of one chunk file (names, dims, dtypes, attrs) and its non-case coordinates, loaded."""
     import xarray as xr
 
-    plain = lambda v: {a: x for a, x in v.attrs.items() if a != DIGEST_ATTR}  # noqa: E731
+    plain = lambda v: {a: x for a, x in v.attrs.items() if a != DIGEST_ATTR}
     with xr.open_dataset(path, engine="h5netcdf") as ds:
         coords = {}
         for k in ds.coords:
@@ -71,85 +91,91 @@ def _read_variable(path: str, name: str, dtype) -> np.ndarray:
     strings are variable-length UTF-8)."""
     a = read_variable(path, name)
     if dtype == object:
-        a = np.array([x.decode() if isinstance(x, bytes) else str(x) for x in a.reshape(-1)], dtype=object).reshape(a.shape)
+        a = np.array(_text(a), dtype=object).reshape(a.shape)
     elif a.dtype != dtype:
         raise TypeError(f"{path}: variable {name} is {a.dtype}, the store's first chunk has {dtype}")
     return a
 
 
-def _fill_of(name: str, dtype):
-    if name == "status":
-        return int(Status.NOT_COMPUTED)
-    if name == "chunk":
-        return -1
-    if name == "message":
-        return case_message(Status.NOT_COMPUTED)
-    return np.nan
+def _fill_of(name: str):
+    return {"status": int(Status.NOT_COMPUTED), "chunk": -1, "message": case_message(Status.NOT_COMPUTED)}.get(name, np.nan)
 
 
-def _lazy_case_arrays(spec: SweepSpec, good: dict[int, pathlib.Path], n: int, token: str) -> tuple[dict, dict]:
-    """Per-case variables over all n cases as dask arrays, one block per sweep chunk, read from its
-    file only when computed ({name: (dims, array, attrs)}), and the coordinates.
+def _outer(a: np.ndarray, key: tuple, start: int = 0) -> np.ndarray:
+    """`a` indexed by one int, slice or 1-d array per axis from axis `start` on (outer indexing)."""
+    for ax in reversed(range(len(key))):  # last axis first: an int drops its axis, not the later ones'
+        a = a[(slice(None),) * (start + ax) + (key[ax],)]
+    return a
 
-    A chunk not stored (or damaged) is a block of fill values: NOT_COMPUTED status, NaN.
+
+class _StoredVariable(BackendArray):
+    """A per-case variable of the store, shape (*sweep shape, *per-case shape), read on demand:
+    a selection reads only the chunk files that hold its cases, each once, each variable
+    checked against its digest, each file against the identity it had when it was opened."""
+
+    def __init__(self, name: str, dtype, trailing: tuple, sweep_shape: tuple, chunk_of, row_of, good: dict):
+        self.name, self.dtype, self.sweep_shape = name, np.dtype(dtype), sweep_shape
+        self.shape = (*sweep_shape, *trailing)
+        self.chunk_of, self.row_of, self.good = chunk_of, row_of, good
+
+    def __getitem__(self, key):
+        return indexing.explicit_indexing_adapter(key, self.shape, indexing.IndexingSupport.OUTER, self._read)
+
+    def _read(self, key: tuple) -> np.ndarray:
+        nd = len(self.sweep_shape)
+        cases = _outer(np.arange(self.chunk_of.size).reshape(self.sweep_shape), key[:nd])
+        flat = cases.reshape(-1)
+        trailing = _outer(np.empty((0, *self.shape[nd:])), key[nd:], 1).shape[1:]
+        out = np.full((flat.size, *trailing), _fill_of(self.name), dtype=self.dtype)
+        ck = self.chunk_of[flat]
+        order = np.argsort(ck, kind="stable")
+        chunks, starts = np.unique(ck[order], return_index=True)
+        for k, a, b in zip(chunks.tolist(), starts, [*starts[1:], flat.size], strict=True):
+            if k not in self.good:
+                continue
+            path, identity = self.good[k]
+            if _identity(path) != identity:
+                raise SweepStoreError(f"{path} changed after the store was opened; open it again (open_sweep)")
+            at = order[a:b]
+            out[at] = _outer(_read_variable(str(path), self.name, self.dtype)[self.row_of[flat[at]]], key[nd:], 1)
+        return out.reshape((*cases.shape, *trailing))
+
+
+def _case_arrays(spec: SweepSpec, good: dict, chunk_of, row_of, sweep_shape: tuple) -> tuple[dict, dict]:
+    """{name: (dims after the case dims, lazy array, attrs)} of the per-case variables, and the coordinates.
+
+    A chunk not stored (or damaged) reads as fill values: NOT_COMPUTED status, NaN.
     """
-    import dask.array as da
-    from dask.highlevelgraph import HighLevelGraph
-
-    full = {}
-    pending = case_message(Status.NOT_COMPUTED)
     if not good:
-        full["status"] = (("case",), np.full(n, int(Status.NOT_COMPUTED), dtype=np.int64), {"meaning": STATUS_DOC})
-        full["message"] = (("case",), np.full(n, pending, dtype=object), {})
-        return full, {}
-    schema, coords = _layout(good[min(good)])
-    order = [spec.chunk(k) for k in range(spec.n_chunks)]
-    sizes = tuple(len(c) for c in order)
-    perm = np.fromiter((i for c in order for i in c), dtype=np.int64, count=n)
-    in_order = bool(np.array_equal(perm, np.arange(n)))
+        return {
+            "status": ((), np.full(sweep_shape, int(Status.NOT_COMPUTED), dtype=np.int64), {"meaning": STATUS_DOC}),
+            "message": ((), np.full(sweep_shape, case_message(Status.NOT_COMPUTED), dtype=object), {}),
+        }, {}
+    schema, coords = _layout(good[min(good)][0])
+    full = {}
     for name, (dims, trailing, dtype, attrs) in schema.items():
-        key = f"railgear-sweep-{name}-{token}"
-        # text has a length per file: an object array of str
-        dtype = np.dtype(object) if np.dtype(dtype).kind in "OUS" else np.dtype(dtype)
-        zeros = (0,) * len(trailing)
-        dsk = {}
-        for k, size in enumerate(sizes):
-            if k in good:
-                dsk[(key, k, *zeros)] = (_read_variable, str(good[k]), name, dtype)
-            else:
-                dsk[(key, k, *zeros)] = (np.full, (size, *trailing), _fill_of(name, dtype), dtype)
-        arr = da.Array(HighLevelGraph.from_collections(key, dsk, dependencies=()), key, (sizes, *((t,) for t in trailing)), dtype=dtype)
-        if not in_order:
-            # chunks grouped by compiled program hold cases out of order: put them back in case order
-            arr = arr[np.argsort(perm)]
-        full[name] = (dims, arr, attrs)
+        dtype = np.dtype(object) if np.dtype(dtype).kind in "OUS" else np.dtype(dtype)  # text: str objects
+        full[name] = (dims[1:], indexing.LazilyIndexedArray(_StoredVariable(name, dtype, trailing, sweep_shape, chunk_of, row_of, good)), attrs)
     return full, coords
 
 
-def _label_grid(spec: SweepSpec, full: dict, coords: dict):
+def _labelled(spec: SweepSpec, full: dict, coords: dict):
     import xarray as xr
 
-    shape = tuple(len(v) for _, v in spec.axes)
-    dims = tuple(k for k, _ in spec.axes)
-    data = {name: (dims + tuple(vdims[1:]), arr.reshape(shape + arr.shape[1:]), attrs) for name, (vdims, arr, attrs) in full.items()}
-    for k, vals in spec.axes:
+    grid = spec.mode == "grid"
+    dims = tuple(k for k, _ in spec.axes) if grid else ("case",)
+    data = {name: (dims + tuple(vdims), arr, attrs) for name, (vdims, arr, attrs) in full.items()}
+    ds = xr.Dataset(data, coords=coords)
+    if not grid:
+        ds = ds.assign_coords(case=np.arange(spec.n_cases))
+    values, cols = (None, None) if grid else (spec.case_values(), spec.cases())
+    for k, vals in spec.axes if grid else ((k, None) for k in spec.swept_keys):
         p, factor, unit = parse_key(k)
-        coords[k] = (k, np.asarray(vals), {"units": unit} if unit else {})
+        dim, v = (k, np.asarray(vals)) if grid else ("case", np.asarray(list(values[k])))
+        ds = ds.assign_coords({k: (dim, v, {"units": unit} if unit else {})})
         if p.name != k:
-            coords[p.name] = (k, np.asarray(vals, dtype=float) * factor, {"units": p.unit})
-    return xr.Dataset(data, coords=coords)
-
-
-def _label_list(spec: SweepSpec, full: dict, coords: dict, n: int):
-    import xarray as xr
-
-    ds = xr.Dataset(full, coords=coords).assign_coords(case=np.arange(n))
-    values, cols = spec.case_values(), spec.cases()
-    for k in spec.swept_keys:
-        p, _, unit = parse_key(k)
-        ds = ds.assign_coords({k: ("case", np.asarray(list(values[k])), {"units": unit} if unit else {})})
-        if p.name != k:
-            ds = ds.assign_coords({p.name: ("case", cols[p.name], {"units": p.unit})})
+            si = np.asarray(vals, dtype=float) * factor if grid else cols[p.name]
+            ds = ds.assign_coords({p.name: (dim, si, {"units": p.unit})})
     return ds
 
 
@@ -166,10 +192,11 @@ def open_sweep(store: str | os.PathLike, *, allow_partial: bool = False):
     end of the record); ``case_index`` (the stable case index) and ``chunk``.
 
     Every chunk file's record is held to the spec when the store is opened (its spec hash,
-    chunk number and case indices). The variables are dask arrays with one block per chunk,
-    read from its file (h5py) only when its values are asked for (`.values`, `.load()`,
-    `.compute()`), each checked against its digest then (SweepStoreError naming the file if
-    it changed). attrs carry the spec hash, the spec (JSON) and whether the sweep is complete.
+    chunk number and case indices). The variables are lazy (xarray's lazily indexed
+    arrays): a selection's values (`.values`, `.load()`) are read from the chunk files that
+    hold its cases (h5py), each variable checked against its digest then (SweepStoreError
+    naming the file if it changed). attrs carry the spec hash, the spec (JSON) and whether
+    the sweep is complete.
 
     Args:
         allow_partial: with chunks missing (not computed yet) or damaged, return the intact
@@ -181,8 +208,6 @@ def open_sweep(store: str | os.PathLike, *, allow_partial: bool = False):
             `allow_partial`) a chunk is missing or damaged: the message names them and says
             how to repair them (run the same `railgear sweep` again).
     """
-    from dask.base import tokenize
-
     st = Store(store)
     if not st.root.is_dir():
         raise SweepStoreError(f"{st.root} is not a sweep store (no such directory)")
@@ -196,12 +221,12 @@ def open_sweep(store: str | os.PathLike, *, allow_partial: bool = False):
     if spec.hash != m["spec_hash"]:
         raise SweepStoreError(f"{st.manifest_path} is damaged (its spec does not give its spec_hash); it can be written anew by running the same spec again")
     n = spec.n_cases
-    good = _check_chunks(st, spec, allow_partial)
-    # the arrays' dask names: the same stored files give the same names (and cached reads)
-    token = tokenize(str(st.root.resolve()), spec.hash, sorted((k, p.stat().st_mtime_ns, p.stat().st_size) for k, p in good.items()))
-    full, coords = _lazy_case_arrays(spec, good, n, token)
-    full["case_index"] = (("case",), np.arange(n, dtype=np.int64), {"long_name": "stable case index"})
-    ds = _label_grid(spec, full, coords) if spec.mode == "grid" else _label_list(spec, full, coords, n)
+    chunk_of, row_of = spec.plan.assignment(n)
+    good = _check_chunks(st, spec, chunk_of, row_of, allow_partial)
+    sweep_shape = tuple(len(v) for _, v in spec.axes) if spec.mode == "grid" else (n,)
+    full, coords = _case_arrays(spec, good, chunk_of, row_of, sweep_shape)
+    full["case_index"] = ((), np.arange(n, dtype=np.int64).reshape(sweep_shape), {"long_name": "stable case index"})
+    ds = _labelled(spec, full, coords)
     s = spec.settings
     for k, v in spec.fixed:
         ds.attrs[f"fixed.{k}"] = v
@@ -211,7 +236,7 @@ def open_sweep(store: str | os.PathLike, *, allow_partial: bool = False):
         spec=json.dumps(m["spec"]),
         complete=int(len(good) == spec.n_chunks),
         n_cases=n,
-        n_done=sum(len(spec.chunk(k)) for k in good),
+        n_done=int(np.isin(chunk_of, list(good)).sum()),
         sample_rate_hz=s.sample_rate_hz,
         window_s=s.window_s if s.window_s is not None else s.duration_s,
         highpass_hz=s.highpass_hz if s.highpass_hz is not None else 0.0,

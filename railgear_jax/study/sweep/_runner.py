@@ -23,7 +23,7 @@ from collections.abc import Mapping
 from ..._status import Status
 from ._compute import ChunkContext, compute_chunk
 from ._spec import SweepSpec, load_sweep_spec
-from ._store import ChunkSummary, Store, SweepStoreError, is_disk_full, now, read_checked, write_netcdf
+from ._store import ChunkSummary, Store, SweepStoreError, check_data, check_record, is_disk_full, now, write_netcdf
 
 
 class SweepInterrupted(KeyboardInterrupt):
@@ -276,7 +276,7 @@ class _Run:
             self.warn(f"{st.assembled_path.name} is missing: writing it again from the chunks")
             write = True
         elif not write:
-            problem, _ = read_checked(st.assembled_path, self.spec.hash)
+            problem = check_record(st.assembled_path, self.spec.hash) or check_data(st.assembled_path)[0]
             if problem is not None:
                 moved = st.quarantine(st.assembled_path, problem)
                 self.warn(f"{st.assembled_path.name} is damaged ({problem}); moved to {moved}: writing it again")
@@ -357,13 +357,39 @@ def run_sweep(
         from ...simulation._validate import check_dtype
 
         spec = dataclasses.replace(spec, settings=dataclasses.replace(spec.settings, dtype=check_dtype(dtype).name))
+    check_run_options(max_chunks, workers, scheduler)
+    client = None
+    if scheduler is not None:  # before anything is written: an unreachable one leaves no store behind
+        from ._dask import connect
+
+        client = connect(scheduler)
+    try:
+        return _run(spec, Store(store), progress, max_chunks, workers, scheduler, client, compilation_cache)
+    finally:
+        if client is not None:
+            client.close(timeout=10)
+
+
+def check_run_options(max_chunks, workers, scheduler) -> None:
+    """Refuse, before any work, a count out of range or a malformed scheduler (ValueError naming it)."""
+    from ...simulation._validate import check_int
+
     if workers is not None and scheduler is not None:
         raise ValueError(f"run_sweep: give workers ({workers!r}) or scheduler ({scheduler!r}), not both")
-    if workers is not None and (isinstance(workers, bool) or not isinstance(workers, int) or workers < 1):
-        raise ValueError(f"run_sweep: workers must be a positive integer (worker processes), got {workers!r}")
+    try:
+        if max_chunks is not None:
+            check_int("max_chunks", max_chunks, 0, None, " (chunks to compute before stopping; None: all)")
+        if workers is not None:
+            check_int("workers", workers, 1, None, " (a positive number of worker processes)")
+    except TypeError as e:
+        raise ValueError(f"run_sweep: {e}") from None
+    except ValueError as e:
+        raise ValueError(f"run_sweep: {e}") from None
     if scheduler is not None and not (isinstance(scheduler, str) and scheduler):
         raise ValueError(f"run_sweep: scheduler must be a scheduler address such as 'tcp://host:8786', got {scheduler!r}")
-    st = Store(store)
+
+
+def _run(spec, st, progress, max_chunks, workers, scheduler, client, compilation_cache) -> SweepReport:
     t_start = time.perf_counter()
     st.check_place()
     if any(p.name != ".lock" for p in st.root.iterdir()) and not st.is_store():
@@ -382,7 +408,7 @@ def run_sweep(
             if workers is not None or scheduler is not None:
                 from ._dask import default_cache_dir
 
-                cluster = {"workers": workers, "scheduler": scheduler, "cache_dir": default_cache_dir(st.root, compilation_cache)}
+                cluster = {"workers": workers, "scheduler": scheduler, "client": client, "cache_dir": default_cache_dir(st.root, compilation_cache)}
             try:
                 run.compute_pending(max_chunks, cluster)
             except SweepInterrupted as e:

@@ -36,6 +36,9 @@ TIME_RTOL = 1e-12
 
 VEHICLE_PREFIX = "vehicle."
 
+#: [sweep] settings of the scenarios -> the scenario classes' settings (`from_settings`).
+SCENARIO_SETTINGS = {"duration_s": "duration", "traction_stable_s": "stable_time", "traction_time_s": "traction_time", "traction_ramp_s": "ramp_time"}
+
 
 class SweepSpecError(ValueError):
     """The sweep spec is malformed: the message names the key and what is allowed."""
@@ -186,9 +189,24 @@ class SweepSettings:
         from ...vehicle import SCENARIOS
 
         cls = SCENARIOS[name]
-        given = {"duration": self.duration_s, "stable_time": self.traction_stable_s, "traction_time": self.traction_time_s,
-                 "ramp_time": self.traction_ramp_s, "motor_torque": motor_torque}
+        given = {arg: getattr(self, k) for k, arg in SCENARIO_SETTINGS.items()} | {"motor_torque": motor_torque}
         return cls.from_settings(speed, {k: v for k, v in given.items() if k in cls.settings_defaults and v is not None})
+
+    def check_given(self, given, scenarios) -> None:
+        """Refuse a setting given in [sweep] (a key of `given`) that does nothing here: a
+        scenario's setting that none of `scenarios` takes, an option without what it qualifies."""
+        from ...vehicle import SCENARIOS
+
+        for key, arg in SCENARIO_SETTINGS.items():
+            if key in given and key != "duration_s" and not any(arg in SCENARIOS[n].settings_defaults for n in scenarios):
+                holding = [n for n, c in SCENARIOS.items() if arg in c.settings_defaults]
+                raise SweepSpecError(
+                    f"[sweep] {key} = {given[key]!r} applies to scenario(s) {holding} only, and this sweep's are {scenarios}: "
+                    f"remove it, or sweep scenario = {holding[0]!r}"
+                )
+        for key, needs, what in (("highpass_order", "highpass_hz", "the high-pass cut-off, Hz"), ("signal_rate_hz", "signals", "the signals to store")):
+            if key in given and not getattr(self, needs):
+                raise SweepSpecError(f"[sweep] {key} = {given[key]!r} does nothing without {needs} ({what}): give {needs}, or remove {key}")
 
 
 # ---- parameters ---------------------------------------------------------------------------------

@@ -15,6 +15,7 @@ import json
 import math
 import os
 import pathlib
+import re
 import tomllib
 from collections.abc import Mapping, Sequence
 from typing import Any
@@ -138,8 +139,12 @@ class SweepSpec:
     source: str | None = dataclasses.field(default=None, compare=False)
 
     @classmethod
-    def from_dict(cls, d: Mapping, source: str | None = None) -> SweepSpec:
-        """Check a parsed spec (tables sweep, fixed, grid xor case). Raises SweepSpecError."""
+    def from_dict(cls, d: Mapping, source: str | None = None, *, stored: bool = False) -> SweepSpec:
+        """Check a parsed spec (tables sweep, fixed, grid xor case). Raises SweepSpecError.
+
+        `stored`: a spec read back from a store, whose step limit was checked when it was run
+        (that check compiles the stiffness table: seconds) and is not checked again.
+        """
         if not isinstance(d, Mapping):
             raise SweepSpecError(f"a spec is a table, got {type(d).__name__}")
         unknown = [k for k in d if k not in _SECTIONS]
@@ -161,7 +166,9 @@ class SweepSpec:
         case_list = () if grid else tuple(_read_cases(d["case"], fixed, claim, settings.max_cases))
         spec = cls(settings, tuple(fixed.items()), "grid" if grid else "list", axes, case_list, source)
         spec._check_size()
-        spec._check_combinations()
+        spec._check_combinations(step=not stored)
+        if not stored:  # a stored spec lists every setting, defaults included
+            settings.check_given({k: v for k, v in table.items() if k not in in_sweep}, spec.scenario_names())
         return spec
 
     # -- identity ------------------------------------------------------------------------------
@@ -193,7 +200,7 @@ class SweepSpec:
             d["grid"] = dict((k, v) for k, v in c["grid"])
         else:
             d["case"] = list(c["cases"])
-        return cls.from_dict(d)
+        return cls.from_dict(d, stored=True)
 
     # -- counting and checking without enumerating -------------------------------------------------
     @property
@@ -241,7 +248,7 @@ class SweepSpec:
         s = self.settings
         return int(round((s.window_s if s.window_s is not None else self.record_s(scenario)) * s.sample_rate_hz))
 
-    def _check_combinations(self) -> None:
+    def _check_combinations(self, step: bool = True) -> None:
         from ...simulation._validate import check_step
         from ...vehicle import SCENARIOS
         from ...vehicle._scenario import ConstantSpeed
@@ -274,7 +281,7 @@ class SweepSpec:
                 f"[sweep] {what} holds {n_win} samples at {s.sample_rate_hz:g} Hz, fewer than the indicators' "
                 f"minimum of {MIN_WINDOW_SAMPLES}: lengthen duration_s / window_s or raise sample_rate_hz"
             )
-        if jax.config.jax_enable_x64 and not any(k.startswith(VEHICLE_PREFIX) for k in self.swept_keys):
+        if step and jax.config.jax_enable_x64 and not any(k.startswith(VEHICLE_PREFIX) for k in self.swept_keys):
             # one vehicle for every case: its step limit is the spec's (else each case's, when
             # it runs; the limit is computed in float64, so a process without it checks it then)
             leaves = {k[len(VEHICLE_PREFIX) :]: v for k, v in self.fixed if k.startswith(VEHICLE_PREFIX)}
@@ -350,7 +357,10 @@ def load_sweep_spec(path: str | os.PathLike, overrides: Mapping | None = None) -
     try:
         d = tomllib.loads(text)
     except tomllib.TOMLDecodeError as e:
-        raise SweepSpecError(f"{path}: not valid TOML: {e}") from None
+        # tomllib says where, not what (a key given twice: "Cannot overwrite a value"): show the line
+        at = re.search(r"at line (\d+)", str(e))
+        line = text.splitlines()[int(at.group(1)) - 1].strip() if at and int(at.group(1)) <= len(text.splitlines()) else ""
+        raise SweepSpecError(f"{path}: not valid TOML: {e}{f': {line!r}' if line else ''}") from None
     return SweepSpec.from_dict(merge_spec(d, overrides) if overrides else d, source=text)
 
 
@@ -383,6 +393,11 @@ def spec_from_flags(grid: Sequence[str] = (), fixed: Sequence[str] = (), setting
             if "=" not in item:
                 raise SweepSpecError(f"{flag} {item!r}: expected KEY=VALUE")
             k, v = (x.strip() for x in item.split("=", 1))
+            if k in out.get(section, {}):
+                raise SweepSpecError(
+                    f"{flag} {k} is given twice ({k}={v!r} after an earlier {flag} {k}): give each key once"
+                    + (f" (one --grid {k}=V1,V2,... lists all of an axis's values)" if section == "grid" else "")
+                )
             if section != "grid":
                 value = _toml_value(v)
             else:

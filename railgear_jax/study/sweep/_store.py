@@ -113,30 +113,106 @@ def data_checksum(digests: dict[str, str]) -> str:
     return hashlib.sha256("".join(f"{n}:{d};" for n, d in sorted(digests.items())).encode()).hexdigest()
 
 
+def seal(f) -> None:
+    """Write each variable's digest and the file's `checksum` into the open h5py file `f`,
+    taken from the data as they are in the file."""
+    import h5py
+
+    digests = {}
+    for name, obj in f.items():
+        if isinstance(obj, h5py.Dataset):
+            digests[name] = obj.attrs[DIGEST_ATTR] = variable_digest(name, obj[()])
+    f.attrs["checksum"] = data_checksum(digests)
+
+
 def write_netcdf(path: pathlib.Path, ds, **attrs) -> None:
-    """Write `ds` (with `attrs`) atomically, each variable's digest and the file's `checksum`
-    taken from the file as written."""
+    """Write `ds` (with `attrs`) atomically and `seal` it."""
     import h5py
 
     def write(tmp):
         ds.assign_attrs(**attrs).to_netcdf(tmp, engine="h5netcdf")
         with h5py.File(tmp, "r+") as f:
-            digests = {}
-            for name, obj in f.items():
-                if isinstance(obj, h5py.Dataset):
-                    digests[name] = obj.attrs[DIGEST_ATTR] = variable_digest(name, obj[()])
-            f.attrs["checksum"] = data_checksum(digests)
+            seal(f)
 
     atomic_write(path, write)
+
+
+def _ll_read(obj, name: str, kind=None):
+    """Attribute (`kind` h5a) or dataset (h5d) `name` of a low-level h5py object, as an array.
+
+    The low-level API costs a third of the high-level one per file, which counts for a
+    store of thousands of chunk files.
+    """
+    import h5py
+
+    kind = kind or h5py.h5a
+    x = kind.open(obj, name.encode())
+    out = np.empty(x.shape, x.dtype)
+    x.read(out) if kind is h5py.h5a else x.read(h5py.h5s.ALL, h5py.h5s.ALL, out)
+    return out
+
+
+def _ll_attr(obj, name: str):
+    try:
+        return _attr(_ll_read(obj, name))
+    except KeyError:
+        return None
+
+
+def check_record(path, spec_hash: str, chunk: int | None = None, cases=None) -> str | None:
+    """What is wrong with the record of the file `path` (its spec hash, which covers the
+    format; for a chunk file its chunk number and case indices), or None."""
+    import h5py
+
+    try:
+        fid = h5py.h5f.open(os.fsencode(path), h5py.h5f.ACC_RDONLY)
+    except Exception as e:  # noqa: BLE001 - any unreadable file is damaged
+        return f"unreadable: {type(e).__name__}"
+    try:
+        if (got := _ll_attr(fid, "spec_hash")) != spec_hash:
+            return f"made by another spec (hash {str(got)[:12]}..., format {_ll_attr(fid, 'format')})"
+        if chunk is not None and (held := _ll_attr(fid, "chunk")) != chunk:
+            return f"it holds chunk {held}, not {chunk}"
+        if cases is not None and not np.array_equal(_ll_read(fid, "case", h5py.h5d), cases):
+            return "its cases are not this chunk's"
+    except Exception as e:  # noqa: BLE001
+        return f"unreadable: {type(e).__name__}"
+    finally:
+        fid.close()
+    return None
+
+
+def check_data(path) -> tuple[str | None, dict]:
+    """(None, {variable: values}) when every variable of `path` matches its digest and the
+    variables the file's checksum; else (what is wrong, {})."""
+    import h5py
+
+    data, digests = {}, {}
+    try:
+        with h5py.File(path, "r") as f:
+            for name, obj in f.items():
+                if isinstance(obj, h5py.Dataset):
+                    data[name] = obj[()]
+                    digests[name] = variable_digest(name, data[name])
+                    if digests[name] != _attr(obj.attrs.get(DIGEST_ATTR)):
+                        return f"its variable {name} does not match its checksum", {}
+            if _attr(f.attrs.get("checksum")) != data_checksum(digests):
+                return "its variables do not match its checksum", {}
+    except Exception as e:  # noqa: BLE001
+        return f"unreadable: {type(e).__name__}", {}
+    return None, data
 
 
 def read_variable(path, name: str) -> np.ndarray:
     """One variable of a chunk file, checked against its digest (SweepStoreError if it does not match)."""
     import h5py
 
-    with h5py.File(path, "r") as f:
-        obj = f[name]
-        a, digest = obj[()], _attr(obj.attrs.get(DIGEST_ATTR))
+    fid = h5py.h5f.open(os.fsencode(path), h5py.h5f.ACC_RDONLY)
+    try:
+        d = h5py.h5d.open(fid, name.encode())
+        a, digest = _ll_read(fid, name, h5py.h5d), _ll_attr(d, DIGEST_ATTR)
+    finally:
+        fid.close()
     if digest != variable_digest(name, a):
         raise SweepStoreError(
             f"{path}: variable {name} does not match its checksum (the file changed after it was written); "
@@ -159,32 +235,6 @@ class ChunkSummary:
         status, invalid = np.asarray(status), np.asarray(status) == Status.INVALID_INPUT
         first = str(np.asarray(message).reshape(-1)[np.argmax(invalid)]) if invalid.any() else ""
         return cls(int(status.size), int(np.sum(status != Status.OK)), int(np.sum(invalid)), first)
-
-
-def read_checked(path: pathlib.Path, spec_hash: str, full: bool = True) -> tuple[str | None, dict]:
-    """(None, the file's attributes and its variables as "var.NAME") for a file of spec
-    `spec_hash` whose variables match their digests and its checksum (`full`; else only the
-    header and the case indices are checked, and each variable when it is read); else (what
-    is wrong, what was read)."""
-    import h5py
-
-    try:
-        with h5py.File(path, "r") as f:
-            attrs = {k: _attr(f.attrs[k]) if k in f.attrs else None for k in ("format", "spec_hash", "chunk", *(("checksum",) if full else ()))}
-            if attrs["format"] != FORMAT or attrs["spec_hash"] != spec_hash:
-                return f"made by another spec (hash {str(attrs['spec_hash'])[:12]}..., format {attrs['format']})", attrs
-            data, digests = {}, {}
-            for name, obj in f.items() if full else [("case", f["case"])]:
-                if isinstance(obj, h5py.Dataset):
-                    data[name] = obj[()]
-                    digests[name] = variable_digest(name, data[name])
-                    if digests[name] != _attr(obj.attrs.get(DIGEST_ATTR)):
-                        return f"its variable {name} does not match its checksum", attrs
-            if full and attrs["checksum"] != data_checksum(digests):
-                return "its variables do not match its checksum", attrs
-    except Exception as e:  # noqa: BLE001 - any unreadable file is damaged
-        return f"unreadable: {type(e).__name__}", {}
-    return None, {**attrs, **{f"var.{k}": v for k, v in data.items()}}
 
 
 class Store:
@@ -279,23 +329,20 @@ class Store:
         """Write chunk `chunk_id` of `spec` atomically, with its record (format, spec hash, chunk, checksum)."""
         write_netcdf(self.chunk_path(chunk_id), ds, format=FORMAT, spec_hash=spec.hash, chunk=chunk_id)
 
-    def check_chunk(self, spec, chunk_id: int, path: pathlib.Path | None = None, full: bool = True) -> tuple[str | None, ChunkSummary | None]:
-        """(None, its summary (None unless `full`)) if `path` (default: chunk `chunk_id`'s file)
-        is whole chunk `chunk_id` of `spec` (`full`: every variable checked, else the record
-        and the case indices); else (what is wrong, None)."""
+    def check_chunk(self, spec, chunk_id: int, path: pathlib.Path | None = None) -> tuple[str | None, ChunkSummary | None]:
+        """(None, its summary) if `path` (default: chunk `chunk_id`'s file) is whole chunk
+        `chunk_id` of `spec`: its record and every variable; else (what is wrong, None)."""
         path = self.chunk_path(chunk_id) if path is None else path
         if not 0 <= chunk_id < spec.n_chunks:
             return f"chunk number {chunk_id} is not in 0..{spec.n_chunks - 1}", None
         if not path.exists():
             return "missing", None
-        problem, rec = read_checked(path, spec.hash, full)
-        if problem is None and int(rec.get("chunk", -1)) != chunk_id:
-            problem = f"it holds chunk {rec.get('chunk')}, not {chunk_id}"
-        if problem is None and ("var.case" not in rec or list(rec["var.case"]) != list(spec.chunk(chunk_id))):
-            problem = "its cases are not this chunk's"
-        if problem or not full:
+        problem, data = check_record(path, spec.hash, chunk_id, spec.chunk(chunk_id)), {}
+        if problem is None:
+            problem, data = check_data(path)
+        if problem:
             return problem, None
-        return None, ChunkSummary.of(rec["var.status"], _text(rec["var.message"]))
+        return None, ChunkSummary.of(data["status"], _text(data["message"]))
 
     def quarantine(self, path: pathlib.Path, reason: str) -> pathlib.Path | None:
         """Move a damaged or foreign file aside (never delete a user's bytes); its new path."""
