@@ -18,7 +18,13 @@ import jax.numpy as jnp
 import numpy as np
 
 from ..._status import Status, status_message
-from ._schema import PARAMS, VEHICLE_PREFIX, SweepSettings, channel_units, default_vehicle
+from ._schema import (
+    PARAMS,
+    VEHICLE_PREFIX,
+    SweepSettings,
+    channel_units,
+    default_vehicle,
+)
 from ._spec import SweepSpec
 
 #: Cases per block when the track extent of a group is found (bounds the memory of that pass).
@@ -42,7 +48,7 @@ def build_inputs(s: SweepSettings, cols: Mapping[str, np.ndarray], static: Mappi
     """
     from ...gear._spall import Spall
 
-    col = lambda k: jnp.asarray(cols[k], dtype=float) if k in cols else None  # noqa: E731
+    col = lambda k: jnp.asarray(cols[k], dtype=float) if k in cols else None
     vehicle = default_vehicle()
     vpaths = [k for k in cols if k.startswith(VEHICLE_PREFIX)]
     if vpaths:

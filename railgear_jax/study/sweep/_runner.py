@@ -9,29 +9,29 @@ a chunk is done when its file is whole and proves it is that chunk of this spec.
 
 from __future__ import annotations
 
-import contextlib
 import dataclasses
 import math
 import os
 import pathlib
-import signal as _signal
 import sys
-import threading
 import time
 from collections.abc import Mapping
 
 from ..._status import Status
 from ._compute import ChunkContext, compute_chunk
-from ._spec import SweepSpec, load_sweep_spec
-from ._store import ChunkSummary, Store, SweepStoreError, check_data, check_record, is_disk_full, now, write_netcdf
-
-
-class SweepInterrupted(KeyboardInterrupt):
-    """Raised by run_sweep on SIGINT/SIGTERM; `signum` is the signal."""
-
-    def __init__(self, signum: int):
-        super().__init__(f"interrupted by signal {signum}")
-        self.signum = signum
+from ._interrupts import SweepInterrupted, _Interrupts
+from ._sources import load_sweep_spec
+from ._spec import SweepSpec
+from ._store import (
+    ChunkSummary,
+    Store,
+    SweepStoreError,
+    check_data,
+    check_record,
+    is_disk_full,
+    now,
+    write_netcdf,
+)
 
 
 @dataclasses.dataclass
@@ -71,40 +71,6 @@ class SweepReport:
     def cases_per_hour(self) -> float:
         """Cases computed per hour of wall time by this call (compilation included)."""
         return float("nan") if self.wall_s <= 0 or self.cases_computed == 0 else self.cases_computed * 3600.0 / self.wall_s
-
-
-class _Interrupts:
-    """SIGINT/SIGTERM raise SweepInterrupted, but never inside a `critical()` section: a
-    signal that arrives while a chunk is written is held until the file is whole."""
-
-    def __init__(self):
-        self.pending, self.depth, self.previous = None, 0, {}
-
-    def __enter__(self):
-        if threading.current_thread() is threading.main_thread():
-            self.previous = {sig: _signal.signal(sig, self._handler) for sig in (_signal.SIGINT, _signal.SIGTERM)}
-        return self
-
-    def __exit__(self, *exc):
-        for sig, h in self.previous.items():
-            _signal.signal(sig, h)
-
-    def _handler(self, signum, frame):
-        if self.depth > 0:
-            self.pending = signum
-        else:
-            raise SweepInterrupted(signum)
-
-    @contextlib.contextmanager
-    def critical(self):
-        self.depth += 1
-        try:
-            yield
-        finally:
-            self.depth -= 1
-        if self.depth == 0 and self.pending is not None:
-            signum, self.pending = self.pending, None
-            raise SweepInterrupted(signum)
 
 
 def _fmt_s(t: float) -> str:
@@ -381,9 +347,7 @@ def check_run_options(max_chunks, workers, scheduler) -> None:
             check_int("max_chunks", max_chunks, 0, None, " (chunks to compute before stopping; None: all)")
         if workers is not None:
             check_int("workers", workers, 1, None, " (a positive number of worker processes)")
-    except TypeError as e:
-        raise ValueError(f"run_sweep: {e}") from None
-    except ValueError as e:
+    except (TypeError, ValueError) as e:
         raise ValueError(f"run_sweep: {e}") from None
     if scheduler is not None and not (isinstance(scheduler, str) and scheduler):
         raise ValueError(f"run_sweep: scheduler must be a scheduler address such as 'tcp://host:8786', got {scheduler!r}")
