@@ -18,7 +18,13 @@ import jax.numpy as jnp
 import numpy as np
 
 from ..._status import Status, status_message
-from ._schema import PARAMS, VEHICLE_PREFIX, SweepSettings, channel_units, default_vehicle
+from ._schema import (
+    PARAMS,
+    VEHICLE_PREFIX,
+    SweepSettings,
+    channel_units,
+    default_vehicle,
+)
 from ._spec import SweepSpec
 
 #: Cases per block when the track extent of a group is found (bounds the memory of that pass).
@@ -42,7 +48,7 @@ def build_inputs(s: SweepSettings, cols: Mapping[str, np.ndarray], static: Mappi
     """
     from ...gear._spall import Spall
 
-    col = lambda k: jnp.asarray(cols[k], dtype=float) if k in cols else None  # noqa: E731
+    col = lambda k: jnp.asarray(cols[k], dtype=float) if k in cols else None
     vehicle = default_vehicle()
     vpaths = [k for k in cols if k.startswith(VEHICLE_PREFIX)]
     if vpaths:
@@ -122,9 +128,6 @@ class ChunkContext:
                 start, end = min(start, x0), max(end, x0 + length)
             self._extent[key] = (end - start, start)
         return self._extent[key]
-
-    def record_s(self, static: Mapping[str, str]) -> float:
-        return self.spec.record_s(static.get("scenario", "constant"))
 
 
 # ---- the simulator and the analysis programs ---------------------------------------------------
@@ -240,8 +243,7 @@ def compute_chunk(ctx: ChunkContext, chunk_id: int):
     invalid: dict[int, str] = {}
     find_invalid(s, lambda m: ctx.take(m), list(cases), static, ctx.swept, invalid)
     valid = [i for i in cases if i not in invalid]
-    fs = s.sample_rate_hz
-    window = int(round((s.window_s if s.window_s is not None else ctx.record_s(static)) * fs))
+    window = ctx.spec.window_samples(static.get("scenario", "constant"))
     stride = s.stride
     n_sig = len(range(0, window, stride))
     res = _ChunkResult(s, cases, window, n_sig, invalid)

@@ -13,9 +13,6 @@ import functools
 import hashlib
 import json
 import math
-import os
-import pathlib
-import tomllib
 from collections.abc import Mapping, Sequence
 from typing import Any
 
@@ -138,8 +135,12 @@ class SweepSpec:
     source: str | None = dataclasses.field(default=None, compare=False)
 
     @classmethod
-    def from_dict(cls, d: Mapping, source: str | None = None) -> SweepSpec:
-        """Check a parsed spec (tables sweep, fixed, grid xor case). Raises SweepSpecError."""
+    def from_dict(cls, d: Mapping, source: str | None = None, *, stored: bool = False) -> SweepSpec:
+        """Check a parsed spec (tables sweep, fixed, grid xor case). Raises SweepSpecError.
+
+        `stored`: a spec read back from a store, whose step limit was checked when it was run
+        (that check compiles the stiffness table: seconds) and is not checked again.
+        """
         if not isinstance(d, Mapping):
             raise SweepSpecError(f"a spec is a table, got {type(d).__name__}")
         unknown = [k for k in d if k not in _SECTIONS]
@@ -161,7 +162,9 @@ class SweepSpec:
         case_list = () if grid else tuple(_read_cases(d["case"], fixed, claim, settings.max_cases))
         spec = cls(settings, tuple(fixed.items()), "grid" if grid else "list", axes, case_list, source)
         spec._check_size()
-        spec._check_combinations()
+        spec._check_combinations(step=not stored)
+        if not stored:  # a stored spec lists every setting, defaults included
+            settings.check_given({k: v for k, v in table.items() if k not in in_sweep}, spec.scenario_names())
         return spec
 
     # -- identity ------------------------------------------------------------------------------
@@ -193,7 +196,7 @@ class SweepSpec:
             d["grid"] = dict((k, v) for k, v in c["grid"])
         else:
             d["case"] = list(c["cases"])
-        return cls.from_dict(d)
+        return cls.from_dict(d, stored=True)
 
     # -- counting and checking without enumerating -------------------------------------------------
     @property
@@ -241,7 +244,7 @@ class SweepSpec:
         s = self.settings
         return int(round((s.window_s if s.window_s is not None else self.record_s(scenario)) * s.sample_rate_hz))
 
-    def _check_combinations(self) -> None:
+    def _check_combinations(self, step: bool = True) -> None:
         from ...simulation._validate import check_step
         from ...vehicle import SCENARIOS
         from ...vehicle._scenario import ConstantSpeed
@@ -274,7 +277,7 @@ class SweepSpec:
                 f"[sweep] {what} holds {n_win} samples at {s.sample_rate_hz:g} Hz, fewer than the indicators' "
                 f"minimum of {MIN_WINDOW_SAMPLES}: lengthen duration_s / window_s or raise sample_rate_hz"
             )
-        if jax.config.jax_enable_x64 and not any(k.startswith(VEHICLE_PREFIX) for k in self.swept_keys):
+        if step and jax.config.jax_enable_x64 and not any(k.startswith(VEHICLE_PREFIX) for k in self.swept_keys):
             # one vehicle for every case: its step limit is the spec's (else each case's, when
             # it runs; the limit is computed in float64, so a process without it checks it then)
             leaves = {k[len(VEHICLE_PREFIX) :]: v for k, v in self.fixed if k.startswith(VEHICLE_PREFIX)}
@@ -335,58 +338,3 @@ class SweepSpec:
     def chunks(self) -> list[tuple[int, ...]]:
         """Every chunk (enumerates the whole sweep: for small sweeps and tests)."""
         return [self.chunk(k) for k in range(self.n_chunks)]
-
-
-# ---- sources ------------------------------------------------------------------------------------
-def load_sweep_spec(path: str | os.PathLike, overrides: Mapping | None = None) -> SweepSpec:
-    """Read and check a TOML sweep spec; `overrides` (same layout) replace or add entries."""
-    path = pathlib.Path(path)
-    if path.suffix.lower() in (".yaml", ".yml"):
-        raise SweepSpecError(f"{path}: YAML specs are not supported (no YAML parser installed); write the spec in TOML")
-    try:
-        text = path.read_text()
-    except OSError as e:
-        raise SweepSpecError(f"cannot read the spec {path}: {e.strerror}") from None
-    try:
-        d = tomllib.loads(text)
-    except tomllib.TOMLDecodeError as e:
-        raise SweepSpecError(f"{path}: not valid TOML: {e}") from None
-    return SweepSpec.from_dict(merge_spec(d, overrides) if overrides else d, source=text)
-
-
-def merge_spec(d: Mapping, overrides: Mapping) -> dict:
-    """d with the tables of `overrides` merged in (entries replace; a [grid] replaces [[case]])."""
-    out = {k: (dict(v) if isinstance(v, Mapping) else v) for k, v in d.items()}
-    for section, table in overrides.items():
-        if section == "grid":
-            out.pop("case", None)
-        if isinstance(table, Mapping):
-            out.setdefault(section, {}).update(table)
-        else:
-            out[section] = table
-    return out
-
-
-def _toml_value(text: str):
-    """A CLI value in TOML syntax (4, 4.5, "fra6", [1, 2]); a bare word is a string."""
-    try:
-        return tomllib.loads(f"x = {text}")["x"]
-    except tomllib.TOMLDecodeError:
-        return text.strip()
-
-
-def spec_from_flags(grid: Sequence[str] = (), fixed: Sequence[str] = (), settings: Sequence[str] = ()) -> dict:
-    """A spec dict from CLI "KEY=VALUE" strings: --set (settings), --fixed, --grid KEY=V1,V2,..."""
-    out: dict[str, dict] = {}
-    for flag, section, items in (("--set", "sweep", settings), ("--fixed", "fixed", fixed), ("--grid", "grid", grid)):
-        for item in items:
-            if "=" not in item:
-                raise SweepSpecError(f"{flag} {item!r}: expected KEY=VALUE")
-            k, v = (x.strip() for x in item.split("=", 1))
-            if section != "grid":
-                value = _toml_value(v)
-            else:
-                value = _toml_value(v) if v.startswith("[") else [_toml_value(p) for p in v.split(",") if p.strip()]
-                value = value if isinstance(value, list) else [value]
-            out.setdefault(section, {})[k] = value
-    return out

@@ -10,40 +10,27 @@ anywhere else.
 from __future__ import annotations
 
 import dataclasses
-import datetime as _dt
 import errno
 import hashlib
 import json
 import os
 import pathlib
-import socket
 import time
 from collections.abc import Callable
 
 import numpy as np
 
 from ..._status import Status
+from ._lock import LOCK_GRACE_S, StoreLock, SweepStoreError, now  # noqa: F401 (LOCK_GRACE_S: the store's, for its readers)
 from ._spec import FORMAT, SweepSpec
 
 #: max_cases of a spec read back from a store: its size was accepted when it was run.
 NO_LIMIT = 2**62
 
-#: An unreadable (e.g. empty) lock younger than this may be another process's lock being
-#: written; older, it is stale.
-LOCK_GRACE_S = 10.0
-
-
-class SweepStoreError(RuntimeError):
-    """The store cannot be used: it holds another sweep, is locked, damaged or not writable."""
-
 
 class SweepClusterError(RuntimeError):
     """The cluster cannot compute the sweep: its scheduler is unreachable, or a chunk's task
     was lost with its worker too many times. The chunks done so far are stored."""
-
-
-def now() -> str:
-    return _dt.datetime.now(_dt.UTC).isoformat(timespec="milliseconds")
 
 
 def is_disk_full(e: OSError) -> bool:
@@ -80,16 +67,6 @@ def file_digest(path: pathlib.Path) -> tuple[str, int]:
     return h.hexdigest(), size
 
 
-def _alive(pid: int) -> bool:
-    try:
-        os.kill(pid, 0)
-    except ProcessLookupError:
-        return False
-    except PermissionError:
-        return True
-    return True
-
-
 def _text(a: np.ndarray) -> list[str]:
     return [x.decode() if isinstance(x, bytes) else str(x) for x in np.asarray(a).reshape(-1)]
 
@@ -116,30 +93,106 @@ def data_checksum(digests: dict[str, str]) -> str:
     return hashlib.sha256("".join(f"{n}:{d};" for n, d in sorted(digests.items())).encode()).hexdigest()
 
 
+def seal(f) -> None:
+    """Write each variable's digest and the file's `checksum` into the open h5py file `f`,
+    taken from the data as they are in the file."""
+    import h5py
+
+    digests = {}
+    for name, obj in f.items():
+        if isinstance(obj, h5py.Dataset):
+            digests[name] = obj.attrs[DIGEST_ATTR] = variable_digest(name, obj[()])
+    f.attrs["checksum"] = data_checksum(digests)
+
+
 def write_netcdf(path: pathlib.Path, ds, **attrs) -> None:
-    """Write `ds` (with `attrs`) atomically, each variable's digest and the file's `checksum`
-    taken from the file as written."""
+    """Write `ds` (with `attrs`) atomically and `seal` it."""
     import h5py
 
     def write(tmp):
         ds.assign_attrs(**attrs).to_netcdf(tmp, engine="h5netcdf")
         with h5py.File(tmp, "r+") as f:
-            digests = {}
-            for name, obj in f.items():
-                if isinstance(obj, h5py.Dataset):
-                    digests[name] = obj.attrs[DIGEST_ATTR] = variable_digest(name, obj[()])
-            f.attrs["checksum"] = data_checksum(digests)
+            seal(f)
 
     atomic_write(path, write)
+
+
+def _ll_read(obj, name: str, kind=None):
+    """Attribute (`kind` h5a) or dataset (h5d) `name` of a low-level h5py object, as an array.
+
+    The low-level API costs a third of the high-level one per file, which counts for a
+    store of thousands of chunk files.
+    """
+    import h5py
+
+    kind = kind or h5py.h5a
+    x = kind.open(obj, name.encode())
+    out = np.empty(x.shape, x.dtype)
+    x.read(out) if kind is h5py.h5a else x.read(h5py.h5s.ALL, h5py.h5s.ALL, out)
+    return out
+
+
+def _ll_attr(obj, name: str):
+    try:
+        return _attr(_ll_read(obj, name))
+    except KeyError:
+        return None
+
+
+def check_record(path, spec_hash: str, chunk: int | None = None, cases=None) -> str | None:
+    """What is wrong with the record of the file `path` (its spec hash, which covers the
+    format; for a chunk file its chunk number and case indices), or None."""
+    import h5py
+
+    try:
+        fid = h5py.h5f.open(os.fsencode(path), h5py.h5f.ACC_RDONLY)
+    except Exception as e:  # noqa: BLE001 - any unreadable file is damaged
+        return f"unreadable: {type(e).__name__}"
+    try:
+        if (got := _ll_attr(fid, "spec_hash")) != spec_hash:
+            return f"made by another spec (hash {str(got)[:12]}..., format {_ll_attr(fid, 'format')})"
+        if chunk is not None and (held := _ll_attr(fid, "chunk")) != chunk:
+            return f"it holds chunk {held}, not {chunk}"
+        if cases is not None and not np.array_equal(_ll_read(fid, "case", h5py.h5d), cases):
+            return "its cases are not this chunk's"
+    except Exception as e:  # noqa: BLE001
+        return f"unreadable: {type(e).__name__}"
+    finally:
+        fid.close()
+    return None
+
+
+def check_data(path) -> tuple[str | None, dict]:
+    """(None, {variable: values}) when every variable of `path` matches its digest and the
+    variables the file's checksum; else (what is wrong, {})."""
+    import h5py
+
+    data, digests = {}, {}
+    try:
+        with h5py.File(path, "r") as f:
+            for name, obj in f.items():
+                if isinstance(obj, h5py.Dataset):
+                    data[name] = obj[()]
+                    digests[name] = variable_digest(name, data[name])
+                    if digests[name] != _attr(obj.attrs.get(DIGEST_ATTR)):
+                        return f"its variable {name} does not match its checksum", {}
+            if _attr(f.attrs.get("checksum")) != data_checksum(digests):
+                return "its variables do not match its checksum", {}
+    except Exception as e:  # noqa: BLE001
+        return f"unreadable: {type(e).__name__}", {}
+    return None, data
 
 
 def read_variable(path, name: str) -> np.ndarray:
     """One variable of a chunk file, checked against its digest (SweepStoreError if it does not match)."""
     import h5py
 
-    with h5py.File(path, "r") as f:
-        obj = f[name]
-        a, digest = obj[()], _attr(obj.attrs.get(DIGEST_ATTR))
+    fid = h5py.h5f.open(os.fsencode(path), h5py.h5f.ACC_RDONLY)
+    try:
+        d = h5py.h5d.open(fid, name.encode())
+        a, digest = _ll_read(fid, name, h5py.h5d), _ll_attr(d, DIGEST_ATTR)
+    finally:
+        fid.close()
     if digest != variable_digest(name, a):
         raise SweepStoreError(
             f"{path}: variable {name} does not match its checksum (the file changed after it was written); "
@@ -164,33 +217,7 @@ class ChunkSummary:
         return cls(int(status.size), int(np.sum(status != Status.OK)), int(np.sum(invalid)), first)
 
 
-def read_checked(path: pathlib.Path, spec_hash: str, full: bool = True) -> tuple[str | None, dict]:
-    """(None, the file's attributes and its variables as "var.NAME") for a file of spec
-    `spec_hash` whose variables match their digests and its checksum (`full`; else only the
-    header and the case indices are checked, and each variable when it is read); else (what
-    is wrong, what was read)."""
-    import h5py
-
-    try:
-        with h5py.File(path, "r") as f:
-            attrs = {k: _attr(f.attrs[k]) if k in f.attrs else None for k in ("format", "spec_hash", "chunk", *(("checksum",) if full else ()))}
-            if attrs["format"] != FORMAT or attrs["spec_hash"] != spec_hash:
-                return f"made by another spec (hash {str(attrs['spec_hash'])[:12]}..., format {attrs['format']})", attrs
-            data, digests = {}, {}
-            for name, obj in f.items() if full else [("case", f["case"])]:
-                if isinstance(obj, h5py.Dataset):
-                    data[name] = obj[()]
-                    digests[name] = variable_digest(name, data[name])
-                    if digests[name] != _attr(obj.attrs.get(DIGEST_ATTR)):
-                        return f"its variable {name} does not match its checksum", attrs
-            if full and attrs["checksum"] != data_checksum(digests):
-                return "its variables do not match its checksum", attrs
-    except Exception as e:  # noqa: BLE001 - any unreadable file is damaged
-        return f"unreadable: {type(e).__name__}", {}
-    return None, {**attrs, **{f"var.{k}": v for k, v in data.items()}}
-
-
-class Store:
+class Store(StoreLock):
     """The store directory of one sweep."""
 
     def __init__(self, root: str | os.PathLike):
@@ -293,23 +320,20 @@ class Store:
         """Write chunk `chunk_id` of `spec` atomically, with its record (format, spec hash, chunk, checksum)."""
         write_netcdf(self.chunk_path(chunk_id), ds, format=FORMAT, spec_hash=spec.hash, chunk=chunk_id)
 
-    def check_chunk(self, spec, chunk_id: int, path: pathlib.Path | None = None, full: bool = True) -> tuple[str | None, ChunkSummary | None]:
-        """(None, its summary (None unless `full`)) if `path` (default: chunk `chunk_id`'s file)
-        is whole chunk `chunk_id` of `spec` (`full`: every variable checked, else the record
-        and the case indices); else (what is wrong, None)."""
+    def check_chunk(self, spec, chunk_id: int, path: pathlib.Path | None = None) -> tuple[str | None, ChunkSummary | None]:
+        """(None, its summary) if `path` (default: chunk `chunk_id`'s file) is whole chunk
+        `chunk_id` of `spec`: its record and every variable; else (what is wrong, None)."""
         path = self.chunk_path(chunk_id) if path is None else path
         if not 0 <= chunk_id < spec.n_chunks:
             return f"chunk number {chunk_id} is not in 0..{spec.n_chunks - 1}", None
         if not path.exists():
             return "missing", None
-        problem, rec = read_checked(path, spec.hash, full)
-        if problem is None and int(rec.get("chunk", -1)) != chunk_id:
-            problem = f"it holds chunk {rec.get('chunk')}, not {chunk_id}"
-        if problem is None and ("var.case" not in rec or list(rec["var.case"]) != list(spec.chunk(chunk_id))):
-            problem = "its cases are not this chunk's"
-        if problem or not full:
+        problem, data = check_record(path, spec.hash, chunk_id, spec.chunk(chunk_id)), {}
+        if problem is None:
+            problem, data = check_data(path)
+        if problem:
             return problem, None
-        return None, ChunkSummary.of(rec["var.status"], _text(rec["var.message"]))
+        return None, ChunkSummary.of(data["status"], _text(data["message"]))
 
     def quarantine(self, path: pathlib.Path, reason: str) -> pathlib.Path | None:
         """Move a damaged or foreign file aside (never delete a user's bytes); its new path."""
@@ -325,73 +349,3 @@ class Store:
         """A kill mid-write leaves only temporary files: remove them."""
         for tmp in [*self.chunk_dir.glob(".*.tmp"), *self.root.glob(".*.tmp")]:
             tmp.unlink(missing_ok=True)
-
-    # -- lock ---------------------------------------------------------------------------------------
-    def acquire(self) -> list[str]:
-        """Take the lock (created with its pid in one step); the stale locks removed, as text."""
-        self.root.mkdir(parents=True, exist_ok=True)
-        removed = []
-        text = f"{os.getpid()} {socket.gethostname()} {now()}\n"
-        tmp = self.root / f".lock.{os.getpid()}.tmp"
-        tmp.write_text(text)
-        try:
-            for _ in range(3):
-                try:
-                    os.link(tmp, self.lock_path)  # fails if the lock exists: no clobber
-                    return removed
-                except FileExistsError:
-                    removed.append(self._remove_stale())
-            raise SweepStoreError(f"cannot take the lock {self.lock_path}: other processes keep taking it")
-        finally:
-            tmp.unlink(missing_ok=True)
-
-    def _remove_stale(self) -> str:
-        """Remove a lock whose process is gone (or an unreadable one past LOCK_GRACE_S); refuse a live one."""
-        try:
-            content = self.lock_path.read_text()
-            age = time.time() - self.lock_path.stat().st_mtime
-        except FileNotFoundError:
-            return "lock vanished"
-        try:
-            pid = int(content.split()[0])
-        except (ValueError, IndexError):
-            pid = None
-        host = content.split()[1] if pid is not None and len(content.split()) > 1 else None
-        if host is not None and host != socket.gethostname():
-            # a sweep's client may run on any node of a cluster: a process on another host
-            # cannot be seen from here, so its lock is never judged stale
-            raise SweepStoreError(
-                f"{self.root} is in use by process {pid} on host {host} (lock {self.lock_path}); from {socket.gethostname()} "
-                "it cannot be checked: if that sweep has stopped, delete the lock and run again"
-            )
-        if pid is None and age < LOCK_GRACE_S:
-            raise SweepStoreError(
-                f"{self.root} has an unreadable lock {self.lock_path} ({content!r}, {age:.1f} s old): another process may be "
-                f"starting; if none is, delete it (it is treated as stale after {LOCK_GRACE_S:g} s)"
-            )
-        if pid is not None and pid != os.getpid() and _alive(pid):
-            raise SweepStoreError(f"{self.root} is in use by process {pid} (lock {self.lock_path})")
-        # move it aside first and check it is still the lock judged stale (another process may
-        # have replaced it meanwhile); only then is it removed
-        aside = self.root / f".lock.stale.{os.getpid()}.tmp"
-        try:
-            os.replace(self.lock_path, aside)
-        except FileNotFoundError:
-            return "lock vanished"
-        if aside.read_text() != content:
-            try:
-                os.link(aside, self.lock_path)
-            except FileExistsError:
-                pass
-            aside.unlink(missing_ok=True)
-            raise SweepStoreError(f"{self.root} was locked by another process meanwhile (lock {self.lock_path})")
-        aside.unlink()
-        what = f"a stale lock of process {pid} (gone)" if pid is not None else f"an unreadable lock {content!r} ({age:.0f} s old)"
-        return what
-
-    def release(self) -> None:
-        try:
-            if self.lock_path.read_text().split()[0] == str(os.getpid()):
-                self.lock_path.unlink()
-        except (OSError, IndexError):
-            pass
