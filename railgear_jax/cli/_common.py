@@ -23,6 +23,8 @@ import re
 import sys
 import tempfile
 
+from .._io import OutputLost, write_redirected
+
 #: Exit status of every usage or input error (argparse's convention).
 EXIT_USAGE = 2
 
@@ -69,11 +71,14 @@ def run_command(prog: str, func, args) -> int:
     """Run a command's body; input errors become one line on stderr and EXIT_USAGE.
 
     ValueError and TypeError are what the library raises for bad input (naming the
-    parameter); they are reported the same way as the CLI's own `CliError`.
+    parameter); they are reported the same way as the CLI's own `CliError`, and so is
+    `OutputLost` (a result that could be written neither where asked nor to the fallback).
     """
     try:
         return int(func(args) or 0)
     except CliError as e:
+        return report(prog, str(e))
+    except OutputLost as e:  # a finished result that could be written nowhere
         return report(prog, str(e))
     except (ValueError, TypeError) as e:
         return report(prog, str(e) or type(e).__name__)
@@ -209,20 +214,16 @@ def write_with_fallback(path, write, what: str) -> pathlib.Path:
     Raises CliError only when the fallback cannot be written either.
     """
     p = pathlib.Path(path)
+
+    def fallback() -> pathlib.Path:
+        fd, name = tempfile.mkstemp(prefix=f"railgear-{p.stem}-", suffix=p.suffix)
+        os.close(fd)
+        return pathlib.Path(name)
+
     try:
-        write(p)
-        return p
-    except OSError as e:
-        first = e
-    fd, name = tempfile.mkstemp(prefix=f"railgear-{p.stem}-", suffix=p.suffix)
-    os.close(fd)
-    fallback = pathlib.Path(name)
-    try:
-        write(fallback)
-    except OSError as e:
-        raise CliError(None, f"cannot write the {what} to {str(p)!r} ({first.strerror or first}) nor to {name!r} ({e.strerror or e})") from None
-    print(f"railgear: warning: cannot write the {what} to {str(p)!r} ({first.strerror or first}); wrote it to {name!r} instead", file=sys.stderr)
-    return fallback
+        return write_redirected(p, write, fallback, what)[0]
+    except OutputLost as e:
+        raise CliError(None, str(e)) from None
 
 
 def check_input_file(path, flag: str) -> pathlib.Path:

@@ -70,11 +70,12 @@ def validate_arguments(args: argparse.Namespace) -> None:
 
 def main(args: argparse.Namespace) -> int:
     vehicle = _vehicle(args)
+    from .._io import OutputDir
     from ..study.reproduce import FULL, QUICK, reproduce
 
-    out = _out(args)
+    out = OutputDir(_out(args), "railgear-reproduce-")
     summary = reproduce(out, QUICK if args.quick else FULL, vehicle=vehicle, force=args.force, progress=True)
     for line in summary["headline"]:
         print(line)
-    print(f"wrote {len(summary['figures'])} figures, their data and summary.json to {out}/ in {summary['timings_s']['total_s']:.0f} s")
+    print(f"wrote {len(summary['figures'])} figures, their data and summary.json to {out.where()} in {summary['timings_s']['total_s']:.0f} s")
     return 0

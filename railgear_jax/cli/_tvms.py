@@ -137,9 +137,11 @@ def run(args) -> int:
             f" -> {path}"
         )
         return 0
-    out = DEFAULT_OUT if args.out is None else args.out
+    from .._io import OutputDir
+
+    out = OutputDir(DEFAULT_OUT if args.out is None else args.out, "railgear-tvms-")
     t0 = time.perf_counter()
-    print(f"railgear tvms: paper Figs. 4-6 -> {out}/", file=sys.stderr)
+    print(f"railgear tvms: paper Figs. 4-6 -> {out.path}/", file=sys.stderr)
     rows = study.run_study(out, points_per_mesh=args.points_per_mesh)
     print(f"{'study':<12} {'L mm':>5} {'W mm':>5} {'D mm':>5} {'max loss N/m':>13} {'loss %':>7} {'extent deg':>10}")
     for r in rows:
@@ -147,5 +149,9 @@ def run(args) -> int:
             f"{r['study']:<12} {r['length_mm']:5.1f} {r['width_mm']:5.1f} {r['depth_mm']:5.1f} "
             f"{r['max_loss_N_per_m']:13.4e} {r['max_loss_percent']:7.3f} {r['loss_extent_deg']:10.2f}"
         )
-    print(f"wrote fig4_length.png fig5_width.png fig6_depth.png tvms_study.nc tvms_loss_table.csv in {time.perf_counter() - t0:.1f} s", file=sys.stderr)
+    print(
+        f"wrote fig4_length.png fig5_width.png fig6_depth.png tvms_study.nc tvms_loss_table.csv/.json to {out.where()} "
+        f"in {time.perf_counter() - t0:.1f} s",
+        file=sys.stderr,
+    )
     return 0

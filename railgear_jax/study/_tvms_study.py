@@ -156,25 +156,31 @@ def plot_study(ds, name: str, path: pathlib.Path) -> None:
     for ax in (ax1, ax2):
         ax.grid(alpha=0.3)
     fig.tight_layout()
-    fig.savefig(path, dpi=120)
-    plt.close(fig)
+    try:
+        fig.savefig(path, dpi=120)
+    finally:  # a failed write is retried elsewhere: no figure left open
+        plt.close(fig)
 
 
-def run_study(out: pathlib.Path, pair: GearPair | None = None, points_per_mesh: int = DEFAULT_POINTS_PER_MESH) -> list[dict]:
-    """Write Figs. 4-6 (PNG), the data (netCDF) and the loss table (CSV, JSON) into `out`."""
-    out = pathlib.Path(out)
-    out.mkdir(parents=True, exist_ok=True)
+def run_study(out, pair: GearPair | None = None, points_per_mesh: int = DEFAULT_POINTS_PER_MESH) -> list[dict]:
+    """Write Figs. 4-6 (PNG), the data (netCDF) and the loss table (CSV, JSON) into `out`.
+
+    out: a folder, or an `OutputDir` (`railgear_jax._io`): when a write fails with OSError
+    this file and the following ones go to a fresh temporary folder (stderr says which; it
+    is `out.path` afterwards).
+    """
+    from .._io import output_dir
+
+    out = output_dir(out, "railgear-tvms-")
     ds = tvms_study(pair, points_per_mesh)
-    ds.to_netcdf(out / "tvms_study.nc", engine="h5netcdf")
+    out.write("tvms_study.nc", lambda p: ds.to_netcdf(p, engine="h5netcdf"))
     for name in STUDIES:
-        plot_study(ds, name, out / f"{name}.png")
+        out.write(f"{name}.png", lambda p, name=name: plot_study(ds, name, p))
     rows = loss_table(ds)
     keys = list(rows[0])
-    with open(out / "tvms_loss_table.csv", "w") as f:
-        f.write(",".join(keys) + "\n")
-        for r in rows:
-            f.write(",".join(f"{r[k]:.6g}" if isinstance(r[k], float) else str(r[k]) for k in keys) + "\n")
-    (out / "tvms_loss_table.json").write_text(json.dumps(rows, indent=1))
+    lines = [",".join(keys)] + [",".join(f"{r[k]:.6g}" if isinstance(r[k], float) else str(r[k]) for k in keys) for r in rows]
+    out.write("tvms_loss_table.csv", lambda p: p.write_text("\n".join(lines) + "\n"))
+    out.write("tvms_loss_table.json", lambda p: p.write_text(json.dumps(rows, indent=1)))
     return rows
 
 

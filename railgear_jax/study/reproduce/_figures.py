@@ -43,6 +43,13 @@ def _plt():
     return plt
 
 
+def _save(plt, fig, path: pathlib.Path, dpi: int) -> None:
+    try:
+        fig.savefig(path, dpi=dpi)
+    finally:  # a failed write is retried elsewhere: no figure left open
+        plt.close(fig)
+
+
 def _label(name: str, signal_unit: str = ACC_UNIT) -> str:
     unit = indicator_unit(name, signal_unit)
     return INDICATORS[name].label + ("" if unit == "1" else f" ({unit})")
@@ -70,8 +77,7 @@ def fig_indicators_vs_length(a: Analysis, direction: str, path: pathlib.Path, ti
     axes[0].legend(fontsize=8)
     fig.suptitle(title, fontsize=10)
     fig.tight_layout()
-    fig.savefig(path, dpi=dpi)
-    plt.close(fig)
+    _save(plt, fig, path, dpi)
     rows = [
         [tr, float(L)] + [float(last[tr].values[k][i]) for k in PAPER_INDICATORS] + [float(last[tr].change_percent[k][i]) for k in PAPER_INDICATORS]
         for tr in TRACKS
@@ -101,8 +107,7 @@ def fig_cf_over_run(a: Analysis, direction: str, path: pathlib.Path, title: str,
     axes[0].legend(fontsize=7, ncol=2)
     fig.suptitle(title, fontsize=10)
     fig.tight_layout()
-    fig.savefig(path, dpi=dpi)
-    plt.close(fig)
+    _save(plt, fig, path, dpi)
     rows = [
         [tr, float(L), float(t[j]), float(v[j]), float(cf[ti, i, j])] for ti, tr in enumerate(TRACKS) for i, L in enumerate(lengths) for j in range(len(t))
     ]
@@ -128,8 +133,7 @@ def fig_spectrograms(a: Analysis, path: pathlib.Path, dpi: int, vehicle) -> None
     axes[0].set_ylabel("frequency (Hz)")
     axes[0].legend(fontsize=7, loc="upper left")
     fig.colorbar(im, ax=axes, label="amplitude (dB re 1 m/s²)")
-    fig.savefig(path, dpi=dpi)
-    plt.close(fig)
+    _save(plt, fig, path, dpi)
     ds = xr.Dataset(
         {"amplitude": (("spall_length_mm", "frame_time", "frequency"), amp, {"units": ACC_UNIT, "long_name": "STFT amplitude (Hann, amplitude-normalised)"})},
         coords={
@@ -158,8 +162,7 @@ def fig_time_histories(a: Analysis, path: pathlib.Path, dpi: int) -> None:
     axes[-1].set_xlabel("time (s)")
     fig.suptitle(f"first gearbox housing, vertical, spall length {a.fig13.spall_length_mm:g} mm", fontsize=10)
     fig.tight_layout()
-    fig.savefig(path, dpi=dpi)
-    plt.close(fig)
+    _save(plt, fig, path, dpi)
     ds = xr.Dataset({k: (("time",), v, {"units": ACC_UNIT, "long_name": labels[k]}) for k, v in h.items()}, coords={"time": ("time", t, {"units": "s"})})
     ds.attrs["spall_length_mm"] = a.fig13.spall_length_mm
     ds.to_netcdf(path.with_suffix(".nc"), engine="h5netcdf")
@@ -189,8 +192,7 @@ def fig_filtered_indicators(a: Analysis, path: pathlib.Path, dpi: int) -> None:
     axes[0].set_ylabel("high-passed signal")
     fig.suptitle("first gearbox housing, vertical, irregular track, 350 Hz high-pass (grey dotted: raw, healthy; right axes)", fontsize=10)
     fig.tight_layout()
-    fig.savefig(path, dpi=dpi)
-    plt.close(fig)
+    _save(plt, fig, path, dpi)
     rows = [
         [float(L), float(t[j]), float(v[j])] + [float(hp[k][1, i, j]) for k in PAPER_INDICATORS] + [float(rw[k][1, i, j]) for k in PAPER_INDICATORS]
         for i, L in enumerate(lengths)
@@ -203,14 +205,23 @@ def fig_filtered_indicators(a: Analysis, path: pathlib.Path, dpi: int) -> None:
     )
 
 
-def write_figures(a: Analysis, out: pathlib.Path, config: StudyConfig, vehicle) -> dict[str, str]:
-    """Figs. 8-14 (PNG + data beside each) into `out`; returns {fig: file name}."""
-    out = pathlib.Path(out)
-    fig_indicators_vs_length(a, "vertical", out / FIGURES["fig8"], f"Fig. 8: vertical, first gearbox housing, last {config.last_s:g} s", config.dpi)
-    fig_cf_over_run(a, "vertical", out / FIGURES["fig9"], f"Fig. 9: crest factor, vertical, every {config.window_s:g} s", config.dpi)
-    fig_indicators_vs_length(a, "longitudinal", out / FIGURES["fig10"], f"Fig. 10: longitudinal, first gearbox housing, last {config.last_s:g} s", config.dpi)
-    fig_cf_over_run(a, "longitudinal", out / FIGURES["fig11"], f"Fig. 11: crest factor, longitudinal, every {config.window_s:g} s", config.dpi)
-    fig_spectrograms(a, out / FIGURES["fig12"], config.dpi, vehicle)
-    fig_time_histories(a, out / FIGURES["fig13"], config.dpi)
-    fig_filtered_indicators(a, out / FIGURES["fig14"], config.dpi)
+def write_figures(a: Analysis, out, config: StudyConfig, vehicle) -> dict[str, str]:
+    """Figs. 8-14 (PNG + data beside each) into `out` (a folder or an `OutputDir`: a figure
+    whose PNG or data cannot be written goes, with both, to its fallback folder); returns
+    {fig: file name}."""
+    from ..._io import output_dir
+
+    out = output_dir(out, "railgear-reproduce-")
+    dpi = config.dpi
+    draw = {
+        "fig8": lambda p: fig_indicators_vs_length(a, "vertical", p, f"Fig. 8: vertical, first gearbox housing, last {config.last_s:g} s", dpi),
+        "fig9": lambda p: fig_cf_over_run(a, "vertical", p, f"Fig. 9: crest factor, vertical, every {config.window_s:g} s", dpi),
+        "fig10": lambda p: fig_indicators_vs_length(a, "longitudinal", p, f"Fig. 10: longitudinal, first gearbox housing, last {config.last_s:g} s", dpi),
+        "fig11": lambda p: fig_cf_over_run(a, "longitudinal", p, f"Fig. 11: crest factor, longitudinal, every {config.window_s:g} s", dpi),
+        "fig12": lambda p: fig_spectrograms(a, p, dpi, vehicle),
+        "fig13": lambda p: fig_time_histories(a, p, dpi),
+        "fig14": lambda p: fig_filtered_indicators(a, p, dpi),
+    }
+    for key, name in FIGURES.items():
+        out.write(name, draw[key])
     return dict(FIGURES)

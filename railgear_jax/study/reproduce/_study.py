@@ -37,21 +37,23 @@ def _log(msg: str, progress: bool) -> None:
         print(f"railgear reproduce: {msg}", file=sys.stderr, flush=True)
 
 
-def _read_stages(out: pathlib.Path) -> dict:
-    p = out / "stages.json"
+def _read_stages(out) -> dict:
+    p = out.requested / "stages.json"
     try:
         return json.loads(p.read_text()) if p.exists() else {}
     except (OSError, json.JSONDecodeError):
         return {}
 
 
-def _write_stages(out: pathlib.Path, stages: dict) -> None:
-    (out / "stages.json").write_text(json.dumps(stages, indent=1))
+def _write_stages(out, stages: dict) -> None:
+    text = json.dumps(stages, indent=1)
+    out.write("stages.json", lambda p: p.write_text(text))
 
 
-def _stage_done(out: pathlib.Path, stages: dict, name: str, fingerprint: str, files) -> bool:
+def _stage_done(out, stages: dict, name: str, fingerprint: str, files) -> bool:
+    """Whether the stage's files of an earlier run, with this fingerprint, are in the folder asked for."""
     s = stages.get(name)
-    return bool(s) and s.get("fingerprint") == fingerprint and all((out / f).exists() for f in files)
+    return bool(s) and s.get("fingerprint") == fingerprint and all((out.requested / f).exists() for f in files)
 
 
 def _stage_tvms(out, stages, vehicle, progress) -> list:
@@ -61,7 +63,7 @@ def _stage_tvms(out, stages, vehicle, progress) -> list:
     fp = tvms_fingerprint(vehicle)
     if _stage_done(out, stages, "tvms", fp, TVMS_FILES):
         _log("stage 1/3 tvms (Figs. 4-6): already done, loading", progress)
-        return json.loads((out / "tvms_loss_table.json").read_text())
+        return json.loads((out.requested / "tvms_loss_table.json").read_text())
     _log("stage 1/3 tvms (Figs. 4-6) ...", progress)
     t0 = time.perf_counter()
     rows = _tvms_study.run_study(out, vehicle.gear, points_per_mesh=TVMS_POINTS_PER_MESH)
@@ -79,7 +81,7 @@ def _stage_simulation(out, stages, config, vehicle, progress):
     fp = simulation_fingerprint(config, vehicle)
     if _stage_done(out, stages, "simulation", fp, SIMULATION_FILES):
         _log("stage 2/3 simulation: already done, loading signals.nc", progress)
-        return xr.load_dataset(out / "signals.nc", engine="h5netcdf")
+        return xr.load_dataset(out.requested / "signals.nc", engine="h5netcdf")
     n = len(config.lengths_mm)
     _log(
         f"stage 2/3 simulation: {2 * n} cases (spall lengths {', '.join(f'{x:g}' for x in config.lengths_mm)} mm x smooth/"
@@ -88,7 +90,7 @@ def _stage_simulation(out, stages, config, vehicle, progress):
     )
     t0 = time.perf_counter()
     sig = run_simulations(config, vehicle, progress=progress)
-    sig.to_netcdf(out / "signals.nc", engine="h5netcdf")
+    out.write("signals.nc", lambda p: sig.to_netcdf(p, engine="h5netcdf"))
     stages["simulation"] = {"fingerprint": fp, "wall_s": time.perf_counter() - t0}
     _write_stages(out, stages)
     return sig
@@ -98,7 +100,11 @@ def reproduce(out, config: StudyConfig = FULL, *, vehicle=None, force: bool = Fa
     """Run the paper's Section 4 study into folder `out` (created); returns the summary dict.
 
     Args:
-        out: output folder. config: what to simulate (`FULL`, `QUICK` or a `StudyConfig`).
+        out: output folder, or an `OutputDir` (`railgear_jax._io`): when writing into it
+            fails with OSError (the disk filled, the folder went away), that file and all
+            after it go to a fresh folder `railgear-reproduce-*` in the system's temporary
+            directory, stderr says which, and it is `out.path` afterwards. Finished stages
+            are read from the folder asked for. config: what to simulate (`FULL`, `QUICK` or a `StudyConfig`).
         vehicle: the `Vehicle` to study (default `Vehicle()`); the TVMS stage uses its gear.
         force: recompute stages already finished in `out` with the same inputs.
         progress: progress lines on stderr.
@@ -107,6 +113,7 @@ def reproduce(out, config: StudyConfig = FULL, *, vehicle=None, force: bool = Fa
     """
     import jax
 
+    from ..._io import output_dir
     from ..._precision import require_x64
     from ...vehicle._vehicle import Vehicle
     from ._analysis import analyse
@@ -118,8 +125,7 @@ def reproduce(out, config: StudyConfig = FULL, *, vehicle=None, force: bool = Fa
         raise TypeError(f"vehicle must be a railgear_jax.Vehicle, got {type(vehicle).__name__}")
     if not isinstance(config, StudyConfig):
         raise TypeError(f"config must be a StudyConfig, got {type(config).__name__}")
-    out = pathlib.Path(out)
-    out.mkdir(parents=True, exist_ok=True)
+    out = output_dir(out, "railgear-reproduce-")
     t_start = time.perf_counter()
     stages = {} if force else _read_stages(out)
     timings = {}
@@ -167,8 +173,9 @@ def reproduce(out, config: StudyConfig = FULL, *, vehicle=None, force: bool = Fa
 
     summary["findings"] = findings_json(summary)
     summary["headline"] = headline(summary)
-    (out / "summary.json").write_text(json.dumps(_finite(summary), indent=1))
-    _log(f"done in {timings['total_s']:.1f} s -> {out}/", progress)
+    text = json.dumps(_finite(summary), indent=1)
+    out.write("summary.json", lambda p: p.write_text(text))
+    _log(f"done in {timings['total_s']:.1f} s -> {out.where()}", progress)
     return summary
 
 
