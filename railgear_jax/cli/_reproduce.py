@@ -17,7 +17,9 @@ def register(subparsers) -> None:
         "irregularity, spectrograms, time histories, high-pass filtered indicators), each figure as PNG with "
         "its data beside it, and summary.json with every number behind them. Finished stages found in --out "
         "(same configuration and vehicle) are reused, so an interrupted run resumes. Progress goes to stderr; "
-        "the last lines say whether the paper's headline finding (Fig. 8) holds.",
+        "the last lines say whether the paper's headline finding (Fig. 8) holds. If writing into --out fails during the run "
+        "(the disk filled, the folder went away), that file and all after it go to a fresh folder railgear-reproduce-* in "
+        "the system's temporary directory; stderr and the last line name it.",
     )
     p.add_argument("--out", type=pathlib.Path, default=None, help="output folder (default: results/reproduce, or results/reproduce-quick with --quick)")
     p.add_argument(
