@@ -14,7 +14,7 @@ import os
 import pathlib
 import sys
 import tempfile
-from typing import Callable
+from collections.abc import Callable
 
 
 class OutputLost(OSError):

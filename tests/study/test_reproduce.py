@@ -6,14 +6,17 @@ One quick run (about 1-1.5 minutes on a 2-core CPU) is shared by all tests of th
 
 import dataclasses
 import json
+import shutil
+import tempfile
 
 import numpy as np
 import pytest
 import scipy.signal
 import xarray as xr
+from _disk_full import fill_disk_after
 
 from railgear_jax import cli
-from railgear_jax.study.reproduce import FIGURES, QUICK, TVMS_FILES
+from railgear_jax.study.reproduce import FIGURES, QUICK, SIMULATION_FILES, TVMS_FILES
 
 PNG_MAGIC = b"\x89PNG\r\n\x1a\n"
 
@@ -176,6 +179,44 @@ def test_second_run_reuses_the_finished_stages(study, capsys):
     assert "stage 2/3 simulation: already done" in err
     assert (study / "signals.nc").stat().st_mtime_ns == before
     assert json.loads((study / "summary.json").read_text())["timings_s"]["simulation_s"] < 30.0
+
+
+def test_reproduce_results_go_to_fallback_when_out_fails_midway(study, tmp_path, monkeypatch, capsys):
+    """A resumed run (stages 1-2 reused from --out) whose disk fills after Fig. 8 and its CSV:
+    Fig. 9 onwards and summary.json are in one fresh temporary folder, the bytes a normal
+    write gives; stderr and the last line name it; nothing half-written stays in --out."""
+    out, tmp = tmp_path / "out", tmp_path / "tmp"
+    out.mkdir()
+    tmp.mkdir()
+    for name in ("stages.json", *TVMS_FILES, *SIMULATION_FILES):
+        shutil.copy2(study / name, out / name)
+    kept = sorted(p.name for p in out.iterdir())
+    monkeypatch.setattr(tempfile, "tempdir", str(tmp))
+    capsys.readouterr()
+    fill_disk_after(monkeypatch, out, 2)
+    assert cli.main(["reproduce", "--quick", "--out", str(out)]) == 0
+    monkeypatch.undo()
+    captured = capsys.readouterr()
+    assert "stage 1/3 tvms (Figs. 4-6): already done" in captured.err
+    assert "stage 2/3 simulation: already done" in captured.err
+    (fallback,) = tmp.iterdir()
+    assert fallback.name.startswith("railgear-reproduce-")
+    fig8 = [FIGURES["fig8"], FIGURES["fig8"].replace(".png", ".csv")]
+    assert sorted(p.name for p in out.iterdir()) == sorted(kept + fig8)
+    moved = sorted(p.name for p in fallback.iterdir())
+    assert "summary.json" in moved
+    for png in list(FIGURES.values())[1:]:
+        assert png in moved
+    for name in moved:
+        if name != "summary.json":
+            assert (fallback / name).read_bytes() == (study / name).read_bytes(), name
+    s = json.loads((fallback / "summary.json").read_text())
+    assert s["tvms"] == json.loads((study / "tvms_loss_table.json").read_text())
+    assert s["headline"] == json.loads((study / "summary.json").read_text())["headline"]
+    (warning,) = [line for line in captured.err.splitlines() if "warning" in line]
+    assert str(out / FIGURES["fig9"]) in warning and "No space left" in warning and str(fallback) in warning
+    last = captured.out.splitlines()[-1]
+    assert f"to {fallback}/" in last and f"{out}/" in last, last
 
 
 def test_quick_run_is_at_speeds_where_the_mesh_clears_the_highpass(summary, signals):
