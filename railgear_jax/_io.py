@@ -123,7 +123,7 @@ class OutputDir:
             return pathlib.Path(tempfile.mkdtemp(prefix=self.prefix)) / name
 
         then = f"; the files after it go there too (those written before are in {str(self.requested)!r})"
-        written, error = write_redirected(self.path / name, write, fallback, name, then)
+        written, error = write_redirected(self.path / name, write, fallback, f"file {name}", then)
         if error is not None:
             self.path = written.parent
         return written
