@@ -67,6 +67,7 @@ _PUBLIC: dict[str, str] = {
     "SweepStoreError": ".study.sweep",
     # identification
     "identify": ".identification",
+    "identify_many": ".identification",
     "Identification": ".identification",
     "record_from_arrays": ".identification",
     "read_record_csv": ".identification",

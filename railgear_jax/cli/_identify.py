@@ -5,21 +5,25 @@ from __future__ import annotations
 import argparse
 import json
 import os
+import pathlib
 import sys
 
-from ._common import CliError, check_track_name
+from ._common import PLOT_SUFFIXES, CliError, check_output_dir, check_output_file, check_track_name, int_in, write_with_fallback
 
 
 def register(subparsers) -> None:
     p = subparsers.add_parser(
         "identify",
-        help="identify the spall size from a gearbox vibration record",
-        description="Fit the simulator to a constant-speed record of gearbox-housing acceleration "
+        help="identify the spall size from gearbox vibration records",
+        description="Fit the simulator to constant-speed records of gearbox-housing acceleration "
         "(netCDF as written by 'railgear simulate', or CSV with columns time_s, acc_z_<w>_m_s2, "
         "speed_m_s; units from the name suffixes: _ms, _mm_s2, _g, _km_h; docs/identification.md) "
-        "and report the spall length (and width, depth) with 95 % intervals.",
+        "and report the spall length (and width, depth) with 95 % intervals. One record with "
+        "--out RESULT.json; many (files, directories, glob patterns) with --out DIR: DIR/<record>.json "
+        "per record and DIR/summary.csv, resumed by the same command (records done are skipped). "
+        "Exit status 0, or 1 when a record failed (its row says why), 2 for a usage or input error.",
     )
-    p.add_argument("record", help="record file (.nc or .csv)")
+    p.add_argument("records", nargs="+", metavar="RECORD", help="record files (.nc or .csv), directories of them, or glob patterns")
     p.add_argument("--unknowns", default="length", help="comma-separated subset of length,width,depth (default length)")
     p.add_argument("--wheelset", type=int, default=1, help="suspected drive, numbered from the front as in the paper (default 1)")
     p.add_argument("--housings", default=None, help="'all' to use every housing in the record (default: the suspected drive's)")
@@ -28,38 +32,24 @@ def register(subparsers) -> None:
     p.add_argument("--iterations", type=int, default=10, help="Levenberg-Marquardt iterations (default 10)")
     p.add_argument("--model-drift", action="store_true", help="also weigh each feature by the model's own drift "
                    "(the other drives' beating cross-talk; see docs/identification.md)")
-    p.add_argument("--out", required=True, help="RESULT.json")
-    p.add_argument("--plot", default=None, metavar="PNG", help="figure: measured vs fitted features and the length's profile")
+    p.add_argument("--out", required=True, help="RESULT.json (one record) or a directory (many)")
+    p.add_argument("--plot", nargs="?", const=True, default=None, metavar="FIG",
+                   help="one record: figure FIG (measured vs fitted features, the length's profile); with --out DIR: "
+                   "the estimates with their intervals per record, DIR/summary.png (or FIG)")
+    where = p.add_mutually_exclusive_group()
+    where.add_argument("--workers", type=int_in(1), default=None, metavar="N",
+                       help="with --out DIR: identify on a local Dask cluster of N single-threaded worker processes")
+    where.add_argument("--scheduler", default=None, metavar="ADDRESS",
+                       help="with --out DIR: identify on the Dask cluster of this scheduler (tcp://host:8786 or its scheduler file)")
+    p.add_argument("--batch", type=int_in(1), default=None, metavar="N",
+                   help="with --out DIR: records per program call (default 4 here, 1 on workers)")
+    p.add_argument("--jax-cache", default=None, metavar="DIR",
+                   help="with --out DIR: the persistent XLA compilation cache (default $JAX_COMPILATION_CACHE_DIR, else OUT/.jax_cache)")
+    p.add_argument("--quiet", action="store_true", help="with --out DIR: no progress on stderr")
     p.set_defaults(func=main, check=check_arguments)
 
 
-class _Refused(Exception):
-    pass
-
-
-def _writable(path: str, what: str) -> None:
-    d = os.path.dirname(os.path.abspath(path))
-    if os.path.isdir(path):
-        raise _Refused(f"{what} {path!r} is a directory; give a file name")
-    if not os.path.isdir(d) or not os.access(d, os.W_OK):
-        raise _Refused(f"{what} {path!r}: directory {d!r} does not exist or is not writable")
-
-
-def _load(path: str):
-    from ..identification._csv import read_record_csv
-    from ..identification._record import RecordError
-
-    if not os.path.isfile(path):
-        raise _Refused(f"record {path!r} does not exist")
-    if path.lower().endswith(".csv"):
-        return read_record_csv(path)
-    import xarray as xr
-
-    try:
-        return xr.open_dataset(path).load()
-    except Exception as e:  # noqa: BLE001 - any reader failure is a bad record file
-        first = " ".join(str(e).split())[:120]
-        raise RecordError(f"record {path!r} cannot be read as netCDF ({type(e).__name__}: {first})") from None
+_MANY_ONLY = ("workers", "scheduler", "batch", "jax_cache")
 
 
 def _parse(args):
@@ -68,51 +58,89 @@ def _parse(args):
 
     bad = [u for u in unknowns if u not in UNKNOWNS]
     if bad or "length" not in unknowns:
-        raise _Refused(f"--unknowns {args.unknowns!r}: give a comma-separated subset of {','.join(UNKNOWNS)} including length")
+        raise CliError("--unknowns", f"{args.unknowns!r}: give a comma-separated subset of {','.join(UNKNOWNS)} including length")
     from ..vehicle._bodies import N_WHEELSETS
 
     if not 1 <= args.wheelset <= N_WHEELSETS:
-        raise _Refused(f"--wheelset must be 1..{N_WHEELSETS}, got {args.wheelset}")
+        raise CliError("--wheelset", f"must be 1..{N_WHEELSETS}, got {args.wheelset}")
     if args.housings not in (None, "all"):
-        raise _Refused(f"--housings must be 'all' or omitted, got {args.housings!r}")
+        raise CliError("--housings", f"must be 'all' or omitted, got {args.housings!r}")
     if args.iterations < 1:
-        raise _Refused(f"--iterations must be >= 1, got {args.iterations}")
+        raise CliError("--iterations", f"must be >= 1, got {args.iterations}")
     if args.track_class is not None:
         check_track_name(args.track_class, "--track-class")
     return unknowns
 
 
-def _checked(args) -> tuple[str, ...]:
-    """The unknowns, after the flags, the output paths and the record's existence are checked."""
+def single(args) -> bool:
+    """One record into RESULT.json (today's form), or many into a directory: --out's suffix says."""
+    return pathlib.Path(args.out).suffix.lower() == ".json"
+
+
+def _checked(args):
+    """(unknowns, record files) after the flags, every output path (suffix, writability) and the
+    records' existence are checked: all before anything compiles."""
+    from ..identification._files import expand_records
+    from ..identification._record import RecordError
+
     unknowns = _parse(args)
-    _writable(args.out, "--out")
-    if args.plot:
-        _writable(args.plot, "--plot")
-    if not os.path.isfile(args.record):
-        raise _Refused(f"record {args.record!r} does not exist")
-    return unknowns
-
-
-def check_arguments(args: argparse.Namespace) -> None:
-    """`_checked` before JAX is imported; the record's contents are checked in `main`, before
-    anything is compiled."""
+    out = pathlib.Path(args.out)
+    if single(args):
+        if len(args.records) != 1 or not os.path.isfile(args.records[0]):
+            try:
+                records = expand_records(args.records)
+            except RecordError as e:
+                raise CliError(None, str(e)) from None
+            if len(records) != 1:
+                raise CliError("--out", f"{args.out!r} is one file; {len(records)} records need a directory (--out DIR)")
+        for flag in _MANY_ONLY:
+            if getattr(args, flag) is not None:
+                raise CliError(f"--{flag.replace('_', '-')}", "needs --out DIR (many records); --out is one RESULT.json")
+        check_output_file(out, "--out", (".json",))
+        if args.plot is True:
+            raise CliError("--plot", "give the figure's file (FIG.png) for one record")
+        if args.plot is not None:
+            check_output_file(args.plot, "--plot", PLOT_SUFFIXES)
+        try:
+            return unknowns, expand_records(args.records)
+        except RecordError as e:
+            raise CliError(None, str(e)) from None
+    if out.suffix and not out.is_dir():
+        raise CliError("--out", f"{args.out!r} has suffix {out.suffix!r}; give RESULT.json (one record) or a directory (many records)")
+    check_output_dir(out, "--out")
+    if args.plot not in (None, True):
+        check_output_file(args.plot, "--plot", PLOT_SUFFIXES)
+    if args.jax_cache is not None:
+        check_output_dir(args.jax_cache, "--jax-cache")
     try:
-        _checked(args)
-    except _Refused as e:
+        return unknowns, expand_records(args.records)
+    except RecordError as e:
         raise CliError(None, str(e)) from None
 
 
+def check_arguments(args: argparse.Namespace) -> None:
+    """`_checked` before anything is compiled; the records' contents are checked in `main`."""
+    _checked(args)
+
+
 def main(args: argparse.Namespace) -> int:
+    try:
+        unknowns, records = _checked(args)  # again, for a caller of main itself
+        if not single(args):
+            return _many(args, unknowns, records)
+    except (CliError, ValueError) as e:  # RecordError is a ValueError
+        print(f"railgear identify: {' '.join(str(e).split())}", file=sys.stderr)
+        return 2
+    from ..identification._files import load_record, sha256_file
     from ..identification._record import RecordError, check_record
 
     try:
-        unknowns = _checked(args)  # again, for a caller of main itself
-        record = _load(args.record)
+        record = load_record(records[0])
         from ..vehicle._vehicle import Vehicle
 
         vehicle = Vehicle()
         check_record(record, vehicle, args.wheelset)  # before anything compiles
-    except (_Refused, CliError, RecordError, ValueError) as e:
+    except (RecordError, ValueError) as e:
         print(f"railgear identify: {e}", file=sys.stderr)
         return 2
     from ..identification._identify import identify
@@ -123,21 +151,40 @@ def main(args: argparse.Namespace) -> int:
     except (RecordError, ValueError) as e:
         print(f"railgear identify: {e}", file=sys.stderr)
         return 2
-    out = res.to_json()
-    out["record"] = os.path.abspath(args.record)
-    out["wheelset"] = args.wheelset
-    out["track_class"] = args.track_class
-    out["model_drift"] = args.model_drift
-    with open(args.out, "w") as fh:
-        json.dump(out, fh, indent=2)
+    from ..identification._summary import result_json
+
+    out = result_json(res, record=args.records[0], wheelset=args.wheelset, track_class=args.track_class,
+                      model_drift=args.model_drift, sha256=sha256_file(records[0]))
+
+    def write(p):
+        with open(p, "w") as fh:
+            json.dump(out, fh, indent=2)
+
+    write_with_fallback(args.out, write, "result")
     for u in res.unknowns:
         lo, hi = out["interval_95_mm"][u]
         print(f"{u}: {out['estimate_mm'][u]:.2f} mm, 95 % interval [{lo:.2f}, {hi:.2f}] mm")
     print(f"status: {res.status}; {'detected' if res.detected else 'not detected'} "
           f"(D(0) = {res.detection_statistic:.1f}, threshold 2.71); {res.wall_s:.1f} s")
     if args.plot:
-        plot(res, args.plot)
+        write_with_fallback(args.plot, lambda p: plot(res, p), "figure")
     return 0
+
+
+def _many(args, unknowns, records) -> int:
+    from ..identification._many import identify_many
+
+    rep = identify_many(records, args.out, workers=args.workers, scheduler=args.scheduler, jax_cache=args.jax_cache,
+                        batch=args.batch, progress=not args.quiet, plot=args.plot or False, track_class=args.track_class,
+                        wheelset=args.wheelset, unknowns=unknowns, housings=args.housings, iterations=args.iterations,
+                        model_drift=args.model_drift)
+    st = [r["status"] for r in rep.rows]
+    n_id = sum(s not in ("refused", "error", "pending") for s in st)
+    n_det = sum(r["detected"] is True for r in rep.rows)
+    print(f"{len(st)} records: {n_id} identified ({n_det} detected), {st.count('refused')} refused, {rep.n_failed} failed; "
+          f"{len(rep.computed)} computed, {len(rep.skipped)} already done; {rep.wall_s:.1f} s")
+    print(f"summary: {rep.summary}" + (f"; figure: {rep.plot}" if rep.plot else ""))
+    return 1 if rep.n_failed else 0
 
 
 def plot(res, path: str) -> None:

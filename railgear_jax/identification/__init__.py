@@ -2,7 +2,9 @@
 
 `identify(record, ...)` fits the simulator's phase-free order-domain features to a record
 by Levenberg-Marquardt with forward-mode Jacobians and returns an `Identification`
-(estimates, covariance, 95 % intervals, profile likelihood, status, detection).
+(estimates, covariance, 95 % intervals, profile likelihood, status, detection);
+`identify_many(paths, out=DIR)` does so for many record files into a directory of results and
+a summary table, resumable, here or on Dask workers.
 """
 
 from ._baseline import indicator_information as indicator_information
@@ -10,6 +12,8 @@ from ._baseline import tsa_information as tsa_information
 from ._csv import CSV_COLUMNS as CSV_COLUMNS
 from ._csv import read_record_csv as read_record_csv
 from ._identify import identify as identify
+from ._many import identify_many as identify_many
+from ._many import ManyReport as ManyReport
 from ._landscape import loss_landscape as loss_landscape
 from ._laplace import CONDITION_LIMIT as CONDITION_LIMIT
 from ._laplace import SPREAD_LIMIT as SPREAD_LIMIT
@@ -35,3 +39,4 @@ from ._record import STANDARD_GRAVITY as STANDARD_GRAVITY
 from ._record import UNITS as UNITS
 from ._residuals import forward_model as forward_model
 from ._result import Identification as Identification
+from ._summary import SUMMARY_COLUMNS as SUMMARY_COLUMNS

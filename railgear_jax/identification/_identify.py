@@ -76,6 +76,28 @@ def identify(
     from .._precision import require_x64
 
     require_x64("identify")
+    vehicle, build, run = prepare(vehicle, wheelset=wheelset, unknowns=unknowns, nuisance=nuisance, housings=housings,
+                                  channels=channels, orders=orders, fixed=fixed, starts=starts, iterations=iterations,
+                                  profile_points=profile_points, dt=dt, points_per_mesh=points_per_mesh, dtype=dtype,
+                                  model_drift=model_drift)
+    batch = isinstance(record, (list, tuple))
+    records = list(record) if batch else [record]
+    if batch and not records:
+        from ._record import RecordError
+
+        raise RecordError("record: an empty batch; give at least one record Dataset")
+    t0 = _time.perf_counter()
+    from ._problem import build_problem
+
+    problems = [build_problem(r, vehicle, **build) for r in records]
+    results = identify_problems(problems, vehicle, **run, t0=t0)
+    return results if batch else results[0]
+
+
+def prepare(vehicle, *, wheelset, unknowns, nuisance, housings, channels, orders, fixed, starts, iterations,
+            profile_points, dt, points_per_mesh, dtype, model_drift):
+    """`identify`'s options checked (before anything compiles): (vehicle, the keyword arguments of
+    `build_problem`, those of `identify_problems`). Raises TypeError/ValueError naming the option."""
     from ..simulation._validate import check_dtype
     from ..vehicle._vehicle import Vehicle
 
@@ -92,25 +114,28 @@ def identify(
     model_dtype = check_dtype(np.float64 if dtype is None else dtype).name
     if not isinstance(model_drift, bool):
         raise TypeError(f"model_drift must be True or False, got {model_drift!r}")
-    batch = isinstance(record, (list, tuple))
-    records = list(record) if batch else [record]
-    if batch and not records:
-        from ._record import RecordError
+    build = dict(wheelset=wheelset, unknowns=tuple(unknowns), nuisance=tuple(nuisance), housings=housings, channels=channels,
+                 orders=orders, fixed=fixed, iterations=iterations, dt=dt, points_per_mesh=points_per_mesh)
+    run = dict(starts=starts, profile_points=profile_points, dtype=model_dtype, model_drift=model_drift)
+    return vehicle, build, run
 
-        raise RecordError("record: an empty batch; give at least one record Dataset")
-    t0 = _time.perf_counter()
-    from ._problem import build_problem, stack
 
-    problems = [
-        build_problem(r, vehicle, wheelset=wheelset, unknowns=unknowns, nuisance=nuisance, housings=housings,
-                      channels=channels, orders=orders, fixed=fixed, iterations=iterations, dt=dt, points_per_mesh=points_per_mesh)
-        for r in records
-    ]
-    problem = stack(problems, dtype=model_dtype, model_drift=model_drift)
+def identify_problems(problems, vehicle, *, starts, profile_points, dtype="float64", model_drift=False, windows=None, t0=None):
+    """The `Identification` of each of `problems` (built by `build_problem`, same sample rate,
+    channels and orders), fitted as one vmapped batch.
+
+    windows: {n_settle, n_window, n_profile_settle, n_cold} (output samples) in place of the
+    batch's own longest (`_problem.windows_of`): the batches of a larger set of records then
+    share one compiled program, and each record's result does not depend on its batch.
+    t0: the perf_counter the wall time counts from (default: now); each record gets its share.
+    """
+    from ._problem import stack
+
+    t0 = _time.perf_counter() if t0 is None else t0
+    problem = stack(problems, **(windows or {}), dtype=dtype, model_drift=model_drift)
     results = _run(vehicle, problem, problems, starts, profile_points)
-    wall = (_time.perf_counter() - t0) / len(records)
-    results = [_summarise(p, fit, prof, wall) for p, (fit, prof) in zip(problems, results)]
-    return results if batch else results[0]
+    wall = (_time.perf_counter() - t0) / len(problems)
+    return [_summarise(p, fit, prof, wall) for p, (fit, prof) in zip(problems, results)]
 
 
 def _run(vehicle, problem, problems, starts, profile_points):

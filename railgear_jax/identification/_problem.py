@@ -119,18 +119,25 @@ class Problem(eqx.Module):
         return np.array(rows)
 
 
+def batch_key(settings: Settings) -> tuple:
+    """What records of one batch must share (sample rate, channels and housings, orders, the
+    estimated names, precision of the fit): the rest of their settings are windows."""
+    return dataclasses.replace(settings, n_settle=0, n_window=0, n_profile_settle=0, n_cold=0)
+
+
+def windows_of(settings) -> dict:
+    """The window lengths (output samples) that serve every one of `settings`: the longest."""
+    keys = ("n_settle", "n_window", "n_profile_settle", "n_cold")
+    return {k: max(getattr(c, k) for c in settings) for k in keys}
+
+
 def stack(problems, **settings) -> Problem:
     """One batch Problem from records of the same sample rate, channels and orders: the longest
     windows (lowest speed) serve every record; `settings` replaces further fields."""
     s = [p.settings for p in problems]
-    for c in s:
-        if (c.n_sub, c.dt, c.channels, c.orders) != (s[0].n_sub, s[0].dt, s[0].channels, s[0].orders):
-            raise RecordError("a batch of records must share sample rate, housings and channels")
-    merged = dict(
-        n_settle=max(c.n_settle for c in s), n_window=max(c.n_window for c in s),
-        n_profile_settle=max(c.n_profile_settle for c in s), n_cold=max(c.n_cold for c in s),
-    )
-    problems = [p.replace(**merged, **settings) for p in problems]
+    if len({batch_key(c) for c in s}) > 1:
+        raise RecordError("a batch of records must share sample rate, housings and channels")
+    problems = [p.replace(**{**windows_of(s), **settings}) for p in problems]
     import jax
 
     return jax.tree.map(lambda *x: np.stack(x), *problems)

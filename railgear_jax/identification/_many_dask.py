@@ -1,0 +1,91 @@
+"""`identify_many`'s batches as dask.distributed tasks, on the layer `railgear sweep` uses
+(`study.sweep._dask`: the local cluster of single-threaded worker processes, the worker set-up
+with the shared compilation cache).
+
+The workers only compute (`batch_task` returns the batch's `Identification`s); the driving
+process writes every result file. A worker lost mid-batch loses only its task: the scheduler
+runs it again on another worker (up to `distributed.scheduler.allowed-failures` times), and a
+result delivered twice is stored once.
+"""
+
+from __future__ import annotations
+
+import os
+import socket
+
+
+def batch_task(problems, vehicle, run_kw: dict, windows: dict):
+    """Identify one batch on a worker: (its `Identification`s, "host:pid")."""
+    from ._identify import identify_problems
+
+    return identify_problems(problems, vehicle, **run_kw, windows=windows), f"{socket.gethostname()}:{os.getpid()}"
+
+
+def connect(scheduler: str, timeout_s: float = 10.0):
+    """A Client of the scheduler at `scheduler` (an address or a scheduler file); ValueError
+    naming it when none answers within `timeout_s`."""
+    from distributed import Client
+
+    try:
+        if os.path.isfile(scheduler):
+            return Client(scheduler_file=scheduler, timeout=timeout_s)
+        return Client(scheduler, timeout=timeout_s)
+    except (OSError, TimeoutError, ValueError) as e:
+        raise ValueError(
+            f"scheduler {scheduler!r}: cannot connect within {timeout_s:g} s ({type(e).__name__}: {e}); give a running "
+            "scheduler's address (tcp://host:8786) or its scheduler file"
+        ) from None
+
+
+def run_on_cluster(run, batches, size: int, *, workers, scheduler, cache_dir) -> None:
+    """Every batch as a task; `run.take` / `run.fail` store each result as it arrives. A batch
+    that raises is split into its records, each a task again (padded to `size` with itself)."""
+    import dask
+    import jax
+    from distributed import Client, KilledWorker, as_completed
+
+    from ..study.sweep._dask import WorkerSetup, local_cluster
+
+    cluster = None
+    if scheduler is None:
+        cluster = local_cluster(workers)
+        client = Client(cluster)
+    else:
+        client = connect(scheduler)
+    try:
+        client.register_plugin(WorkerSetup(jax.config.jax_enable_x64, cache_dir), name=WorkerSetup.name)
+        vehicle = client.scatter(run.vehicle, broadcast=True)
+        where = f"a LocalCluster of {workers} worker processes" if cluster is not None else f"the cluster at {scheduler}"
+        run.progress.say(f"identifying on {where}; compilation cache {cache_dir}")
+        meta = {}
+
+        def submit(idx, probs, windows):
+            fut = client.submit(batch_task, probs, vehicle, run.run_kw, windows, pure=False)
+            meta[fut.key] = (idx, windows)
+            return fut
+
+        ac = as_completed([submit(*b) for b in batches])
+        for fut in ac:
+            idx, windows = meta.pop(fut.key)
+            try:
+                results, _host = fut.result()
+            except KilledWorker as e:
+                lost = f"lost with its worker {dask.config.get('distributed.scheduler.allowed-failures') + 1} times"
+                run.fail(idx, RuntimeError(f"{lost} (the last on {getattr(getattr(e, 'last_worker', None), 'address', '?')})"))
+                continue
+            except Exception as e:  # noqa: BLE001 - a failing record gets its row; the others go on
+                if len(idx) == 1:
+                    run.fail(idx, e)
+                else:
+                    for i in idx:
+                        ac.add(submit([i], [run.problems[i]] * size, windows))
+                continue
+            finally:
+                fut.release()
+            run.take(idx, results, windows)
+    finally:
+        try:
+            client.close(timeout=10)
+        finally:
+            if cluster is not None:
+                cluster.close(timeout=10)
