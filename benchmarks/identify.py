@@ -4,6 +4,7 @@
     python benchmarks/identify.py --phase-study
     python benchmarks/identify.py --indicator-study
     python benchmarks/identify.py --drift-study [--windows 16]
+    python benchmarks/identify.py --many [--records 16] [--duration 1.0] [--workers 2] [--baseline 16]
 
 Measures (f64, the identification's defaults: step 2e-5 s, 64 points per mesh, 8-revolution
 model windows, 10 Levenberg-Marquardt iterations, one start, DEFAULT_NUISANCE):
@@ -58,7 +59,15 @@ def main() -> None:
     ap.add_argument("--indicator-study", action="store_true", help="only the paper's indicators as features (see above)")
     ap.add_argument("--drift-study", action="store_true", help="only the model state's own feature drift (see above)")
     ap.add_argument("--windows", type=int, default=16, help="model windows of the drift study (default 16)")
+    ap.add_argument("--many", action="store_true", help="only many records in one command vs one process each (_identify_many.py)")
+    ap.add_argument("--records", type=int, default=16, help="--many: records per set (default 16)")
+    ap.add_argument("--workers", type=int, default=2, help="--many: Dask workers of the command (0: none, default 2)")
+    ap.add_argument("--baseline", type=int, default=None, help="--many: records run as separate processes (default all)")
     args = ap.parse_args()
+    if args.many:
+        from _identify_many import many
+
+        return many(args.records, args.duration, args.workers, args.baseline or args.records)
     if args.drift_study:
         return drift_study(args.windows)
     if args.phase_study:

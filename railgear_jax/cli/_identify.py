@@ -8,7 +8,15 @@ import os
 import pathlib
 import sys
 
-from ._common import PLOT_SUFFIXES, CliError, check_output_dir, check_output_file, check_track_name, int_in, write_with_fallback
+from ._common import (
+    PLOT_SUFFIXES,
+    CliError,
+    check_output_dir,
+    check_output_file,
+    check_track_name,
+    int_in,
+    write_with_fallback,
+)
 
 
 def register(subparsers) -> None:

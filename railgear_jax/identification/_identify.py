@@ -114,9 +114,10 @@ def prepare(vehicle, *, wheelset, unknowns, nuisance, housings, channels, orders
     model_dtype = check_dtype(np.float64 if dtype is None else dtype).name
     if not isinstance(model_drift, bool):
         raise TypeError(f"model_drift must be True or False, got {model_drift!r}")
-    build = dict(wheelset=wheelset, unknowns=tuple(unknowns), nuisance=tuple(nuisance), housings=housings, channels=channels,
-                 orders=orders, fixed=fixed, iterations=iterations, dt=dt, points_per_mesh=points_per_mesh)
-    run = dict(starts=starts, profile_points=profile_points, dtype=model_dtype, model_drift=model_drift)
+    build = {"wheelset": wheelset, "unknowns": tuple(unknowns), "nuisance": tuple(nuisance), "housings": housings,
+             "channels": channels, "orders": orders, "fixed": fixed, "iterations": iterations, "dt": dt,
+             "points_per_mesh": points_per_mesh}
+    run = {"starts": starts, "profile_points": profile_points, "dtype": model_dtype, "model_drift": model_drift}
     return vehicle, build, run
 
 

@@ -26,8 +26,18 @@ import time
 
 from ._files import expand_records, load_record, sha256_file
 from ._record import RecordError
-from ._summary import ERROR, FAILURES, REFUSED, check_stored, plot_summary, result_json, summary_csv, summary_row
-from ._summary import write_json_atomic, write_text_atomic
+from ._summary import (
+    ERROR,
+    FAILURES,
+    REFUSED,
+    check_stored,
+    plot_summary,
+    result_json,
+    summary_csv,
+    summary_row,
+    write_json_atomic,
+    write_text_atomic,
+)
 
 #: Records per batch when none is given: on Dask workers one (each worker runs one record at a
 #: time on one core); here, four (one program call runs them as one vmapped batch).
@@ -98,32 +108,37 @@ def use_compilation_cache(cache_dir: str) -> None:
 
 
 class _Progress:
-    """Records done / total, the rate after the first batch (which compiles), the ETA and the
-    last result, on stderr or to a callable `progress(done, total, row)`."""
+    """Records done / total, the ETA (at the rate of the batches after the first, which
+    compiles) and the last result, on stderr or to a callable `progress(done, total, row)`."""
 
     def __init__(self, progress, total: int):
         self.fn = progress if callable(progress) else None
         self.on = bool(progress)
-        self.total, self.done, self.t0, self.t_first, self.after_first = total, 0, time.perf_counter(), None, 0
+        self.total, self.done, self.t0 = total, 0, time.perf_counter()
+        self.t_first, self.n_first, self.n_computed = None, 0, 0
 
     def say(self, text: str) -> None:
         if self.on and self.fn is None:
             print(f"railgear identify: {text}", file=sys.stderr, flush=True)
 
+    def batch(self, n: int) -> None:
+        """A batch of `n` records finished (its rows follow)."""
+        if self.t_first is None:
+            self.t_first, self.n_first = time.perf_counter(), n
+
     def step(self, row: dict, computed: bool) -> None:
         self.done += 1
-        if computed and self.t_first is None:
-            self.t_first = time.perf_counter()
-        elif computed:
-            self.after_first += 1
+        self.n_computed += computed
         if self.fn is not None:
             self.fn(self.done, self.total, row)
             return
-        left = self.total - self.done
-        if self.after_first:
-            eta = f"ETA {_fmt_s(left * (time.perf_counter() - self.t_first) / self.after_first)}"
+        left, later = self.total - self.done, self.n_computed - self.n_first
+        if not left:
+            eta = "done"
+        elif later > 0:
+            eta = f"ETA {_fmt_s(left * (time.perf_counter() - self.t_first) / later)}"
         else:
-            eta = "ETA after the first batch (it compiles)" if left else "done"
+            eta = "ETA after the second batch (the first compiles)"
         what = row["status"] if row["length_mm"] == "" else (
             f"{row['length_mm']:.2f} mm [{row['length_lo_mm']:.2f}, {row['length_hi_mm']:.2f}], "
             f"{'detected' if row['detected'] else 'not detected'} (D(0) = {row['D0_likelihood_ratio']:.1f}), {row['status']}")
@@ -132,7 +147,7 @@ class _Progress:
 
 
 def _fmt_s(s: float) -> str:
-    s = int(round(s))
+    s = round(s)
     return f"{s // 3600}h{s // 60 % 60:02d}m" if s >= 3600 else f"{s // 60}m{s % 60:02d}s"
 
 
@@ -201,7 +216,7 @@ def identify_many(paths, out, *, workers: int | None = None, scheduler: str | No
     settings = _settings_record(options, vehicle, track_class)
     run = _Many(records, out, settings, vehicle, build_kw, run_kw, _Progress(progress, len(records)), track_class)
     run.scan()
-    cluster = None if workers is None and scheduler is None else dict(workers=workers, scheduler=scheduler, cache_dir=cache_dir)
+    cluster = None if workers is None and scheduler is None else {"workers": workers, "scheduler": scheduler, "cache_dir": cache_dir}
     run.compute(batch or DEFAULT_BATCH["here" if cluster is None else "cluster"], cluster)
     from ..cli._common import write_with_fallback
 
@@ -304,6 +319,7 @@ class _Many:
 
     def take(self, idx, results, windows) -> None:
         """Store the results of one batch (`results` may hold padding beyond `idx`)."""
+        self.progress.batch(len(idx))
         for i, res in zip(idx, results):
             if self.records[i].name in self.computed:
                 continue  # a batch delivered twice (a task rerun after its worker was presumed lost)

@@ -14,15 +14,20 @@ import math
 
 import numpy as np
 import pytest
-
-import railgear_jax as rg
-from railgear_jax.identification import SUMMARY_COLUMNS, Identification, RecordError, identify, identify_many
-from railgear_jax.identification import _identify
-
 from _shared import record
 
+import railgear_jax as rg
+from railgear_jax.identification import (
+    SUMMARY_COLUMNS,
+    Identification,
+    RecordError,
+    _identify,
+    identify,
+    identify_many,
+)
+
 KMH = rg.KMH
-FAST = dict(iterations=2, profile_points=5)
+FAST = {"iterations": 2, "profile_points": 5}
 
 
 def _stand_in(problems, vehicle, *, starts, profile_points, dtype="float64", model_drift=False, windows=None, t0=None):
