@@ -29,12 +29,12 @@ from _machine import cpu_name
 
 def _railgear(argv, env, show: bool = False) -> float:
     t = time.perf_counter()
-    p = subprocess.run([sys.executable, "-m", "railgear_jax.cli", *argv], env=env, capture_output=True, text=True, check=False)
+    p = subprocess.run([sys.executable, "-m", "railgear_jax.cli", "identify", *argv], env=env, capture_output=True, text=True, check=False)
     wall = time.perf_counter() - t
     if p.returncode not in (0, 1):
         raise SystemExit(f"railgear {' '.join(argv)} failed ({p.returncode}):\n{p.stderr[-2000:]}")
     if show:
-        print(f"$ railgear {' '.join(argv)}   # exit status {p.returncode}\n{p.stderr}{p.stdout}", end="")
+        print(f"$ railgear identify {' '.join(argv)}   # exit status {p.returncode}\n{p.stderr}{p.stdout}", end="")
     return wall
 
 
@@ -55,7 +55,10 @@ def _errors(out: pathlib.Path, truths) -> str:
 
 
 def many(n: int, duration: float, workers: int, n_baseline: int) -> None:
+    import jax
     import numpy as np
+
+    jax.config.update("jax_enable_x64", True)
 
     sys.path.insert(0, str(pathlib.Path(__file__).resolve().parents[1] / "tests" / "identification"))
     from test_identify import (

@@ -10,6 +10,7 @@ result delivered twice is stored once.
 
 from __future__ import annotations
 
+import contextlib
 import os
 import socket
 
@@ -40,52 +41,53 @@ def connect(scheduler: str, timeout_s: float = 10.0):
 def run_on_cluster(run, batches, size: int, *, workers, scheduler, cache_dir) -> None:
     """Every batch as a task; `run.take` / `run.fail` store each result as it arrives. A batch
     that raises is split into its records, each a task again (padded to `size` with itself)."""
+    from distributed import Client
+
+    from ..study.sweep._dask import local_cluster
+
+    with contextlib.ExitStack() as stack:  # closes the client, then the cluster, however the loop ends
+        if scheduler is None:
+            client = stack.enter_context(Client(stack.enter_context(local_cluster(workers))))
+        else:
+            client = stack.enter_context(connect(scheduler))
+        _run(client, run, batches, size, where=f"a LocalCluster of {workers} worker processes" if scheduler is None
+             else f"the cluster at {scheduler}", cache_dir=cache_dir)
+
+
+def _run(client, run, batches, size: int, *, where: str, cache_dir) -> None:
+    """The workers set up (x64, one thread, the shared cache), the batches submitted, each result stored."""
     import dask
     import jax
-    from distributed import Client, KilledWorker, as_completed
+    from distributed import KilledWorker, as_completed
 
-    from ..study.sweep._dask import WorkerSetup, local_cluster
+    from ..study.sweep._dask import WorkerSetup
 
-    cluster = None
-    if scheduler is None:
-        cluster = local_cluster(workers)
-        client = Client(cluster)
-    else:
-        client = connect(scheduler)
-    try:
-        client.register_plugin(WorkerSetup(jax.config.jax_enable_x64, cache_dir), name=WorkerSetup.name)
-        vehicle = client.scatter(run.vehicle, broadcast=True)
-        where = f"a LocalCluster of {workers} worker processes" if cluster is not None else f"the cluster at {scheduler}"
-        run.progress.say(f"identifying on {where}; compilation cache {cache_dir}")
-        meta = {}
+    client.register_plugin(WorkerSetup(jax.config.jax_enable_x64, cache_dir), name=WorkerSetup.name)
+    vehicle = client.scatter(run.vehicle, broadcast=True)
+    run.progress.say(f"identifying on {where}; compilation cache {cache_dir}")
+    meta = {}
 
-        def submit(idx, probs, windows):
-            fut = client.submit(batch_task, probs, vehicle, run.run_kw, windows, pure=False)
-            meta[fut.key] = (idx, windows)
-            return fut
+    def submit(idx, probs, windows):
+        fut = client.submit(batch_task, probs, vehicle, run.run_kw, windows, pure=False)
+        meta[fut.key] = (idx, windows)
+        return fut
 
-        ac = as_completed([submit(*b) for b in batches])
-        for fut in ac:
-            idx, windows = meta.pop(fut.key)
-            try:
-                results, _host = fut.result()
-            except KilledWorker as e:
-                lost = f"lost with its worker {dask.config.get('distributed.scheduler.allowed-failures') + 1} times"
-                run.fail(idx, RuntimeError(f"{lost} (the last on {getattr(getattr(e, 'last_worker', None), 'address', '?')})"))
-                continue
-            except Exception as e:  # noqa: BLE001 - a failing record gets its row; the others go on
-                if len(idx) == 1:
-                    run.fail(idx, e)
-                else:
-                    for i in idx:
-                        ac.add(submit([i], [run.problems[i]] * size, windows))
-                continue
-            finally:
-                fut.release()
-            run.take(idx, results, windows)
-    finally:
+    ac = as_completed([submit(*b) for b in batches])
+    for fut in ac:
+        idx, windows = meta.pop(fut.key)
         try:
-            client.close(timeout=10)
+            results, _host = fut.result()
+        except KilledWorker as e:
+            lost = f"lost with its worker {dask.config.get('distributed.scheduler.allowed-failures') + 1} times"
+            run.fail(idx, RuntimeError(f"{lost} (the last on {getattr(getattr(e, 'last_worker', None), 'address', '?')})"))
+            continue
+        except Exception as e:  # noqa: BLE001 - a failing record gets its row; the others go on
+            if len(idx) == 1:
+                run.fail(idx, e)
+            else:
+                for i in idx:
+                    ac.add(submit([i], [run.problems[i]] * size, windows))
+            continue
         finally:
-            if cluster is not None:
-                cluster.close(timeout=10)
+            fut.release()
+        run.take(idx, results, windows)

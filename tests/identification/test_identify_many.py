@@ -2,10 +2,10 @@
 bad records beside good ones, resume after a kill, a changed file recomputed, one program per
 group of records, outputs checked before anything compiles.
 
-The fast tests replace the compiled fit (`_identify.identify_problems`) by a cheap stand-in whose
-result depends on each record's own features and on the windows it is run with, so that a record
-run in another batch, another group or not at all shows; the slow tests run the real fit on
-0.4 s records (2 iterations, 5 profile points).
+The fast tests replace the compiled fit (`_identify.identify_problems`, or the Dask task) by a
+cheap stand-in (`_many_stand_in.py`) whose result depends on each record's own features and on
+the windows it is run with, so that a record run in another batch, another group or not at all
+shows; the slow test runs the real fit on 0.4 s records (2 iterations, 5 profile points).
 """
 
 import csv
@@ -14,12 +14,12 @@ import math
 
 import numpy as np
 import pytest
+from _many_stand_in import stand_in_fit
 from _shared import record
 
 import railgear_jax as rg
 from railgear_jax.identification import (
     SUMMARY_COLUMNS,
-    Identification,
     RecordError,
     _identify,
     identify,
@@ -30,30 +30,13 @@ KMH = rg.KMH
 FAST = {"iterations": 2, "profile_points": 5}
 
 
-def _stand_in(problems, vehicle, *, starts, profile_points, dtype="float64", model_drift=False, windows=None, t0=None):
-    """An Identification per problem: length from the record's features (mm-scale), shifted
-    by the window length it is run with."""
-    out = []
-    for p in problems:
-        m = np.asarray(p.measured)
-        L = 1e-3 * (2.0 + 10.0 * float(m[0] / m.sum())) + 1e-9 * windows["n_window"]
-        out.append(Identification(
-            unknowns=("length",), nuisance=(), estimate={"length": L}, interval_95={"length": (0.9 * L, 1.1 * L)},
-            covariance=np.eye(1), fisher=np.eye(1), fisher_names=("length",), condition_number=1.0, weakest={"length": 1.0},
-            weakest_spread=0.0, status="converged", detected=L > 4e-3, detection_statistic=1e3 * L,
-            profile_length=np.zeros(5), profile_deviance=np.zeros(5), loss_history=np.zeros(2), starts=(), feature_names=p.feature_names,
-            measured=m, fitted=m, sigma=np.asarray(p.sigma), model_drift=np.zeros_like(m), loss=1.0, shaft_speed=float(p.shaft),
-            model_speed=1.0, wall_s=0.01))
-    return out
-
-
 @pytest.fixture
 def stand_in(monkeypatch):
     calls = []
 
     def fake(problems, vehicle, **kw):
         calls.append((len(problems), kw["windows"]["n_window"]))
-        return _stand_in(problems, vehicle, **kw)
+        return stand_in_fit(problems, vehicle, **kw)
 
     monkeypatch.setattr(_identify, "identify_problems", fake)
     return calls
@@ -239,6 +222,33 @@ def test_summary_figure_written_in_summary_order(tmp_path, stand_in):
     paths = _records(tmp_path / "in", speeds_kmh=(60.0, 58.0, 61.0))
     rep = identify_many(paths, tmp_path / "out", progress=False, plot=True, **FAST)
     assert rep.plot == tmp_path / "out" / "summary.png" and rep.plot.stat().st_size > 5_000
+
+
+@pytest.mark.slow
+def test_a_worker_killed_mid_record_has_it_redone_once(tmp_path, stand_in, monkeypatch):
+    """On 2 Dask workers, the worker computing r1 dies (os._exit) the first time: the scheduler
+    runs its task again on a worker, r1 is stored once, and every result equals a run here."""
+    import _many_stand_in
+
+    from railgear_jax.identification import _many_dask
+
+    paths = _records(tmp_path / "in", speeds_kmh=(60.0, 58.0, 61.0))
+    here = identify_many(paths, tmp_path / "here", progress=False, batch=1, **FAST)
+    from railgear_jax.identification import build_problem
+
+    marker = tmp_path / "killed"
+    shaft = float(build_problem(rg.read_record_csv(paths[1]), rg.Vehicle()).shaft)
+    monkeypatch.setattr(_many_dask, "batch_task", _many_stand_in.dying_task(shaft, str(marker)))
+    seen = []
+    rep = identify_many(paths, tmp_path / "two", workers=2, progress=lambda d, t, row: seen.append(row["record"]), **FAST)
+    assert marker.exists(), "the stand-in worker was not killed"
+    assert sorted(seen) == sorted(p.name for p in paths) and rep.n_failed == 0
+    a, b = _results(tmp_path / "here", paths), _results(tmp_path / "two", paths)
+    assert all(_same(a[n], b[n]) for n in a)
+    def strip(rows):
+        return [{k: v for k, v in r.items() if k != "wall_s"} for r in rows]
+
+    assert strip(here.rows) == strip(rep.rows)
 
 
 # ---- the real fit --------------------------------------------------------------------------------------
