@@ -4,7 +4,7 @@ shape with the compilation cache warm.
 
     python benchmarks/identify.py --many [--records 16] [--duration 1.0] [--workers 2] [--baseline 16]
 
-Records: `--records` synthetic records (the test suite's `simulate_records`: 56-64 km/h, lengths
+Records: `--records` synthetic records (the test suite's `simulate_records`: 61-70 km/h, one speed band, lengths
 4-20 mm, 10 % noise), twice (set A and set B, other seeds), written as .nc; their simulation is
 not counted. Measured, each a fresh process as a user runs it:
   * `--baseline` of set A's records, each by its own `railgear identify REC --out R.json`
@@ -70,7 +70,7 @@ def many(n: int, duration: float, workers: int, n_baseline: int) -> None:
     t = time.perf_counter()
     sets = []
     for seed in (231, 232):
-        speeds, lengths = rng.uniform(56.0, 64.0, n), rng.uniform(4.0, 20.0, n)
+        speeds, lengths = rng.uniform(61.0, 70.0, n), rng.uniform(4.0, 20.0, n)
         sets.append(simulate_records(speeds, lengths, seed=seed, duration=duration))
     print(f"{2 * n} records of {duration:g} s simulated in {time.perf_counter() - t:.1f} s (not counted)")
     env = {k: v for k, v in os.environ.items() if not k.startswith("JAX_")}

@@ -3,13 +3,14 @@
     files --`expand_records`--> records (paths, directories, globs)
           --checksum, stored result checked--> skipped (done) | to do
           --`build_problem`--> refused (RecordError, its row and JSON) | problems
-          --grouped by `batch_key`, batches of `batch`--> `identify_problems` here or on Dask workers
+          --grouped by `batch_key` and speed band, batches of `batch`--> `identify_problems` here or on Dask workers
           --> OUT/<stem>.json per record (atomic), OUT/summary.csv, OUT/summary.png
 
-Records that share sample rate and housings (and the options) form a group; each group runs
-the windows of its slowest record (`_problem.windows_of`), and its last batch is padded with
-copies of its last record, so that every batch of a group is one compiled program, and a
-record's result depends neither on its batch nor on the number of workers. A killed run keeps
+Records that share sample rate, housings, the options and a speed band (`_problem.speed_band`)
+form a group; a group runs the model windows of its band's slowest speed, and its last batch is
+padded with copies of its last record, so that every batch of a group is one compiled program
+(also in a later run, through the persistent compilation cache), and a record's result depends
+neither on the other records, nor on its batch, nor on the number of workers. A killed run keeps
 every record written; the same call again skips each record whose stored result is complete and
 made from the same file (SHA-256) and options (docs/identification.md, "Many records").
 """
@@ -245,8 +246,7 @@ class _Many:
 
     def scan(self) -> None:
         """Checksum every record, skip those done, refuse those that cannot be identified, and
-        build the problem of every other one (and of the done ones: their windows count in
-        their group's)."""
+        build the problem of every other one."""
         from ._problem import build_problem
 
         self.progress.say(f"{len(self.records)} records -> {self.out}")
@@ -257,7 +257,8 @@ class _Many:
                 self.finish(i, None, status=ERROR, reason=f"cannot read the record file ({e.strerror or e})")
                 continue
             stored, why = check_stored(self.json_path(i), self.sha[i], self.settings)
-            if stored is not None and stored["status"] == REFUSED:
+            if stored is not None:
+                self.record_s[i] = stored.get("record_s")
                 self.skip(i, stored)
                 continue
             try:
@@ -272,12 +273,9 @@ class _Many:
             except Exception as e:  # noqa: BLE001 - one bad record must not stop the others
                 self.finish(i, None, status=ERROR, reason=f"{type(e).__name__}: {' '.join(str(e).split())}")
                 continue
-            if stored is not None:
-                self.skip(i, stored)
-            else:
-                if why != "no result yet":
-                    self.progress.say(f"{path.name}: recomputing ({why})")
-                self.todo.append(i)
+            if why != "no result yet":
+                self.progress.say(f"{path.name}: recomputing ({why})")
+            self.todo.append(i)
 
     def skip(self, i: int, stored: dict) -> None:
         self.skipped.append(self.records[i].name)
@@ -299,18 +297,15 @@ class _Many:
 
     def batches(self, size: int):
         """[(record indices, padded problems, windows)]: each group's records in batches of `size`."""
-        from ._problem import batch_key, windows_of
+        from ._problem import batch_key, speed_band
 
         groups: dict = {}
-        for i, p in self.problems.items():
-            groups.setdefault(batch_key(p.settings), []).append(i)
+        for i in self.todo:
+            band, windows = speed_band(self.problems[i])
+            groups.setdefault((batch_key(self.problems[i].settings), band), (windows, []))[1].append(i)
         out = []
-        for members in groups.values():
-            todo = [i for i in members if i in self.todo]
-            if not todo:
-                continue
-            self.n_groups += 1
-            windows = windows_of([self.problems[i].settings for i in members])
+        self.n_groups = len(groups)
+        for windows, todo in groups.values():
             for k in range(0, len(todo), size):
                 idx = todo[k : k + size]
                 probs = [self.problems[i] for i in idx]

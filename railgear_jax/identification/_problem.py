@@ -125,6 +125,29 @@ def batch_key(settings: Settings) -> tuple:
     return dataclasses.replace(settings, n_settle=0, n_window=0, n_profile_settle=0, n_cold=0)
 
 
+def model_windows(sample_rate: float, shaft: float) -> dict:
+    """The window lengths (output samples) of a record sampled at `sample_rate` (Hz) whose pinion
+    turns at `shaft` (rev/s): SETTLE_REVS, MODEL_REVS (+ 4 samples of interpolation margin),
+    PROFILE_SETTLE_REVS revolutions, and COLD_START_S."""
+    per_rev = sample_rate / shaft
+    return {"n_settle": math.ceil(SETTLE_REVS * per_rev), "n_window": math.ceil(MODEL_REVS * per_rev) + 4,
+            "n_profile_settle": math.ceil(PROFILE_SETTLE_REVS * per_rev), "n_cold": math.ceil(COLD_START_S * sample_rate)}
+
+
+SPEED_BANDS_PER_OCTAVE = 4
+"""Speed bands of `speed_band`: 4 per doubling of the pinion speed (each 19 % wide), so that
+40-70 km/h spans 4 bands; a record's windows are its band's, at most 19 % longer than its own."""
+
+
+def speed_band(problem) -> tuple[int, dict]:
+    """(band, windows): the speed band of a record's pinion speed (`SPEED_BANDS_PER_OCTAVE`) and the
+    windows (`model_windows`) of the band's slowest speed, which serve every record of the band.
+    Fixed by the record alone: records of one band share one compiled program, in any batch and
+    any run (through the persistent compilation cache)."""
+    band = math.floor(math.log2(float(problem.shaft)) * SPEED_BANDS_PER_OCTAVE)
+    return band, model_windows(problem.settings.sample_rate, 2.0 ** (band / SPEED_BANDS_PER_OCTAVE))
+
+
 def windows_of(settings) -> dict:
     """The window lengths (output samples) that serve every one of `settings`: the longest."""
     keys = ("n_settle", "n_window", "n_profile_settle", "n_cold")
@@ -221,15 +244,12 @@ def build_problem(
     # numerics of the model window
     fs = rec.sample_rate
     n_sub = max(int(round(1.0 / (fs * dt))), 1)
-    per_rev = fs / shaft
     b = parameter_bounds(vehicle)
     base = _fixed_values(vehicle, fixed, b)
     settings = Settings(
         free=unknowns + nuisance, channels=tuple(chan), spall_wheelset=wheelset - 1, n_sub=n_sub,
         dt=float(1.0 / (fs * n_sub)), points_per_mesh=points_per_mesh, orders=tuple(int(k) for k in orders),
-        n_settle=int(math.ceil(SETTLE_REVS * per_rev)), n_window=int(math.ceil(MODEL_REVS * per_rev)) + 4,
-        n_profile_settle=int(math.ceil(PROFILE_SETTLE_REVS * per_rev)), n_cold=int(math.ceil(COLD_START_S * fs)),
-        iterations=iterations,
+        **model_windows(fs, shaft), iterations=iterations,
     )
     return Problem(
         settings=settings, feature_names=tuple(names), measured=np.concatenate(meas), sigma=np.concatenate(sig),

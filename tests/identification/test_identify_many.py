@@ -42,8 +42,9 @@ def stand_in(monkeypatch):
     return calls
 
 
-def _records(d, speeds_kmh=(60.0, 55.0, 62.0, 58.0, 61.0), fs=10_000.0):
-    """One record per speed (0.4 s), .nc and .csv alternating."""
+def _records(d, speeds_kmh=(62.0, 65.0, 63.0, 66.0, 64.0), fs=10_000.0):
+    """One record per speed (0.4 s), .nc and .csv alternating; the default speeds are in one speed
+    band (59.8-71.1 km/h)."""
     d.mkdir(exist_ok=True)
     paths = []
     for k, v in enumerate(speeds_kmh):
@@ -106,7 +107,7 @@ def test_every_record_has_its_row_and_a_bad_record_its_reason(tmp_path, stand_in
 def test_a_record_that_raises_fails_alone_and_sets_the_exit_status(tmp_path, stand_in, capsys, monkeypatch):
     from railgear_jax.cli import main
 
-    paths = _records(tmp_path / "in", speeds_kmh=(60.0, 58.0, 61.0))
+    paths = _records(tmp_path / "in", speeds_kmh=(62.0, 64.0, 63.0))
     pos = _identify.identify_problems
 
     def failing(problems, vehicle, **kw):
@@ -150,7 +151,7 @@ def test_a_killed_run_resumes_to_the_uninterrupted_results(tmp_path, stand_in):
 
 
 def test_a_changed_or_damaged_result_is_recomputed(tmp_path, stand_in):
-    paths = _records(tmp_path / "in", speeds_kmh=(60.0, 58.0, 61.0))
+    paths = _records(tmp_path / "in", speeds_kmh=(62.0, 64.0, 63.0))
     out = tmp_path / "out"
     identify_many(paths, out, progress=False, **FAST)
     first = _results(out, paths)
@@ -169,14 +170,26 @@ def test_a_changed_or_damaged_result_is_recomputed(tmp_path, stand_in):
 
 
 def test_records_of_other_shapes_form_their_own_groups(tmp_path, stand_in):
-    a = _records(tmp_path / "a", speeds_kmh=(60.0, 50.0))
-    b = _records(tmp_path / "b", speeds_kmh=(60.0,), fs=12_000.0)
+    """Groups by sample rate and speed band; a band's windows are fixed by the band alone, and
+    at least a record's own."""
+    import xarray as xr
+
+    from railgear_jax.identification import build_problem
+
+    a = _records(tmp_path / "a", speeds_kmh=(62.0, 66.0, 50.0))
+    b = _records(tmp_path / "b", speeds_kmh=(62.0,), fs=12_000.0)
     b = [b[0].rename(tmp_path / "b" / "other.nc")]
     rep = identify_many([*a, *b], tmp_path / "out", progress=False, batch=2, **FAST)
-    assert rep.groups == 2 and len(stand_in) == 2
+    assert rep.groups == 3 and len(stand_in) == 3
     res = _results(tmp_path / "out", [*a, *b])
-    # the 50 km/h record's longer window serves the whole group
-    assert res["r0.nc"]["model_windows"] == res["r1.csv"]["model_windows"] != res["other.nc"]["model_windows"]
+    w = {n: r["model_windows"] for n, r in res.items()}
+    assert w["r0.nc"] == w["r1.csv"] and len({str(x) for x in w.values()}) == 3
+    alone = identify_many(a[1:2], tmp_path / "alone", progress=False, **FAST)
+    assert alone.groups == 1 and _results(tmp_path / "alone", a[1:2])["r1.csv"]["model_windows"] == w["r1.csv"]
+    for p in a:
+        rec = rg.read_record_csv(p) if p.suffix == ".csv" else xr.open_dataset(p).load()
+        own = build_problem(rec, rg.Vehicle()).settings
+        assert all(getattr(own, k) <= v <= 1.2 * getattr(own, k) + 1 for k, v in w[p.name].items()), (p.name, own, w[p.name])
 
 
 def test_names_and_paths_refused_before_anything_compiles(tmp_path, stand_in, capsys):
@@ -188,7 +201,7 @@ def test_names_and_paths_refused_before_anything_compiles(tmp_path, stand_in, ca
 
     _fit.fit_program, saved = boom, _fit.fit_program
     try:
-        paths = _records(tmp_path / "in", speeds_kmh=(60.0, 58.0))
+        paths = _records(tmp_path / "in", speeds_kmh=(62.0, 64.0))
         (tmp_path / "afile").write_text("")
         cases = [
             ([str(paths[0]), "--out", str(tmp_path / "r.txt")], "--out: '" + str(tmp_path / "r.txt") + "' has suffix '.txt'"),
@@ -219,7 +232,7 @@ def test_names_and_paths_refused_before_anything_compiles(tmp_path, stand_in, ca
 
 
 def test_summary_figure_written_in_summary_order(tmp_path, stand_in):
-    paths = _records(tmp_path / "in", speeds_kmh=(60.0, 58.0, 61.0))
+    paths = _records(tmp_path / "in", speeds_kmh=(62.0, 64.0, 63.0))
     rep = identify_many(paths, tmp_path / "out", progress=False, plot=True, **FAST)
     assert rep.plot == tmp_path / "out" / "summary.png" and rep.plot.stat().st_size > 5_000
 
@@ -232,7 +245,7 @@ def test_a_worker_killed_mid_record_has_it_redone_once(tmp_path, stand_in, monke
 
     from railgear_jax.identification import _many_dask
 
-    paths = _records(tmp_path / "in", speeds_kmh=(60.0, 58.0, 61.0))
+    paths = _records(tmp_path / "in", speeds_kmh=(62.0, 64.0, 63.0))
     here = identify_many(paths, tmp_path / "here", progress=False, batch=1, **FAST)
     from railgear_jax.identification import build_problem
 
