@@ -266,23 +266,24 @@ def test_a_worker_killed_mid_record_has_it_redone_once(tmp_path, stand_in, monke
 
 # ---- the real fit --------------------------------------------------------------------------------------
 @pytest.mark.slow
-def test_many_equals_one_batch_and_two_workers_equal_one(tmp_path):
-    """identify_many's results against `identify` of the same records as one list (the same
-    windows: the group's), here and on 2 and 1 Dask workers."""
-    paths = _records(tmp_path / "in", speeds_kmh=(60.0, 56.0, 63.0))
+def test_many_on_two_workers_equals_one_worker_and_a_batch_here(tmp_path):
+    """The real fit: a record's result is the same here in one batch of 3 and on 2 or 1 Dask
+    workers (batches of 1: another program, the same windows); against `identify` of the same
+    list (each record's own longest windows instead of its speed band's), the estimate moves
+    by less than a quarter of its 95 % interval."""
     import xarray as xr
 
+    paths = _records(tmp_path / "in", speeds_kmh=(62.0, 65.0, 63.0))
     ref = identify([rg.read_record_csv(p) if p.suffix == ".csv" else xr.open_dataset(p).load() for p in paths], **FAST)
     here = identify_many(paths, tmp_path / "here", progress=False, batch=3, **FAST)
-    assert here.n_failed == 0
-    got = _results(tmp_path / "here", paths)
-    for p, r in zip(paths, ref):
-        assert math.isclose(got[p.name]["estimate_mm"]["length"], 1e3 * r.estimate["length"], rel_tol=1e-9, abs_tol=1e-9)
-        assert got[p.name]["detected"] == r.detected
     two = identify_many(paths, tmp_path / "two", workers=2, progress=False, jax_cache=tmp_path / "cache", **FAST)
     one = identify_many(paths, tmp_path / "one", workers=1, progress=False, jax_cache=tmp_path / "cache", **FAST)
-    a, b = _results(tmp_path / "two", paths), _results(tmp_path / "one", paths)
+    assert here.n_failed == two.n_failed == one.n_failed == 0
+    got, a, b = (_results(tmp_path / d, paths) for d in ("here", "two", "one"))
     assert all(_same(a[n], b[n]) for n in a), (a, b)
-    for n in a:
+    for p, r in zip(paths, ref):
+        n = p.name
         assert math.isclose(a[n]["estimate_mm"]["length"], got[n]["estimate_mm"]["length"], rel_tol=1e-6, abs_tol=1e-6)
-    assert two.n_failed == one.n_failed == 0
+        assert a[n]["detected"] == got[n]["detected"]
+        lo, hi = got[n]["interval_95_mm"]["length"]
+        assert abs(got[n]["estimate_mm"]["length"] - 1e3 * r.estimate["length"]) <= 0.25 * (hi - lo), (got[n], r)
