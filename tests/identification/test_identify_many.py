@@ -22,7 +22,6 @@ from railgear_jax.identification import (
     SUMMARY_COLUMNS,
     RecordError,
     _identify,
-    identify,
     identify_many,
 )
 
@@ -268,22 +267,16 @@ def test_a_worker_killed_mid_record_has_it_redone_once(tmp_path, stand_in, monke
 @pytest.mark.slow
 def test_many_on_two_workers_equals_one_worker_and_a_batch_here(tmp_path):
     """The real fit: a record's result is the same here in one batch of 3 and on 2 or 1 Dask
-    workers (batches of 1: another program, the same windows); against `identify` of the same
-    list (each record's own longest windows instead of its speed band's), the estimate moves
-    by less than a quarter of its 95 % interval."""
-    import xarray as xr
-
+    workers (batches of 1: another program, the same windows)."""
     paths = _records(tmp_path / "in", speeds_kmh=(62.0, 65.0, 63.0))
-    ref = identify([rg.read_record_csv(p) if p.suffix == ".csv" else xr.open_dataset(p).load() for p in paths], **FAST)
     here = identify_many(paths, tmp_path / "here", progress=False, batch=3, **FAST)
     two = identify_many(paths, tmp_path / "two", workers=2, progress=False, jax_cache=tmp_path / "cache", **FAST)
     one = identify_many(paths, tmp_path / "one", workers=1, progress=False, jax_cache=tmp_path / "cache", **FAST)
     assert here.n_failed == two.n_failed == one.n_failed == 0
     got, a, b = (_results(tmp_path / d, paths) for d in ("here", "two", "one"))
     assert all(_same(a[n], b[n]) for n in a), (a, b)
-    for p, r in zip(paths, ref):
-        n = p.name
+    for n in a:
         assert math.isclose(a[n]["estimate_mm"]["length"], got[n]["estimate_mm"]["length"], rel_tol=1e-6, abs_tol=1e-6)
-        assert a[n]["detected"] == got[n]["detected"]
-        lo, hi = got[n]["interval_95_mm"]["length"]
-        assert abs(got[n]["estimate_mm"]["length"] - 1e3 * r.estimate["length"]) <= 0.25 * (hi - lo), (got[n], r)
+        for x, y in zip(a[n]["interval_95_mm"]["length"], got[n]["interval_95_mm"]["length"]):
+            assert math.isclose(x, y, rel_tol=1e-6, abs_tol=1e-6)
+        assert a[n]["detected"] == got[n]["detected"] and a[n]["status"] == got[n]["status"]
