@@ -182,10 +182,16 @@ def main(args: argparse.Namespace) -> int:
 def _many(args, unknowns, records) -> int:
     from ..identification._many import identify_many
 
-    rep = identify_many(records, args.out, workers=args.workers, scheduler=args.scheduler, jax_cache=args.jax_cache,
-                        batch=args.batch, progress=not args.quiet, plot=args.plot or False, track_class=args.track_class,
-                        wheelset=args.wheelset, unknowns=unknowns, housings=args.housings, iterations=args.iterations,
-                        model_drift=args.model_drift)
+    from ..study.sweep import SweepClusterError
+
+    try:
+        rep = identify_many(records, args.out, workers=args.workers, scheduler=args.scheduler, jax_cache=args.jax_cache,
+                            batch=args.batch, progress=not args.quiet, plot=args.plot or False, track_class=args.track_class,
+                            wheelset=args.wheelset, unknowns=unknowns, housings=args.housings, iterations=args.iterations,
+                            model_drift=args.model_drift)
+    except SweepClusterError as e:
+        print(f"railgear identify: cluster error: {e}", file=sys.stderr)
+        return 2
     st = [r["status"] for r in rep.rows]
     n_id = sum(s not in ("refused", "error", "pending") for s in st)
     n_det = sum(r["detected"] is True for r in rep.rows)

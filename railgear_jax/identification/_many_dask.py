@@ -22,34 +22,18 @@ def batch_task(problems, vehicle, run_kw: dict, windows: dict):
     return identify_problems(problems, vehicle, **run_kw, windows=windows), f"{socket.gethostname()}:{os.getpid()}"
 
 
-def connect(scheduler: str, timeout_s: float = 10.0):
-    """A Client of the scheduler at `scheduler` (an address or a scheduler file); ValueError
-    naming it when none answers within `timeout_s`."""
-    from distributed import Client
-
-    try:
-        if os.path.isfile(scheduler):
-            return Client(scheduler_file=scheduler, timeout=timeout_s)
-        return Client(scheduler, timeout=timeout_s)
-    except (OSError, TimeoutError, ValueError) as e:
-        raise ValueError(
-            f"scheduler {scheduler!r}: cannot connect within {timeout_s:g} s ({type(e).__name__}: {e}); give a running "
-            "scheduler's address (tcp://host:8786) or its scheduler file"
-        ) from None
-
-
 def run_on_cluster(run, batches, size: int, *, workers, scheduler, cache_dir) -> None:
     """Every batch as a task; `run.take` / `run.fail` store each result as it arrives. A batch
     that raises is split into its records, each a task again (padded to `size` with itself)."""
     from distributed import Client
 
-    from ..study.sweep._dask import local_cluster
+    from ..study.sweep._dask import connect, local_cluster
 
     with contextlib.ExitStack() as stack:  # closes the client, then the cluster, however the loop ends
         if scheduler is None:
             client = stack.enter_context(Client(stack.enter_context(local_cluster(workers))))
         else:
-            client = stack.enter_context(connect(scheduler))
+            client = stack.enter_context(connect(scheduler))  # the sweeps' connection: one timeout, one message
         _run(client, run, batches, size, where=f"a LocalCluster of {workers} worker processes" if scheduler is None
              else f"the cluster at {scheduler}", cache_dir=cache_dir)
 

@@ -280,3 +280,21 @@ def test_many_on_two_workers_equals_one_worker_and_a_batch_here(tmp_path):
         for x, y in zip(a[n]["interval_95_mm"]["length"], got[n]["interval_95_mm"]["length"]):
             assert math.isclose(x, y, rel_tol=1e-6, abs_tol=1e-6)
         assert a[n]["detected"] == got[n]["detected"] and a[n]["status"] == got[n]["status"]
+
+
+def test_an_unreachable_scheduler_is_refused_within_10_s(tmp_path, stand_in, capsys):
+    import socket
+    import time
+
+    from railgear_jax.cli import main
+
+    with socket.socket() as s:  # a port nobody listens on
+        s.bind(("127.0.0.1", 0))
+        port = s.getsockname()[1]
+    paths = _records(tmp_path / "in", speeds_kmh=(62.0, 64.0))
+    t0 = time.perf_counter()
+    rc = main(["identify", *map(str, paths), "--out", str(tmp_path / "o"), "--scheduler", f"tcp://127.0.0.1:{port}"])
+    err = capsys.readouterr().err
+    assert rc == 2 and "cluster error" in err and f"127.0.0.1:{port}" in err, err
+    assert time.perf_counter() - t0 < 10.0
+    assert not stand_in  # no batch ran
