@@ -97,17 +97,6 @@ def _checked_dir(path, what: str, *, create: bool) -> pathlib.Path:
     return p
 
 
-def use_compilation_cache(cache_dir: str) -> None:
-    """Read and write this process's compiled programs in the persistent XLA cache `cache_dir`
-    (every program, however cheap, as the sweep workers do)."""
-    import jax
-
-    pathlib.Path(cache_dir).mkdir(parents=True, exist_ok=True)
-    jax.config.update("jax_compilation_cache_dir", cache_dir)
-    jax.config.update("jax_persistent_cache_min_compile_time_secs", 0.0)
-    jax.config.update("jax_persistent_cache_min_entry_size_bytes", 0)
-
-
 class _Progress:
     """Records done / total, the ETA (at the rate of the batches after the first, which
     compiles) and the last result, on stderr or to a callable `progress(done, total, row)`."""
@@ -213,6 +202,8 @@ def identify_many(paths, out, *, workers: int | None = None, scheduler: str | No
     cache_dir = default_cache_dir(out, jax_cache)
     _checked_dir(cache_dir, "jax_cache", create=False)
     out.mkdir(parents=True, exist_ok=True)
+    from ..study.sweep._dask import use_compilation_cache
+
     use_compilation_cache(cache_dir)
     settings = _settings_record(options, vehicle, track_class)
     run = _Many(records, out, settings, vehicle, build_kw, run_kw, _Progress(progress, len(records)), track_class)

@@ -54,11 +54,20 @@ class WorkerSetup(WorkerPlugin):
 
         jax.config.update("jax_enable_x64", self.enable_x64)
         if self.cache_dir is not None:
-            pathlib.Path(self.cache_dir).mkdir(parents=True, exist_ok=True)
-            jax.config.update("jax_compilation_cache_dir", self.cache_dir)
-            # every program of a sweep is worth caching: the cheap ones too, and whatever their size
-            jax.config.update("jax_persistent_cache_min_compile_time_secs", 0.0)
-            jax.config.update("jax_persistent_cache_min_entry_size_bytes", 0)
+            use_compilation_cache(self.cache_dir)
+
+
+def use_compilation_cache(cache_dir: str | os.PathLike) -> None:
+    """Read and write this process's compiled programs in the persistent XLA cache `cache_dir`
+    (created if missing). Every program is worth caching here, the cheap ones too and
+    whatever their size: a sweep's or a batch of records' programs are met again in the
+    next run."""
+    import jax
+
+    pathlib.Path(cache_dir).mkdir(parents=True, exist_ok=True)
+    jax.config.update("jax_compilation_cache_dir", str(cache_dir))
+    jax.config.update("jax_persistent_cache_min_compile_time_secs", 0.0)
+    jax.config.update("jax_persistent_cache_min_entry_size_bytes", 0)
 
 
 def local_cluster(n_workers: int, **kwargs):
