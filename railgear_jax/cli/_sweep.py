@@ -68,6 +68,8 @@ def check_arguments(args) -> None:
     from ..study.sweep._runner import check_run_options
 
     check_output_dir(args.out, "--out")
+    if args.jax_cache is not None:
+        check_output_dir(args.jax_cache, "--jax-cache")
     try:
         check_run_options(args.max_chunks, args.workers, args.scheduler)
     except ValueError as e:

@@ -120,3 +120,28 @@ def test_an_unreachable_scheduler_fails_within_10_s_and_creates_nothing(tmp_path
     assert time.perf_counter() - t0 < 10.0
     assert "cluster error: scheduler 'tcp://127.0.0.1:9'" in capsys.readouterr().err
     assert not (tmp_path / "c").exists()
+
+
+@pytest.mark.parametrize(
+    "text, words",
+    [
+        ("sweep = 0.02\n", ["sweep = 0.02", "[sweep] must be a table", "got float"]),
+        ("grid = [1, 2]\n[sweep]\nduration_s = 0.05\n", ["grid = [1, 2]", "[grid] must be a table", "got list"]),
+        ("fixed = 3\n[sweep]\nduration_s = 0.05\n[grid]\nspeed_kmh = [40]\n", ["fixed = 3", "[fixed] must be a table", "got int"]),
+    ],
+)
+def test_a_section_written_as_a_value_is_refused_naming_it(tmp_path, text, words):
+    path = tmp_path / "spec.toml"
+    path.write_text(text)
+    with pytest.raises(SweepSpecError) as e:
+        load_sweep_spec(path)
+    assert all(w in str(e.value) for w in words), str(e.value)
+
+
+def test_a_compilation_cache_that_is_a_file_is_refused_before_the_store_is_made(tmp_path, capsys):
+    (tmp_path / "afile").write_text("")
+    argv = [*FLAGS[:-1], "--out", str(tmp_path / "s"), "--jax-cache", str(tmp_path / "afile"), "--max-chunks", "0"]
+    assert main(argv) == 2
+    err = capsys.readouterr().err
+    assert "--jax-cache" in err and "is not a directory" in err
+    assert not (tmp_path / "s").exists()

@@ -146,6 +146,9 @@ class SweepSpec:
         unknown = [k for k in d if k not in _SECTIONS]
         if unknown:
             raise SweepSpecError(f"unknown section(s) {unknown}; allowed: [sweep], [fixed], [grid] or [[case]]")
+        for k in ("sweep", "fixed", "grid"):
+            if k in d and not isinstance(d[k], Mapping):
+                raise SweepSpecError(f"{k} = {d[k]!r}: [{k}] must be a table (a [{k}] header with key = value lines under it), got {type(d[k]).__name__}")
         table = flatten_table(d.get("sweep", {}))
         names = {f.name for f in dataclasses.fields(SweepSettings)}
         in_sweep = {k: v for k, v in table.items() if k not in names and is_param_key(k)}
