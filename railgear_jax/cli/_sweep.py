@@ -65,11 +65,11 @@ def check_arguments(args) -> None:
     anything is compiled) and the store path."""
     if args.spec is not None:
         check_input_file(args.spec, "SPEC")
-    from ..study.sweep._runner import check_run_options
-
     check_output_dir(args.out, "--out")
     if args.jax_cache is not None:
         check_output_dir(args.jax_cache, "--jax-cache")
+    from ..study.sweep._runner import check_run_options  # imports JAX: after the JAX-free checks
+
     try:
         check_run_options(args.max_chunks, args.workers, args.scheduler)
     except ValueError as e:
