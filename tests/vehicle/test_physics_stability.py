@@ -7,7 +7,7 @@ import jax
 import jax.numpy as jnp
 import pytest
 
-from railgear_jax import Status
+from railgear_jax import KMH, Status
 from railgear_jax.simulation import (
     RK4_STABILITY_LIMIT,
     highest_natural_frequency,
@@ -19,7 +19,13 @@ from railgear_jax.simulation import (
 from railgear_jax.vehicle import ConstantSpeed
 
 from _shared import VEHICLE as VEH
-SC = ConstantSpeed(speed=60 / 3.6, duration=0.02)
+SC = ConstantSpeed(speed=60 * KMH, duration=0.02)
+
+
+@pytest.fixture(scope="module")
+def prepared():
+    """The 60 km/h case prepared once (a coarse 16-point table) for the runs below."""
+    return prepare(VEH, SC, points_per_mesh=16)
 
 
 @pytest.mark.slow
@@ -52,22 +58,22 @@ def test_step_beyond_the_limit_is_refused(dt, fs):
     validate_inputs(VEH, SC, sample_rate=10_000.0, dt=2e-5)  # the default is inside
 
 
-def test_unstable_run_is_flagged_diverged():
+def test_unstable_run_is_flagged_diverged(prepared):
     """Past the limit (integrate skips validation) the run must not report OK; at the
     default step the same case reports OK."""
-    p = prepare(VEH, SC, points_per_mesh=16)
+    p = prepared
     good = jax.jit(lambda c, y: integrate(c, y, n_samples=50, n_sub=5, dt=2e-5)[2])(p.case, p.y0)
     bad = jax.jit(lambda c, y: integrate(c, y, n_samples=50, n_sub=2, dt=1.5e-4)[2])(p.case, p.y0)
     assert int(good) == Status.OK
     assert int(bad) in (Status.DIVERGED, Status.NONFINITE)
 
 
-def test_blow_up_is_diverged_not_ok():
+def test_blow_up_is_diverged_not_ok(prepared):
     """A pinion flung at 100 m/s (its mesh deflecting far faster than any physical rate) is
     flagged DIVERGED while the state is still finite."""
     from railgear_jax.vehicle import PINION, N_DOF
 
-    p = prepare(VEH, SC, points_per_mesh=16)
+    p = prepared
     y0 = p.y0.at[3 + N_DOF + 3 * PINION[0] + 1].add(100.0)
     sig, y1, st = jax.jit(lambda c, y: integrate(c, y, n_samples=2, n_sub=5, dt=2e-5))(p.case, y0)
     assert bool(jnp.all(jnp.isfinite(y1)))
