@@ -16,6 +16,8 @@ import sys
 import tempfile
 from collections.abc import Callable
 
+from ._paths import PathError
+
 
 class OutputLost(OSError):
     """Neither the requested place nor the fallback could be written; the message names both."""
@@ -135,3 +137,24 @@ def output_dir(out, prefix: str = "railgear-") -> OutputDir:
         out = OutputDir(out, prefix)
     out.path.mkdir(parents=True, exist_ok=True)
     return out
+
+
+def write_with_fallback(path, write, what: str) -> pathlib.Path:
+    """Write a finished result to `path` with `write(path)`; if that fails (the disk filled, the
+    directory went away or lost its permission during a long run), write it instead to a file
+    of the same name in the system's temporary directory and say so on stderr.
+
+    The result of a long computation is never lost at its end: returns the path written.
+    Raises PathError only when the fallback cannot be written either.
+    """
+    p = pathlib.Path(path)
+
+    def fallback() -> pathlib.Path:
+        fd, name = tempfile.mkstemp(prefix=f"railgear-{p.stem}-", suffix=p.suffix)
+        os.close(fd)
+        return pathlib.Path(name)
+
+    try:
+        return write_redirected(p, write, fallback, what)[0]
+    except OutputLost as e:
+        raise PathError(None, str(e)) from None

@@ -86,11 +86,11 @@ def _settings_record(options: dict, vehicle, track_class) -> dict:
 
 
 def _checked_dir(path, what: str, *, create: bool) -> pathlib.Path:
-    from ..cli._common import CliError, check_output_dir
+    from .._paths import PathError, check_output_dir
 
     try:
         p = check_output_dir(path, what)
-    except CliError as e:
+    except PathError as e:
         raise ValueError(str(e)) from None
     if create:
         p.mkdir(parents=True, exist_ok=True)
@@ -189,13 +189,13 @@ def identify_many(paths, out, *, workers: int | None = None, scheduler: str | No
     out = _checked_dir(out, "out", create=False)
     plot_path = None
     if plot:
-        from ..cli._common import PLOT_SUFFIXES, CliError, check_output_file
+        from .._paths import PLOT_SUFFIXES, PathError, check_output_file
 
         plot_path = out / "summary.png" if plot is True else pathlib.Path(plot)
         if plot is not True:
             try:
                 check_output_file(plot_path, "plot", PLOT_SUFFIXES)
-            except CliError as e:
+            except PathError as e:
                 raise ValueError(str(e)) from None
     from ..study.sweep._dask import default_cache_dir
 
@@ -210,7 +210,7 @@ def identify_many(paths, out, *, workers: int | None = None, scheduler: str | No
     run.scan()
     cluster = None if workers is None and scheduler is None else {"workers": workers, "scheduler": scheduler, "cache_dir": cache_dir}
     run.compute(batch or DEFAULT_BATCH["here" if cluster is None else "cluster"], cluster)
-    from ..cli._common import write_with_fallback
+    from .._io import write_with_fallback
 
     summary = write_with_fallback(out / "summary.csv", lambda p: write_text_atomic(p, summary_csv(run.rows)), "summary table")
     if plot_path is not None:
@@ -281,7 +281,7 @@ class _Many:
         self.progress.step(self.rows[i], computed)
 
     def store(self, i: int, data: dict, computed: bool = False) -> None:
-        from ..cli._common import write_with_fallback
+        from .._io import write_with_fallback
 
         write_with_fallback(self.json_path(i), lambda p: write_json_atomic(p, data), f"result of {self.records[i].name}")
         self.finish(i, data, computed=computed)
