@@ -25,6 +25,7 @@ import pathlib
 import sys
 import time
 
+from .._progress import format_duration
 from ._files import expand_records, load_record, sha256_file
 from ._record import RecordError
 from ._summary import (
@@ -126,19 +127,14 @@ class _Progress:
         if not left:
             eta = "done"
         elif later > 0:
-            eta = f"ETA {_fmt_s(left * (time.perf_counter() - self.t_first) / later)}"
+            eta = f"ETA {format_duration(left * (time.perf_counter() - self.t_first) / later)}"
         else:
             eta = "ETA after the second batch (the first compiles)"
         what = row["status"] if row["length_mm"] == "" else (
             f"{row['length_mm']:.2f} mm [{row['length_lo_mm']:.2f}, {row['length_hi_mm']:.2f}], "
             f"{'detected' if row['detected'] else 'not detected'} (D(0) = {row['D0_likelihood_ratio']:.1f}), {row['status']}")
         reason = f": {row['reason']}" if row["reason"] else ""
-        self.say(f"[{self.done}/{self.total}] {row['record']}: {what}{reason}; elapsed {_fmt_s(time.perf_counter() - self.t0)}, {eta}")
-
-
-def _fmt_s(s: float) -> str:
-    s = round(s)
-    return f"{s // 3600}h{s // 60 % 60:02d}m" if s >= 3600 else f"{s // 60}m{s % 60:02d}s"
+        self.say(f"[{self.done}/{self.total}] {row['record']}: {what}{reason}; elapsed {format_duration(time.perf_counter() - self.t0)}, {eta}")
 
 
 def identify_many(paths, out, *, workers: int | None = None, scheduler: str | None = None, jax_cache=None,

@@ -10,13 +10,13 @@ a chunk is done when its file is whole and proves it is that chunk of this spec.
 from __future__ import annotations
 
 import dataclasses
-import math
 import os
 import pathlib
 import sys
 import time
 from collections.abc import Mapping
 
+from ..._progress import format_duration
 from ..._status import Status
 from ._compute import ChunkContext, compute_chunk
 from ._interrupts import SweepInterrupted, _Interrupts
@@ -71,13 +71,6 @@ class SweepReport:
     def cases_per_hour(self) -> float:
         """Cases computed per hour of wall time by this call (compilation included)."""
         return float("nan") if self.wall_s <= 0 or self.cases_computed == 0 else self.cases_computed * 3600.0 / self.wall_s
-
-
-def _fmt_s(t: float) -> str:
-    if not math.isfinite(t):
-        return "?"
-    t = int(round(t))
-    return f"{t // 3600}h{t % 3600 // 60:02d}m{t % 60:02d}s" if t >= 3600 else f"{t // 60}m{t % 60:02d}s"
 
 
 def _say(progress: bool, text: str) -> None:
@@ -229,7 +222,7 @@ class _Run:
         _say(
             True,
             f"{self._cases_done}/{spec.n_cases} cases ({len(self.done)}/{spec.n_chunks} chunks), {rate * 3600:.0f} cases/h, "
-            f"elapsed {_fmt_s(el)}, ETA {_fmt_s(eta)}, failed {sum(s.n_failed for s in self.done.values())}",
+            f"elapsed {format_duration(el)}, ETA {format_duration(eta)}, failed {sum(s.n_failed for s in self.done.values())}",
         )
 
     def assemble_if_complete(self) -> bool:
