@@ -6,6 +6,7 @@ permission after the check at the start): what the failed attempt left is remove
 result is written to `fallback()` instead, and stderr says where. `OutputDir` applies it to
 a folder of results: after the first failure every later file goes to the same fresh folder
 in the system's temporary directory (`tempfile.mkdtemp`), so the results stay together.
+`atomic_write` writes one file so that it is whole or absent.
 """
 
 from __future__ import annotations
@@ -17,6 +18,28 @@ import tempfile
 from collections.abc import Callable
 
 from ._paths import PathError
+
+
+def atomic_write(path, write: Callable[[pathlib.Path], object]) -> None:
+    """Write `path` through `write(tmp)`, flush it to disk and move it into place with
+    `os.replace`: a reader (or a resumed run) finds the old file or the whole new one.
+
+    The temporary file is `.{name}.{pid}.tmp` beside `path` (so a store can find and remove
+    what a killed process left); a failure removes it and raises, leaving `path` untouched.
+    """
+    path = pathlib.Path(path)
+    tmp = path.with_name(f".{path.name}.{os.getpid()}.tmp")
+    try:
+        write(tmp)
+        fd = os.open(tmp, os.O_RDONLY)
+        try:
+            os.fsync(fd)
+        finally:
+            os.close(fd)
+        os.replace(tmp, path)
+    except BaseException:
+        tmp.unlink(missing_ok=True)
+        raise
 
 
 class OutputLost(OSError):

@@ -10,8 +10,8 @@ import json
 import math
 import os
 import pathlib
-import tempfile
 
+from .._io import atomic_write
 from ._profile import DETECTION_THRESHOLD
 
 #: The columns of summary.csv, one row per record in the order the records were given:
@@ -44,20 +44,8 @@ def result_json(res, *, record, wheelset, track_class, model_drift, sha256) -> d
 
 
 def write_text_atomic(path, text: str) -> None:
-    """Write `text` to `path` through a temporary file in the same directory, flushed to disk,
-    and `os.replace`: a reader (or a resumed run) finds the old file or the whole new one."""
-    path = pathlib.Path(path)
-    fd, tmp = tempfile.mkstemp(prefix=f".{path.name}.", suffix=".tmp", dir=path.parent)
-    try:
-        with os.fdopen(fd, "w") as f:
-            f.write(text)
-            f.flush()
-            os.fsync(f.fileno())
-        os.replace(tmp, path)
-    except BaseException:
-        if os.path.exists(tmp):
-            os.unlink(tmp)
-        raise
+    """Write `text` to `path` atomically (`_io.atomic_write`)."""
+    atomic_write(path, lambda tmp: tmp.write_text(text))
 
 
 def write_json_atomic(path, data: dict) -> None:

@@ -8,6 +8,7 @@ fault test damages a copy of it and checks that a rerun restores the reference b
 from __future__ import annotations
 
 import errno
+import hashlib
 import json
 import os
 import pathlib
@@ -64,7 +65,7 @@ def _same_as_reference(store, reference):
 
 
 def _digests(store):
-    return {str(p.relative_to(store)): _store.file_digest(p) for p in sorted(store.rglob("*")) if p.is_file()}
+    return {str(p.relative_to(store)): hashlib.sha256(p.read_bytes()).hexdigest() for p in sorted(store.rglob("*")) if p.is_file()}
 
 
 # ---- damaged chunk files ------------------------------------------------------------------------
@@ -280,17 +281,12 @@ def test_swapped_chunk_is_recomputed(copy, reference, capsys):
 
 def test_chunk_of_another_spec_hash_is_recomputed(copy, reference, capsys):
     """A chunk file whose data are whole but whose spec hash is not this spec's (edited in
-    place, any recorded checksum updated along) is not this sweep's: set aside, recomputed."""
+    place) is not this sweep's: set aside, recomputed."""
     import h5py
 
     path = copy / "chunks" / "chunk_000001.nc"
     with h5py.File(path, "r+") as f:
         f.attrs["spec_hash"] = "1" * 64
-    m = json.loads((copy / "manifest.json").read_text())
-    if "chunks" in m:
-        digest, size = _store.file_digest(path)
-        m["chunks"]["1"].update(sha256=digest, size=size)
-        (copy / "manifest.json").write_text(json.dumps(m))
     with pytest.raises(SweepStoreError, match=r"chunk\(s\) 1 \(made by another spec \(hash 111111111111"):
         open_sweep(copy)
     rep = run_sweep(SPEC, copy, progress=False)

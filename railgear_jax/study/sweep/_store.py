@@ -1,11 +1,6 @@
-"""The store directory (docs/sweeps.md): chunk files that prove themselves, the spec's
-description (manifest.json, written once), the log, the lock; every file written atomically.
-
-A chunk file is its own record: its attributes give the format, the spec hash, the chunk
-number and a checksum of its data (`data_checksum`), its ``case`` coordinate the case
-indices. `Store.check_chunk` holds a file to the spec: nothing about a chunk is taken from
-anywhere else.
-"""
+"""The store directory (docs/sweeps.md, "The store"): chunk files that carry their own record
+(format, spec hash, chunk number, case indices, checksums), the spec's description
+(manifest.json), the log, the lock; every file written atomically."""
 
 from __future__ import annotations
 
@@ -16,10 +11,10 @@ import json
 import os
 import pathlib
 import time
-from collections.abc import Callable
 
 import numpy as np
 
+from ..._io import atomic_write
 from ..._status import Status
 from ._lock import LOCK_GRACE_S, StoreLock, SweepStoreError, now  # noqa: F401 (LOCK_GRACE_S: the store's, for its readers)
 from ._spec import FORMAT, SweepSpec
@@ -35,36 +30,6 @@ class SweepClusterError(RuntimeError):
 
 def is_disk_full(e: OSError) -> bool:
     return e.errno in (errno.ENOSPC, errno.EDQUOT)
-
-
-def atomic_write(path: pathlib.Path, write: Callable[[pathlib.Path], None]) -> None:
-    """Write `path` through `write(tmp)` and move it into place: complete or absent.
-
-    A failure (e.g. ENOSPC, disk full) removes the temporary file and raises OSError; the
-    previous file at `path`, if any, is untouched.
-    """
-    tmp = path.with_name(f".{path.name}.{os.getpid()}.tmp")
-    try:
-        write(tmp)
-        fd = os.open(tmp, os.O_RDONLY)
-        try:
-            os.fsync(fd)
-        finally:
-            os.close(fd)
-        os.replace(tmp, path)
-    except BaseException:
-        tmp.unlink(missing_ok=True)
-        raise
-
-
-def file_digest(path: pathlib.Path) -> tuple[str, int]:
-    """(sha256 hex, size in bytes) of a file."""
-    h, size = hashlib.sha256(), 0
-    with open(path, "rb") as f:
-        while block := f.read(1 << 20):
-            h.update(block)
-            size += len(block)
-    return h.hexdigest(), size
 
 
 def _text(a: np.ndarray) -> list[str]:
@@ -118,11 +83,8 @@ def write_netcdf(path: pathlib.Path, ds, **attrs) -> None:
 
 
 def _ll_read(obj, name: str, kind=None):
-    """Attribute (`kind` h5a) or dataset (h5d) `name` of a low-level h5py object, as an array.
-
-    The low-level API costs a third of the high-level one per file, which counts for a
-    store of thousands of chunk files.
-    """
+    """Attribute (`kind` h5a) or dataset (h5d) `name` of a low-level h5py object, as an array
+    (h5py's low-level API: opening a store of thousands of chunk files reads one record each)."""
     import h5py
 
     kind = kind or h5py.h5a
@@ -346,6 +308,6 @@ class Store(StoreLock):
         return dest
 
     def remove_temporaries(self) -> None:
-        """A kill mid-write leaves only temporary files: remove them."""
+        """Remove the temporary files a kill mid-write left (`atomic_write`'s)."""
         for tmp in [*self.chunk_dir.glob(".*.tmp"), *self.root.glob(".*.tmp")]:
             tmp.unlink(missing_ok=True)
