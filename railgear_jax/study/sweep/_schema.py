@@ -21,6 +21,8 @@ import numpy as np
 from ... import _defaults as D
 from ..._assumptions import ASSUMPTIONS
 from ..._units import KMH, MM
+from ...signal import _registry
+from ...signal._registry import PAPER_INDICATORS
 from ...simulation import _validate as V
 from ...vehicle._bodies import N_WHEELSETS
 
@@ -70,51 +72,67 @@ def channel_units() -> dict[str, str]:
     return {n: s.unit for n, s in SIGNALS.items() if s.per_wheelset}
 
 
+def _text(k, v):
+    if not isinstance(v, str):
+        raise SweepSpecError(f"[sweep] {k} must be a string, got {v!r}")
+    return v
+
+
+def _solver(k, v):
+    if not isinstance(v, str):
+        raise TypeError(f"solver must be a name, got {v!r}")
+    V.check_solver(v)
+    return v
+
+
+def _channels(k, v):
+    return _names(f"[sweep] {k}", v, channel_units())
+
+
+def _wheelsets(k, v):
+    return _names(f"[sweep] wheelsets (1..{N_WHEELSETS})", v, range(1, N_WHEELSETS + 1), int)
+
+
+def _indicators(k, v):
+    return _names("[sweep] indicators", v, _registry.INDICATORS)  # the live registry: one may be added
+
+
+def _setting(default, check, **check_args):
+    """A field of SweepSettings and its check: check(name, value, **check_args) -> the value as
+    kept (a None, an optional setting not given, is not checked)."""
+    return dataclasses.field(default=default, metadata={"check": functools.partial(check, **check_args)})
+
+
 @dataclasses.dataclass(frozen=True)
 class SweepSettings:
-    """The settings of a sweep (``[sweep]``), checked when made: SI, the unit in the name.
+    """The settings of a sweep (``[sweep]``; the table in docs/sweeps.md), each checked by the
+    library's validator when it is made: SI, the unit in the name. The simulator's defaults
+    are resolved here, so they are part of the spec hash; `UNHASHED` are not."""
 
-    Attributes:
-        duration_s: simulated time of a constant-speed case, s (required).
-        window_s: indicators over the last window_s seconds (None: the whole record).
-        sample_rate_hz, dt_s, solver, dtype, points_per_mesh, spall_wheelset: as `simulate`'s
-            (defaults: the simulator's, resolved here and so part of the spec hash).
-        chunk_size: cases per vmapped simulate call.
-        channels: per-wheelset signals whose indicators are computed.
-        wheelsets: gearboxes (1..4) whose channels are analysed and stored.
-        indicators: names in `railgear_jax.signal.INDICATORS` (default: the paper's four).
-        highpass_hz, highpass_order: zero-phase Butterworth high-pass before the indicators
-            (None: none); the order of one pass.
-        signals: signals of the window to store, decimated to signal_rate_hz (default:
-            sample_rate_hz, which it must divide).
-        traction_stable_s, traction_time_s, traction_ramp_s: the traction run's periods, s
-            (ramp None: the model's assumption).
-        name, description, max_cases: a label, free text and the largest number of cases the
-            spec may describe; not part of the spec hash.
-    """
-
-    duration_s: float
-    name: str = ""
-    description: str = ""
-    max_cases: int = DEFAULT_MAX_CASES
-    window_s: float | None = None
-    sample_rate_hz: float = D.DEFAULT_SAMPLE_RATE
-    dt_s: float = D.DEFAULT_STEP
-    chunk_size: int = 8
-    solver: str = D.DEFAULT_SOLVER
-    dtype: str = "float64"
-    spall_wheelset: int = 1
-    points_per_mesh: int = D.DEFAULT_POINTS_PER_MESH
-    channels: tuple[str, ...] = ("gearbox_acc_z", "gearbox_acc_x")
-    wheelsets: tuple[int, ...] = (1,)
-    indicators: tuple[str, ...] | None = None
-    highpass_hz: float | None = None
-    highpass_order: int = int(ASSUMPTIONS["highpass_order"].value)
-    signals: tuple[str, ...] = ()
-    signal_rate_hz: float | None = None
-    traction_stable_s: float = D.TRACTION_STABLE_TIME
-    traction_time_s: float = D.TRACTION_TIME
-    traction_ramp_s: float | None = None
+    duration_s: float = _setting(dataclasses.MISSING, V._real)
+    name: str = _setting("", _text)
+    description: str = _setting("", _text)
+    max_cases: int = _setting(DEFAULT_MAX_CASES, V.check_int, lo=1)
+    window_s: float | None = _setting(None, V._real)
+    sample_rate_hz: float = _setting(D.DEFAULT_SAMPLE_RATE, V._real)
+    dt_s: float = _setting(D.DEFAULT_STEP, V._real)
+    chunk_size: int = _setting(8, V.check_int, lo=1)
+    solver: str = _setting(D.DEFAULT_SOLVER, _solver)
+    dtype: str = _setting("float64", lambda k, v: V.check_dtype(v).name)
+    spall_wheelset: int = _setting(1, V.check_int, lo=1, hi=N_WHEELSETS)
+    points_per_mesh: int = _setting(D.DEFAULT_POINTS_PER_MESH, V.check_int, lo=D.MIN_POINTS_PER_MESH,
+                                    why=" (the table must resolve the double-contact steps of one mesh cycle)")
+    channels: tuple[str, ...] = _setting(("gearbox_acc_z", "gearbox_acc_x"), _channels)
+    wheelsets: tuple[int, ...] = _setting((1,), _wheelsets)
+    indicators: tuple[str, ...] = _setting(PAPER_INDICATORS, _indicators)
+    highpass_hz: float | None = _setting(None, V._real)
+    highpass_order: int = _setting(int(ASSUMPTIONS["highpass_order"].value), V.check_int, lo=1)
+    signals: tuple[str, ...] = _setting((), _channels)
+    signal_rate_hz: float | None = _setting(None, V._real)
+    # the traction run checks its periods as its own (`SweepSpec` asks it)
+    traction_stable_s: float = _setting(D.TRACTION_STABLE_TIME, V._real, positive=False)
+    traction_time_s: float = _setting(D.TRACTION_TIME, V._real, positive=False)
+    traction_ramp_s: float | None = _setting(None, V._real, positive=False)
 
     UNHASHED = ("name", "description", "max_cases")
 
@@ -131,36 +149,13 @@ class SweepSettings:
         return cls(**table)
 
     def __post_init__(self):
-        from ...signal import _registry
-
-        set_ = functools.partial(object.__setattr__, self)
-        for k in ("name", "description"):
-            if not isinstance(getattr(self, k), str):
-                raise SweepSpecError(f"[sweep] {k} must be a string, got {getattr(self, k)!r}")
-        try:
-            for k in ("duration_s", "sample_rate_hz", "dt_s", "window_s", "highpass_hz", "signal_rate_hz"):
-                if getattr(self, k) is not None:
-                    set_(k, V._real(k, getattr(self, k)))
-            for k in ("traction_stable_s", "traction_time_s", "traction_ramp_s"):
-                if getattr(self, k) is not None:  # the traction run checks them as its own
-                    set_(k, V._real(k, getattr(self, k), positive=False))
-            V.check_int("chunk_size", self.chunk_size, 1)
-            V.check_int("max_cases", self.max_cases, 1)
-            V.check_int("highpass_order", self.highpass_order, 1)
-            V.check_int("spall_wheelset", self.spall_wheelset, 1, N_WHEELSETS)
-            V.check_int("points_per_mesh", self.points_per_mesh, D.MIN_POINTS_PER_MESH, None,
-                        " (the table must resolve the double-contact steps of one mesh cycle)")
-            if not isinstance(self.solver, str):
-                raise TypeError(f"solver must be a name, got {self.solver!r}")
-            V.check_solver(self.solver)
-            set_("dtype", V.check_dtype(self.dtype).name)
-        except (TypeError, ValueError) as e:
-            raise refuse("[sweep]", e) from None
-        channels = channel_units()
-        set_("channels", _names("[sweep] channels", self.channels, channels))
-        set_("signals", _names("[sweep] signals", self.signals, channels))
-        set_("wheelsets", _names(f"[sweep] wheelsets (1..{N_WHEELSETS})", self.wheelsets, range(1, N_WHEELSETS + 1), int))
-        set_("indicators", _names("[sweep] indicators", self.indicators or _registry.PAPER_INDICATORS, _registry.INDICATORS))
+        for f in dataclasses.fields(self):
+            v = getattr(self, f.name)
+            try:
+                if v is not None:
+                    object.__setattr__(self, f.name, f.metadata["check"](f.name, v))
+            except (TypeError, ValueError) as e:
+                raise refuse("[sweep]", e) from None
         if not self.channels or not self.indicators or not self.wheelsets:
             raise SweepSpecError("[sweep] channels, wheelsets and indicators must each name at least one")
         fs = self.sample_rate_hz
@@ -178,7 +173,7 @@ class SweepSettings:
     @property
     def stride(self) -> int:
         """Samples of the record per stored signal sample."""
-        return int(round(self.sample_rate_hz / (self.signal_rate_hz or self.sample_rate_hz)))
+        return round(self.sample_rate_hz / (self.signal_rate_hz or self.sample_rate_hz))
 
     def hashed(self) -> dict[str, Any]:
         """The settings that determine the results, JSON-able."""
