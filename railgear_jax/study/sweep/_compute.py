@@ -120,7 +120,7 @@ class ChunkContext:
         if key not in self._extent:
             from ...simulation import track_extent
 
-            members = [i for k in self.spec.group_chunks(chunk_id) for i in self.spec.chunk(k)]
+            members = [i for k in self.spec.plan.group_chunks(chunk_id) for i in self.spec.chunk(k)]
             start, end = math.inf, -math.inf
             for b in range(0, len(members), _EXTENT_BLOCK):
                 vehicle, scenario, _, _ = build_inputs(self.s, self.take(members[b : b + _EXTENT_BLOCK]), static, self.swept)

@@ -1,11 +1,7 @@
 """Chunks as dask.distributed tasks: the worker set-up, the task, and the client's loop.
 
-The workers only compute (`chunk_task` returns a chunk's dataset); the client, which holds
-the store's lock, writes every chunk file. A worker lost mid-chunk loses only its task's
-result: the scheduler runs the task again on another worker (up to
-`distributed.scheduler.allowed-failures` times), and the client records each chunk once.
-Each worker runs one chunk at a time on one XLA thread pool and shares a persistent XLA
-compilation cache with the others (docs/sweeps_cluster.md).
+The workers only compute; the client, which holds the store's lock, writes every chunk
+file, each once, however often a task lost with its worker is rerun (docs/sweeps_cluster.md).
 """
 
 from __future__ import annotations
@@ -19,11 +15,11 @@ from distributed import WorkerPlugin
 
 from ._store import SweepClusterError
 
-#: XLA flags that keep one worker process on one thread (one Eigen pool, no intra-op split),
-#: so N single-threaded workers use N cores without oversubscribing them.
 #: Seconds to wait for a scheduler: a reachable one answers in well under this.
 CONNECT_TIMEOUT_S = 5.0
 
+#: XLA flags that keep one worker process on one thread (one Eigen pool, no intra-op split),
+#: so N single-threaded workers use N cores without oversubscribing them.
 SINGLE_THREAD_XLA_FLAGS = ("--xla_cpu_multi_thread_eigen=false", "intra_op_parallelism_threads=1")
 
 

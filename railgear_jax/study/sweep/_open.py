@@ -178,33 +178,15 @@ def _labelled(spec: SweepSpec, full: dict, coords: dict):
 
 
 def open_sweep(store: str | os.PathLike, *, allow_partial: bool = False):
-    """The sweep's labelled dataset, assembled from the chunk files of `store`.
+    """The sweep's labelled dataset, read lazily from the chunk files of `store` (its
+    dimensions, variables and attrs: docs/sweeps.md, "Reading a store").
 
-    A grid has one dimension per swept key, named and valued as in the spec (e.g.
-    ``spall_length_mm``, ``speed_kmh``, ``vehicle.kzp``), with the SI value as a second
-    coordinate along it (``spall_length`` in m); a list has a ``case`` dimension with one
-    coordinate per key. Variables: one per indicator, dims (*sweep dims, channel,
-    wheelset); ``status`` and ``message`` per case (`railgear_jax.Status` codes); one
-    variable per stored signal, named as the signal (e.g. ``gearbox_acc_z``, dims (*sweep
-    dims, signal_time, wheelset), the unfiltered window, signal_time counted back from the
-    end of the record); ``case_index`` (the stable case index) and ``chunk``.
-
-    Every chunk file's record is held to the spec when the store is opened (its spec hash,
-    chunk number and case indices). The variables are lazy (xarray's lazily indexed
-    arrays): a selection's values (`.values`, `.load()`) are read from the chunk files that
-    hold its cases (h5py), each variable checked against its digest then (SweepStoreError
-    naming the file if it changed). attrs carry the spec hash, the spec (JSON) and whether
-    the sweep is complete.
-
-    Args:
-        allow_partial: with chunks missing (not computed yet) or damaged, return the intact
-            ones, the other cases with status NOT_COMPUTED (-11) and NaN values, and warn
-            (`SweepStoreWarning`) naming them; without it, such a store raises.
-
-    Raises:
-        SweepStoreError: `store` is not a store, its manifest.json is damaged, or (unless
-            `allow_partial`) a chunk is missing or damaged: the message names them and says
-            how to repair them (run the same `railgear sweep` again).
+    Every chunk file's record is held to the spec when the store is opened, and each variable
+    to its digest when it is read (SweepStoreError naming the file if it changed).
+    `allow_partial`: with chunks missing or damaged, return the intact ones, the other cases
+    NOT_COMPUTED (-11) with NaN values, and warn (`SweepStoreWarning`) naming them; without
+    it such a store raises SweepStoreError, naming them and the repair (run the same
+    `railgear sweep` again), as does a store whose manifest.json is damaged.
     """
     st = Store(store)
     if not st.root.is_dir():

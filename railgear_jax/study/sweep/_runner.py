@@ -1,10 +1,7 @@
-"""Running a sweep into a store: resume, repair, interrupts, progress, the report.
+"""Running a sweep into a store: resume and repair from the chunk files, interrupts, progress, the report.
 
-The chunks are computed by `_compute.compute_chunk`, one after another in this process, or
-as tasks on a dask.distributed cluster (`_dask`); either way this process alone writes each
-result into the store (`_Run.record_chunk`: the chunk file with its record, the log line),
-under the store's lock. What is done is read from the chunk files themselves (`_Run.scan`):
-a chunk is done when its file is whole and proves it is that chunk of this spec.
+Chunks are computed here or on a Dask cluster (`_dask`); this process alone, under the
+store's lock, writes them. A chunk is done when its file proves it (`Store.check_chunk`).
 """
 
 from __future__ import annotations
@@ -36,18 +33,10 @@ from ._store import (
 
 @dataclasses.dataclass
 class SweepReport:
-    """What one `run_sweep` call did.
-
-    Attributes:
-        store: the store directory.
-        n_cases, n_chunks: of the whole sweep.
-        computed: chunks computed by this call; skipped: chunks whose file was already whole;
-        repaired: chunks whose file was missing or damaged (moved to quarantine/ and
-        recomputed, or to be recomputed when the run stopped early).
-        n_failed: cases with status != 0 in the store (after this call); n_invalid: those
-        refused before the run (status -10); first_invalid: the first refusal's message.
-        wall_s: wall time of this call, s; complete: every chunk is done.
-    """
+    """What one `run_sweep` call did: the chunks it `computed`, `skipped` (already whole) and
+    `repaired` (damaged: moved to quarantine/ and recomputed, or to be); the store's cases
+    with status != 0 (`n_failed`), those refused before the run (`n_invalid`, status -10) and
+    the first refusal's message; its wall time, s; whether every chunk is done."""
 
     store: pathlib.Path
     n_cases: int
@@ -73,7 +62,7 @@ class SweepReport:
         return float("nan") if self.wall_s <= 0 or self.cases_computed == 0 else self.cases_computed * 3600.0 / self.wall_s
 
 
-def _say(progress: bool, text: str) -> None:
+def _say(text: str, progress: bool = True) -> None:
     if progress:
         print(f"railgear sweep: {text}", file=sys.stderr, flush=True)
 
@@ -90,11 +79,10 @@ class _Run:
         self.n_run = 0
 
     def warn(self, text: str) -> None:
-        # damage and repairs are always reported, even in quiet mode: they mean lost work
-        print(f"railgear sweep: {text}", file=sys.stderr, flush=True)
+        _say(text)  # damage and repairs are said even in quiet mode: they mean lost work
 
     def say(self, text: str) -> None:
-        _say(self.progress, text)
+        _say(text, self.progress)
 
     def open(self) -> None:
         """Refuse a store of another spec; describe the store (manifest.json) if it is not."""
@@ -171,31 +159,17 @@ class _Run:
             self.take_result(cid, ds, time.perf_counter() - t0, None)
 
     def take_result(self, cid: int, ds, wall: float, where: str | None) -> None:
-        """Enter one computed chunk (`where`: the worker that computed it, for the log)."""
-        if cid in self.done:
-            # a result delivered twice (a task rerun after its worker was presumed lost) is not
-            # written again: the store holds each chunk once
-            self.st.log("chunk_duplicate_ignored", chunk=cid, worker=where)
-            return
-        summary = self.record_chunk(cid, ds.assign_attrs(wall_s=wall, finished=now()), wall, where)
-        self.computed.append(cid)
-        self.n_run += summary.n
-        self._cases_done += summary.n
-        if summary.n_invalid and not self._told_invalid:
-            self._told_invalid = True
-            self.say(f"chunk {cid}: {summary.n_invalid} case(s) are invalid (status {int(Status.INVALID_INPUT)}); first: {summary.first_invalid}")
-        if self._t_first is None:
-            self._t_first = time.perf_counter()  # rates after the first chunk leave out compilation
-        if self.progress:
-            self.report_progress()
-
-    def record_chunk(self, cid: int, ds, wall: float, where: str | None = None) -> ChunkSummary:
-        """Write a computed chunk and log it (one critical section)."""
+        """Write one computed chunk and log it, in one critical section (`where`: the worker
+        that computed it). A result delivered twice (a task rerun after its worker was
+        presumed lost) is not written again: the store holds each chunk once."""
         st = self.st
+        if cid in self.done:
+            st.log("chunk_duplicate_ignored", chunk=cid, worker=where)
+            return
         summary = ChunkSummary.of(ds["status"].values, ds["message"].values)
         with self.intr.critical():
             try:
-                st.write_chunk(self.spec, cid, ds)
+                st.write_chunk(self.spec, cid, ds.assign_attrs(wall_s=wall, finished=now()))
             except OSError as e:
                 try:
                     st.log("write_failed", chunk=cid, error=str(e))
@@ -211,7 +185,16 @@ class _Run:
                 wall_s=round(wall, 4), spec_hash=self.spec.hash, **({"worker": where} if where else {}),
             )
             self.done[cid] = summary
-        return summary
+        self.computed.append(cid)
+        self.n_run += summary.n
+        self._cases_done += summary.n
+        if summary.n_invalid and not self._told_invalid:
+            self._told_invalid = True
+            self.say(f"chunk {cid}: {summary.n_invalid} case(s) are invalid (status {int(Status.INVALID_INPUT)}); first: {summary.first_invalid}")
+        if self._t_first is None:
+            self._t_first = time.perf_counter()  # rates after the first chunk leave out compilation
+        if self.progress:
+            self.report_progress()
 
     def report_progress(self) -> None:
         spec = self.spec
@@ -220,7 +203,6 @@ class _Run:
         rate = later / (time.perf_counter() - self._t_first) if later > 0 else self.n_run / el
         eta = (spec.n_cases - self._cases_done) / rate if rate > 0 else float("inf")
         _say(
-            True,
             f"{self._cases_done}/{spec.n_cases} cases ({len(self.done)}/{spec.n_chunks} chunks), {rate * 3600:.0f} cases/h, "
             f"elapsed {format_duration(el)}, ETA {format_duration(eta)}, failed {sum(s.n_failed for s in self.done.values())}",
         )
@@ -283,30 +265,19 @@ def run_sweep(
 ) -> SweepReport:
     """Run (or resume) a sweep into `store`, writing each chunk as it completes (docs/sweeps.md).
 
-    Args:
-        spec: a `SweepSpec`, a parsed spec dict, or the path of a TOML spec.
-        store: the store directory (created if absent); one of another spec is refused.
-        progress: cases done / total, rate and ETA on stderr after each chunk (damage found
-            in the store is reported on stderr either way).
-        max_chunks: stop after computing this many chunks (None: all).
-        workers: compute the chunks on a dask.distributed LocalCluster of this many
-            single-threaded worker processes (None: here, one chunk after another).
-        scheduler: an existing Dask scheduler's address ("tcp://node1:8786") or scheduler
-            file, whose workers compute the chunks; not with `workers`.
-        compilation_cache: the workers' shared persistent XLA compilation cache (default:
-            $JAX_COMPILATION_CACHE_DIR, else STORE/.jax_cache); with workers or scheduler.
-        dtype: jnp.float64 or jnp.float32 (or its name) in place of the spec's [sweep] dtype;
-            part of the spec, so a store of one precision refuses a run in the other.
-
-    Returns:
-        A `SweepReport`; read the results with `open_sweep(store)`.
+    `spec`: a `SweepSpec`, a parsed spec dict or a TOML file's path. `progress`: a line on
+    stderr per chunk (damage found is said either way). `max_chunks`: stop after this many.
+    `workers` (a LocalCluster of single-threaded processes) or `scheduler` (an address or
+    scheduler file): compute on Dask, the workers sharing the XLA cache `compilation_cache`
+    (default $JAX_COMPILATION_CACHE_DIR, else STORE/.jax_cache). `dtype`: in place of the
+    spec's (part of the spec: a store of one precision refuses the other). Read the results
+    with `open_sweep(store)`.
 
     Raises:
-        SweepStoreError: before any computation, for a store path that is a file, cannot be
-            written, is not a store, is locked or holds another spec; when a chunk cannot be
-            written (e.g. a full disk), with every earlier chunk kept.
-        SweepInterrupted: (a KeyboardInterrupt) on SIGINT/SIGTERM, every completed chunk
-            stored; a restart with the same spec resumes from there.
+        SweepStoreError: before any work, for a store path that is a file, is not writable,
+            not a store, locked or of another spec; when a chunk cannot be written (a full
+            disk), every earlier chunk kept.
+        SweepInterrupted: on SIGINT/SIGTERM, every completed chunk stored (a rerun resumes).
     """
     if isinstance(spec, Mapping):
         spec = SweepSpec.from_dict(spec)
@@ -355,7 +326,7 @@ def _run(spec, st, progress, max_chunks, workers, scheduler, client, compilation
     try:
         for what in removed:
             st.log("stale_lock_removed", what=what)
-            print(f"railgear sweep: removed {what} from {st.lock_path}", file=sys.stderr, flush=True)
+            _say(f"removed {what} from {st.lock_path}")
         with _Interrupts() as intr:
             run = _Run(spec, st, intr, progress)
             run.open()
@@ -370,7 +341,7 @@ def _run(spec, st, progress, max_chunks, workers, scheduler, client, compilation
                 run.compute_pending(max_chunks, cluster)
             except SweepInterrupted as e:
                 st.log("interrupted", signal=e.signum, n_done=len(run.done))
-                _say(progress, f"interrupted (signal {e.signum}) with {len(run.done)}/{spec.n_chunks} chunks stored; run again to resume")
+                _say(f"interrupted (signal {e.signum}) with {len(run.done)}/{spec.n_chunks} chunks stored; run again to resume", progress)
                 raise
             return run.report(t_start, run.assemble_if_complete())
     finally:

@@ -1,10 +1,4 @@
-"""The sweep spec: read (TOML, CLI flags, a store's canonical form), checked, hashed, and its
-cases enumerated per index.
-
-Nothing here simulates; the number of cases is counted from the spec (a product of axis
-lengths) and a case's values are computed from its index, so a spec of any size is checked
-without materialising its cases, and a chunk's cases are enumerated on demand.
-"""
+"""The sweep spec: checked, hashed, its cases counted and enumerated per index (never all at once)."""
 
 from __future__ import annotations
 
@@ -13,7 +7,7 @@ import functools
 import hashlib
 import json
 import math
-from collections.abc import Mapping, Sequence
+from collections.abc import Mapping
 from typing import Any
 
 import jax
@@ -196,7 +190,7 @@ class SweepSpec:
         if c["fixed"]:
             d["fixed"] = dict(c["fixed"])
         if c["mode"] == "grid":
-            d["grid"] = dict((k, v) for k, v in c["grid"])
+            d["grid"] = dict(c["grid"])
         else:
             d["case"] = list(c["cases"])
         return cls.from_dict(d, stored=True)
@@ -245,7 +239,7 @@ class SweepSpec:
     def window_samples(self, scenario: str) -> int:
         """Samples in the indicator window of a case of `scenario`."""
         s = self.settings
-        return int(round((s.window_s if s.window_s is not None else self.record_s(scenario)) * s.sample_rate_hz))
+        return round((s.window_s if s.window_s is not None else self.record_s(scenario)) * s.sample_rate_hz)
 
     def _check_combinations(self, step: bool = True) -> None:
         from ...simulation._validate import check_step
@@ -333,10 +327,6 @@ class SweepSpec:
     def chunk(self, k: int) -> tuple[int, ...]:
         """The case indices of chunk `k` (in case order)."""
         return self.plan.chunk(k)
-
-    def group_chunks(self, k: int) -> Sequence[int]:
-        """The chunks whose cases share chunk `k`'s compiled program, `k` included."""
-        return self.plan.group_chunks(k)
 
     def chunks(self) -> list[tuple[int, ...]]:
         """Every chunk (enumerates the whole sweep: for small sweeps and tests)."""
