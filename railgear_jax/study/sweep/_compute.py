@@ -68,31 +68,6 @@ def _run_settings(s: SweepSettings) -> dict:
     return {"sample_rate": s.sample_rate_hz, "dt": s.dt_s, "spall_wheelset": s.spall_wheelset, "points_per_mesh": s.points_per_mesh}
 
 
-def validate_batch(s: SweepSettings, cols, static, swept) -> None:
-    """The simulation layer's own input checks on a batch of cases (raises ValueError/TypeError)."""
-    from ...simulation import validate_inputs
-
-    vehicle, scenario, spalls, _ = build_inputs(s, cols, static, swept)
-    validate_inputs(vehicle, scenario, spalls, **_run_settings(s))
-
-
-def find_invalid(s, cols_of, members: list[int], static, swept, out: dict[int, str]) -> None:
-    """Record in `out` why each invalid case of `members` is refused.
-
-    One vectorised check of the batch; bisect only where it fails, so the few invalid
-    combinations are named (and skipped) at O(k log n) checks.
-    """
-    try:
-        validate_batch(s, cols_of(members), static, swept)
-    except (ValueError, TypeError) as e:
-        if len(members) == 1:
-            out[members[0]] = f"invalid input: {e}"
-            return
-        half = len(members) // 2
-        find_invalid(s, cols_of, members[:half], static, swept, out)
-        find_invalid(s, cols_of, members[half:], static, swept, out)
-
-
 # ---- the context shared by the chunks of one sweep ---------------------------------------------
 class ChunkContext:
     """What the chunks of one sweep share: settings, swept vehicle leaves, track extents."""
@@ -109,6 +84,23 @@ class ChunkContext:
 
     def static_of(self, cols: Mapping[str, np.ndarray], j: int = 0) -> dict[str, str]:
         return {name: str(cols[name][j]) for name in self.static_names if name in cols}
+
+    def find_invalid(self, members: list[int], static: Mapping[str, str], out: dict[int, str]) -> None:
+        """Record in `out` why each case of `members` that the simulation layer's own checks
+        (`validate_inputs`) refuse is refused: one vectorised check of the batch, bisected only
+        where it fails, so the few invalid cases are named at O(k log n) checks."""
+        from ...simulation import validate_inputs
+
+        try:
+            vehicle, scenario, spalls, _ = build_inputs(self.s, self.take(members), static, self.swept)
+            validate_inputs(vehicle, scenario, spalls, **_run_settings(self.s))
+        except (ValueError, TypeError) as e:
+            if len(members) == 1:
+                out[members[0]] = f"invalid input: {e}"
+                return
+            half = len(members) // 2
+            self.find_invalid(members[:half], static, out)
+            self.find_invalid(members[half:], static, out)
 
     def extent(self, chunk_id: int, static: Mapping[str, str]) -> tuple[float, float]:
         """(length, start) of the track profiles of chunk `chunk_id`'s group: one for all its cases.
@@ -241,7 +233,7 @@ def compute_chunk(ctx: ChunkContext, chunk_id: int):
     cols = ctx.take(cases)
     static = ctx.static_of(cols)
     invalid: dict[int, str] = {}
-    find_invalid(s, lambda m: ctx.take(m), list(cases), static, ctx.swept, invalid)
+    ctx.find_invalid(list(cases), static, invalid)
     valid = [i for i in cases if i not in invalid]
     window = ctx.spec.window_samples(static.get("scenario", "constant"))
     stride = s.stride

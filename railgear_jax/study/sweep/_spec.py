@@ -132,8 +132,8 @@ class SweepSpec:
     def from_dict(cls, d: Mapping, source: str | None = None, *, stored: bool = False) -> SweepSpec:
         """Check a parsed spec (tables sweep, fixed, grid xor case). Raises SweepSpecError.
 
-        `stored`: a spec read back from a store, whose step limit was checked when it was run
-        (that check compiles the stiffness table: seconds) and is not checked again.
+        `stored`: a spec read back from a store, which lists every setting (defaults included)
+        and whose step limit was checked when it ran: neither is checked again.
         """
         if not isinstance(d, Mapping):
             raise SweepSpecError(f"a spec is a table, got {type(d).__name__}")
