@@ -33,10 +33,11 @@ from ._store import (
 
 @dataclasses.dataclass
 class SweepReport:
-    """What one `run_sweep` call did: the chunks it `computed`, `skipped` (already whole) and
-    `repaired` (damaged: moved to quarantine/ and recomputed, or to be); the store's cases
-    with status != 0 (`n_failed`), those refused before the run (`n_invalid`, status -10) and
-    the first refusal's message; its wall time, s; whether every chunk is done."""
+    """What one `run_sweep` call did: the chunks it `computed` (of `cases_computed` cases),
+    `skipped` (already whole) and `repaired` (damaged: moved to quarantine/ and recomputed, or
+    to be); the store's cases with status != 0 (`n_failed`), those refused before the run
+    (`n_invalid`, status -10) and the first refusal's message; its wall time, s; whether every
+    chunk is done."""
 
     store: pathlib.Path
     n_cases: int
