@@ -33,8 +33,9 @@ def register(subparsers) -> None:
     )
     p.add_argument("records", nargs="+", metavar="RECORD", help="record files (.nc or .csv), directories of them, or glob patterns")
     p.add_argument("--unknowns", default="length", help="comma-separated subset of length,width,depth (default length)")
-    p.add_argument("--wheelset", type=int, default=1, help="suspected drive, numbered from the front as in the paper (default 1)")
-    p.add_argument("--housings", default=None, help="'all' to use every housing in the record (default: the suspected drive's)")
+    p.add_argument("--wheelset", default="auto", help="'auto' (default): test every drive whose housing the record holds "
+                   "and report the spalled one; or the suspected drive 1..4, numbered from the front as in the paper")
+    p.add_argument("--housings", default=None, help="'all' to use every housing in the record (default: each tested drive's own)")
     p.add_argument("--track-class", default=None, help="track class of the line (informative: the track's response is "
                    "estimated from the record's own revolution-to-revolution scatter)")
     p.add_argument("--iterations", type=int, default=10, help="Levenberg-Marquardt iterations (default 10)")
@@ -67,17 +68,19 @@ def _parse(args):
     bad = [u for u in unknowns if u not in UNKNOWNS]
     if bad or "length" not in unknowns:
         raise CliError("--unknowns", f"{args.unknowns!r}: give a comma-separated subset of {','.join(UNKNOWNS)} including length")
-    from ..vehicle._bodies import N_WHEELSETS
+    from ..identification._drives import check_wheelset
 
-    if not 1 <= args.wheelset <= N_WHEELSETS:
-        raise CliError("--wheelset", f"must be 1..{N_WHEELSETS}, got {args.wheelset}")
+    try:
+        wheelset = check_wheelset(args.wheelset)
+    except ValueError as e:
+        raise CliError("--wheelset", str(e)) from None
     if args.housings not in (None, "all"):
         raise CliError("--housings", f"must be 'all' or omitted, got {args.housings!r}")
     if args.iterations < 1:
         raise CliError("--iterations", f"must be >= 1, got {args.iterations}")
     if args.track_class is not None:
         check_track_name(args.track_class, "--track-class")
-    return unknowns
+    return unknowns, wheelset
 
 
 def single(args) -> bool:
@@ -86,12 +89,12 @@ def single(args) -> bool:
 
 
 def _checked(args):
-    """(unknowns, record files) after the flags, every output path (suffix, writability) and the
+    """(unknowns, wheelset, record files) after the flags, every output path (suffix, writability) and the
     records' existence are checked: all before anything compiles."""
     from ..identification._files import expand_records
     from ..identification._record import RecordError
 
-    unknowns = _parse(args)
+    unknowns, wheelset = _parse(args)
     out = pathlib.Path(args.out)
     if single(args):
         if len(args.records) != 1 or not os.path.isfile(args.records[0]):
@@ -110,7 +113,7 @@ def _checked(args):
         if args.plot is not None:
             check_output_file(args.plot, "--plot", PLOT_SUFFIXES)
         try:
-            return unknowns, expand_records(args.records)
+            return unknowns, wheelset, expand_records(args.records)
         except RecordError as e:
             raise CliError(None, str(e)) from None
     if out.suffix and not out.is_dir():
@@ -121,7 +124,7 @@ def _checked(args):
     if args.jax_cache is not None:
         check_output_dir(args.jax_cache, "--jax-cache")
     try:
-        return unknowns, expand_records(args.records)
+        return unknowns, wheelset, expand_records(args.records)
     except RecordError as e:
         raise CliError(None, str(e)) from None
 
@@ -133,13 +136,14 @@ def check_arguments(args: argparse.Namespace) -> None:
 
 def main(args: argparse.Namespace) -> int:
     try:
-        unknowns, records = _checked(args)  # again, for a caller of main itself
+        unknowns, wheelset, records = _checked(args)  # again, for a caller of main itself
         if not single(args):
-            return _many(args, unknowns, records)
+            return _many(args, unknowns, wheelset, records)
     except (CliError, ValueError) as e:  # RecordError is a ValueError
         print(f"railgear identify: {' '.join(str(e).split())}", file=sys.stderr)
         return 2
     from ..identification._files import load_record, sha256_file
+    from ..identification._drives import drives_to_test
     from ..identification._record import RecordError, check_record
 
     try:
@@ -147,21 +151,22 @@ def main(args: argparse.Namespace) -> int:
         from ..vehicle._vehicle import Vehicle
 
         vehicle = Vehicle()
-        check_record(record, vehicle, args.wheelset)  # before anything compiles
+        for k in drives_to_test(record, wheelset):  # before anything compiles
+            check_record(record, vehicle, k)
     except (RecordError, ValueError) as e:
         print(f"railgear identify: {e}", file=sys.stderr)
         return 2
     from ..identification._identify import identify
 
     try:
-        res = identify(record, vehicle, wheelset=args.wheelset, unknowns=unknowns, housings=args.housings,
+        res = identify(record, vehicle, wheelset=wheelset, unknowns=unknowns, housings=args.housings,
                        iterations=args.iterations, model_drift=args.model_drift)
     except (RecordError, ValueError) as e:
         print(f"railgear identify: {e}", file=sys.stderr)
         return 2
     from ..identification._summary import result_json
 
-    out = result_json(res, record=args.records[0], wheelset=args.wheelset, track_class=args.track_class,
+    out = result_json(res, record=args.records[0], track_class=args.track_class,
                       model_drift=args.model_drift, sha256=sha256_file(records[0]))
 
     def write(p):
@@ -169,17 +174,24 @@ def main(args: argparse.Namespace) -> int:
             json.dump(out, fh, indent=2)
 
     write_with_fallback(args.out, write, "result")
+    from ..identification._drives import detection_threshold
+
+    c = detection_threshold(len(res.drives))
+    for k, t in out["drives"].items():
+        lo, hi = t["interval_95_mm"]["length"]
+        print(f"drive {k}: length {t['estimate_mm']['length']:.2f} mm [{lo:.2f}, {hi:.2f}], "
+              f"{'detected' if t['detected'] else 'not detected'} (D(0) = {t['detection_statistic']:.1f}, threshold {c:.2f})")
+    print("spalled drive: " + ("none detected" if res.wheelset is None else str(res.wheelset)))
     for u in res.unknowns:
         lo, hi = out["interval_95_mm"][u]
         print(f"{u}: {out['estimate_mm'][u]:.2f} mm, 95 % interval [{lo:.2f}, {hi:.2f}] mm")
-    print(f"status: {res.status}; {'detected' if res.detected else 'not detected'} "
-          f"(D(0) = {res.detection_statistic:.1f}, threshold 2.71); {res.wall_s:.1f} s")
+    print(f"status: {res.status}; {'detected' if res.detected else 'not detected'}; {res.wall_s:.1f} s")
     if args.plot:
         write_with_fallback(args.plot, lambda p: plot(res, p), "figure")
     return 0
 
 
-def _many(args, unknowns, records) -> int:
+def _many(args, unknowns, wheelset, records) -> int:
     from ..identification._many import identify_many
 
     from ..study.sweep import SweepClusterError
@@ -187,7 +199,7 @@ def _many(args, unknowns, records) -> int:
     try:
         rep = identify_many(records, args.out, workers=args.workers, scheduler=args.scheduler, jax_cache=args.jax_cache,
                             batch=args.batch, progress=not args.quiet, plot=args.plot or False, track_class=args.track_class,
-                            wheelset=args.wheelset, unknowns=unknowns, housings=args.housings, iterations=args.iterations,
+                            wheelset=wheelset, unknowns=unknowns, housings=args.housings, iterations=args.iterations,
                             model_drift=args.model_drift)
     except SweepClusterError as e:
         print(f"railgear identify: cluster error: {e}", file=sys.stderr)

@@ -1,8 +1,9 @@
 """Spall identification from gearbox-housing vibration (docs/design.md sec. 8).
 
 `identify(record, ...)` fits the simulator's phase-free order-domain features to a record
-by Levenberg-Marquardt with forward-mode Jacobians and returns an `Identification`
-(estimates, covariance, 95 % intervals, profile likelihood, status, detection);
+by Levenberg-Marquardt with forward-mode Jacobians, with the spall on each drive in turn, and
+returns an `Identification` (the spalled drive, estimates, covariance, 95 % intervals, profile
+likelihood, status, detection);
 `identify_many(paths, out=DIR)` does so for many record files into a directory of results and
 a summary table, resumable, here or on Dask workers.
 """
@@ -11,6 +12,10 @@ from ._baseline import indicator_information as indicator_information
 from ._baseline import tsa_information as tsa_information
 from ._csv import CSV_COLUMNS as CSV_COLUMNS
 from ._csv import read_record_csv as read_record_csv
+from ._drives import check_wheelset as check_wheelset
+from ._drives import detection_threshold as detection_threshold
+from ._drives import DriveTest as DriveTest
+from ._drives import FAMILY_LEVEL as FAMILY_LEVEL
 from ._identify import identify as identify
 from ._many import identify_many as identify_many
 from ._many import ManyReport as ManyReport

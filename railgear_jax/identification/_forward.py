@@ -6,7 +6,7 @@ Python validation inside: `identify` validates once, before compiling), built fo
 `jax.jit`, `jax.jacfwd` and `jax.vmap`:
 
     p = (length, width, depth, zeta, A_l, A_s, phi_l), speed
-        -> stiffness tables (spall on one drive, built inside the trace)
+        -> stiffness tables (spall on one drive, built inside the trace; the drive is data)
         -> Case at constant speed, smooth track
         -> the simulator's RK4 (`simulation._solvers.advance`) from a start state:
            n_settle + n_window output samples, n_sub steps each
@@ -56,8 +56,10 @@ class ForwardModel(eqx.Module):
 
     Attributes:
         vehicle: the Vehicle (its TE amplitudes and mesh damping ratio are replaced by p).
-        channels: ((signal name, 0-based housing), ...) returned, e.g. (("gearbox_acc_z", 0),).
-        spall_wheelset: 0-based drive that carries the spall; its pinion angle is returned.
+        channels: the signal name of each output column, e.g. ("gearbox_acc_z",).
+        housings: (C,) int, the 0-based housing of each output column (an array: traced).
+        drive: () int, the 0-based drive that carries the spall; its pinion angle is returned
+            (an array: traced, so models of different drives vmap into one program).
         n_settle, n_window: output samples run before / returned in the window.
         n_sub: RK4 steps per output sample; dt: step, s.
         points_per_mesh: stiffness-table resolution.
@@ -65,7 +67,8 @@ class ForwardModel(eqx.Module):
 
     vehicle: Vehicle
     channels: tuple = eqx.field(static=True)
-    spall_wheelset: int = eqx.field(static=True)
+    housings: jax.Array
+    drive: jax.Array
     n_settle: int = eqx.field(static=True)
     n_window: int = eqx.field(static=True)
     n_sub: int = eqx.field(static=True)
@@ -86,7 +89,7 @@ class ForwardModel(eqx.Module):
         spall = Spall(p[0], p[1], p[2])
         scenario = constant_speed(speed, float((self.n_settle + self.n_window) * self.n_sub * self.dt))
         # build_case numbers the drives 1..4 as the API does; this module keeps array indices
-        case = build_case(veh, scenario, spall, None, spall_wheelset=self.spall_wheelset + 1, points_per_mesh=self.points_per_mesh)
+        case = build_case(veh, scenario, spall, None, spall_wheelset=self.drive + 1, points_per_mesh=self.points_per_mesh)
         # float32 parameters: the whole case in float32 (some geometry constants are float64)
         return cast_floats(case, jnp.result_type(p))
 
@@ -124,8 +127,8 @@ class ForwardModel(eqx.Module):
             yc = self._substeps(case, yc)
             y = yc[0]
             sig = signals(0.0, y, case)
-            out = jnp.stack([sig[name][h] for name, h in self.channels])
-            angle = y[0] * ratio_r - y[3 + int(P_B[self.spall_wheelset])]
+            out = jnp.stack([jnp.take(sig[name], self.housings[j]) for j, name in enumerate(self.channels)])
+            angle = y[0] * ratio_r - jnp.take(y, 3 + jnp.take(jnp.asarray(P_B), self.drive))
             return yc, (out, angle)
 
         (y_end, _), (out, angle) = jax.lax.scan(sample, (y, jnp.zeros_like(y)), None, length=self.n_window)

@@ -1,11 +1,13 @@
 """`identify`: the spall's size from a gearbox-housing vibration record (docs/identification.md).
 
-    record --`build_problem`--> Problem (features, settings, priors)
+    record --`build_problem`--> a Problem per drive tested (features, settings, priors; `_drives`)
            --`fit_program`--> Levenberg-Marquardt from every start (`_lm`)
            --`profile_program`--> the length's profile likelihood (`_profile`)
-           --> Laplace covariance and identifiability (`_laplace`) --> `Identification`
+           --> Laplace covariance and identifiability (`_laplace`)
+           --> the drives' tests (`_drives.combine`) --> `Identification`
 
-A single record is a batch of one: one vmapped program serves every record of a batch.
+A single record is a batch of one: one vmapped program serves every record and every drive
+tested of a batch (the drive and the housings are data).
 """
 
 from __future__ import annotations
@@ -15,6 +17,7 @@ import time as _time
 import numpy as np
 
 from .._defaults import DEFAULT_POINTS_PER_MESH, DEFAULT_STEP
+from ._drives import AUTO, check_wheelset, combine, drives_to_test
 from ._laplace import laplace, status
 from ._priors import DEFAULT_NUISANCE, UNKNOWNS, to_physical
 from ._result import Identification
@@ -24,7 +27,7 @@ def identify(
     record,
     vehicle=None,
     *,
-    wheelset: int = 1,
+    wheelset=AUTO,
     unknowns=("length",),
     nuisance=DEFAULT_NUISANCE,
     housings=None,
@@ -39,19 +42,23 @@ def identify(
     dtype=None,
     model_drift: bool = False,
 ):
-    """Identify the spall on drive `wheelset` from a gearbox-housing vibration record.
+    """Identify the spalled drive and its spall from a gearbox-housing vibration record.
 
     Args:
         record: an xarray.Dataset (`railgear simulate` output, `record_from_arrays`,
             `read_record_csv`); or a sequence of them: a batch, identified by one vmapped
             program (records of the same length and sample rate).
         vehicle: the Vehicle (default `Vehicle()`).
-        wheelset: the drive whose pinion is suspected, 1..4 (paper numbering).
+        wheelset: "auto" (default): every drive whose housing the record holds is fitted as
+            the spalled one, and the result names the drive found (`Identification.wheelset`,
+            `drives`; the detection calibrated for the drives tested, `_drives`); or the drive
+            whose pinion is suspected, 1..4 (paper numbering), fitted alone.
         unknowns: subset of ("length", "width", "depth"), "length" required; the others
             are held at `fixed` (default 4 mm).
         nuisance: subset of NUISANCE estimated jointly (weak priors PRIORS), default
             DEFAULT_NUISANCE; the rest held at the vehicle's values.
-        housings: housings whose features enter (default: the spalled drive's); "all".
+        housings: housings whose features enter (default: the spalled drive's, for each drive
+            tested); "all" or a list: the same housings for every drive tested.
         channels: signals used (default gearbox_acc_z, and gearbox_acc_x when recorded).
         orders: pinion orders of the TSA amplitudes (default `default_orders`).
         fixed: {name: value} SI for parameters not estimated.
@@ -87,11 +94,27 @@ def identify(
 
         raise RecordError("record: an empty batch; give at least one record Dataset")
     t0 = _time.perf_counter()
+    sets = [build_problems(r, vehicle, build) for r in records]
+    results = identify_drives(sets, vehicle, given=build["wheelset"] != AUTO, **run, t0=t0)
+    return results if batch else results[0]
+
+
+def build_problems(record, vehicle, build: dict) -> dict:
+    """{drive: Problem} of the drives to test in `record` (`_drives.drives_to_test`); `build`:
+    `build_problem`'s keyword arguments, whose wheelset may be "auto"."""
     from ._problem import build_problem
 
-    problems = [build_problem(r, vehicle, **build) for r in records]
-    results = identify_problems(problems, vehicle, **run, t0=t0)
-    return results if batch else results[0]
+    drives = drives_to_test(record, build["wheelset"])
+    return {k: build_problem(record, vehicle, **{**build, "wheelset": k}) for k in drives}
+
+
+def identify_drives(sets, vehicle, *, given: bool, windows=None, t0=None, **run):
+    """One `Identification` per record from its {drive: Problem} (`build_problems`): every drive
+    of every record one batch (`identify_problems`), then each record's drives combined
+    (`_drives.combine`; `given`: the drive was named, wheelset=N)."""
+    flat = [p for s in sets for p in s.values()]
+    results = iter(identify_problems(flat, vehicle, **run, windows=windows, t0=t0))
+    return [combine({k: next(results) for k in s}, given) for s in sets]
 
 
 def prepare(vehicle, *, wheelset, unknowns, nuisance, housings, channels, orders, fixed, starts, iterations,
@@ -104,6 +127,7 @@ def prepare(vehicle, *, wheelset, unknowns, nuisance, housings, channels, orders
     vehicle = Vehicle() if vehicle is None else vehicle
     if not isinstance(vehicle, Vehicle):
         raise TypeError(f"vehicle must be a railgear_jax.Vehicle, got {type(vehicle).__name__}")
+    wheelset = check_wheelset(wheelset)
     if isinstance(unknowns, str):
         unknowns = tuple(s.strip() for s in unknowns.split(","))
     starts = tuple(float(s) for s in np.atleast_1d(starts))
@@ -158,7 +182,8 @@ def _run(vehicle, problem, problems, starts, profile_points):
 
 def _summarise(problem, fit, profile, wall_s) -> Identification:
     """Estimates, covariance, intervals, status and detection of one record (numpy)."""
-    from ._profile import DETECTION_THRESHOLD, deviance, length_interval
+    from ._drives import detection_threshold
+    from ._profile import deviance, length_interval
 
     s = problem.settings
     free, nu = s.free, s.n_unknowns
@@ -181,7 +206,7 @@ def _summarise(problem, fit, profile, wall_s) -> Identification:
         estimate=est, interval_95=interval, covariance=lap.covariance, fisher=lap.fisher, fisher_names=tuple(free),
         condition_number=lap.condition_number, weakest={nm: float(lap.weakest[i]) for i, nm in enumerate(free[:nu])},
         weakest_spread=lap.weakest_spread, status=status(finite, lap, nu),
-        detected=bool(np.isfinite(d0) and d0 > DETECTION_THRESHOLD), detection_statistic=d0,
+        detected=bool(np.isfinite(d0) and d0 > detection_threshold(1)), detection_statistic=d0,
         profile_length=grid, profile_deviance=dev, loss_history=best.costs[1 : s.iterations + 1],
         starts=tuple(({nm: float(v) for nm, v in zip(free, to_physical(th, lo, hi))}, float(c)) for th, c in zip(fit.starts.theta, fit.costs)),
         feature_names=problem.feature_names, measured=problem.measured, fitted=best.amplitudes, sigma=problem.sigma,

@@ -2,12 +2,12 @@
 
     files --`expand_records`--> records (paths, directories, globs)
           --checksum, stored result checked--> skipped (done) | to do
-          --`build_problem`--> refused (RecordError, its row and JSON) | problems
-          --grouped by `batch_key` and speed band, batches of `batch`--> `identify_problems` here or on Dask workers
+          --`build_problems`--> refused (RecordError, its row and JSON) | a problem per drive tested
+          --grouped by `batch_key`, drives tested and speed band, batches of `batch`--> `identify_drives` here or on Dask workers
           --> OUT/<stem>.json per record (atomic), OUT/summary.csv, OUT/summary.png
 
-Records that share sample rate, housings, the options and a speed band (`_problem.speed_band`)
-form a group; a group runs the model windows of its band's slowest speed, and its last batch is
+Records that share sample rate, the number of housings and of drives tested, the options and a
+speed band (`_problem.speed_band`, of the record's slowest drive) form a group; a group runs the model windows of its band's slowest speed, and its last batch is
 padded with copies of its last record, so that every batch of a group is one compiled program
 (also in a later run, through the persistent compilation cache), and a record's result depends
 neither on the other records, nor on its batch, nor on the number of workers. A killed run keeps
@@ -27,6 +27,7 @@ import time
 
 from .._progress import format_duration
 from ._files import expand_records, load_record, sha256_file
+from ._drives import AUTO
 from ._record import RecordError
 from ._summary import (
     ERROR,
@@ -224,6 +225,7 @@ class _Many:
         self.records, self.out, self.settings, self.vehicle = records, out, settings, vehicle
         self.build_kw, self.run_kw, self.progress, self.track_class = build_kw, run_kw, progress, track_class
         drive = build_kw["wheelset"]
+        self.given = drive != AUTO
         self.rows = [summary_row(p.name, drive, None) for p in records]
         self.sha, self.record_s, self.computed, self.skipped = {}, {}, [], []
         self.problems, self.todo, self.n_groups = {}, [], 0
@@ -234,7 +236,7 @@ class _Many:
     def scan(self) -> None:
         """Checksum every record, skip those done, refuse those that cannot be identified, and
         build the problem of every other one."""
-        from ._problem import build_problem
+        from ._identify import build_problems
 
         self.progress.say(f"{len(self.records)} records -> {self.out}")
         for i, path in enumerate(self.records):
@@ -250,8 +252,8 @@ class _Many:
                 continue
             try:
                 record = load_record(path)
-                self.problems[i] = build_problem(record, self.vehicle, **self.build_kw)
-                self.record_s[i] = record.sizes["time"] / self.problems[i].settings.sample_rate
+                self.problems[i] = build_problems(record, self.vehicle, self.build_kw)
+                self.record_s[i] = record.sizes["time"] / next(iter(self.problems[i].values())).settings.sample_rate
             except (RecordError, ValueError) as e:
                 msg = " ".join(str(e).split())
                 self.store(i, {"record": os.path.abspath(path), "record_sha256": self.sha[i], "settings": self.settings,
@@ -283,13 +285,15 @@ class _Many:
         self.finish(i, data, computed=computed)
 
     def batches(self, size: int):
-        """[(record indices, padded problems, windows)]: each group's records in batches of `size`."""
+        """[(record indices, padded problem sets, windows)]: each group's records in batches of `size`."""
         from ._problem import batch_key, speed_band
 
         groups: dict = {}
         for i in self.todo:
-            band, windows = speed_band(self.problems[i])
-            groups.setdefault((batch_key(self.problems[i].settings), band), (windows, []))[1].append(i)
+            probs = list(self.problems[i].values())
+            band, windows = min((speed_band(p) for p in probs), key=lambda b: b[0])  # the slowest drive's
+            key = (batch_key(probs[0].settings), len(probs), band)
+            groups.setdefault(key, (windows, []))[1].append(i)
         out = []
         self.n_groups = len(groups)
         for windows, todo in groups.values():
@@ -305,7 +309,7 @@ class _Many:
         for i, res in zip(idx, results):
             if self.records[i].name in self.computed:
                 continue  # a batch delivered twice (a task rerun after its worker was presumed lost)
-            data = result_json(res, record=self.records[i], wheelset=self.build_kw["wheelset"], track_class=self.track_class,
+            data = result_json(res, record=self.records[i], track_class=self.track_class,
                                model_drift=self.run_kw["model_drift"], sha256=self.sha[i])
             data.update(settings=self.settings, record_s=self.record_s[i], model_windows=windows)
             self.computed.append(self.records[i].name)
@@ -335,7 +339,8 @@ class _Many:
         from . import _identify
 
         try:
-            self.take(idx, _identify.identify_problems(probs, self.vehicle, **self.run_kw, windows=windows), windows)
+            self.take(idx, _identify.identify_drives(probs, self.vehicle, given=self.given, **self.run_kw, windows=windows),
+                      windows)
         except Exception as e:  # noqa: BLE001 - a failing record gets its row; the others go on
             if len(idx) == 1:
                 self.fail(idx, e)

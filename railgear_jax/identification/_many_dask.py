@@ -15,11 +15,11 @@ import os
 import socket
 
 
-def batch_task(problems, vehicle, run_kw: dict, windows: dict):
-    """Identify one batch on a worker: (its `Identification`s, "host:pid")."""
-    from ._identify import identify_problems
+def batch_task(sets, vehicle, run_kw: dict, windows: dict, given: bool):
+    """Identify one batch of records ({drive: Problem} each) on a worker: (its `Identification`s, "host:pid")."""
+    from ._identify import identify_drives
 
-    return identify_problems(problems, vehicle, **run_kw, windows=windows), f"{socket.gethostname()}:{os.getpid()}"
+    return identify_drives(sets, vehicle, given=given, **run_kw, windows=windows), f"{socket.gethostname()}:{os.getpid()}"
 
 
 def run_on_cluster(run, batches, size: int, *, workers, scheduler, cache_dir) -> None:
@@ -52,7 +52,7 @@ def _run(client, run, batches, size: int, *, where: str, cache_dir) -> None:
     meta = {}
 
     def submit(idx, probs, windows):
-        fut = client.submit(batch_task, probs, vehicle, run.run_kw, windows, pure=False)
+        fut = client.submit(batch_task, probs, vehicle, run.run_kw, windows, run.given, pure=False)
         meta[fut.key] = (idx, windows)
         return fut
 

@@ -31,8 +31,8 @@ four drives' mesh phases (2-5 s)."""
 class Settings:
     """The static part of a Problem (hashable: the compiled programs are cached on it).
 
-    free: names estimated, unknowns first; channels: ((signal, 0-based housing), ...);
-    spall_wheelset: 0-based drive; n_sub, dt: RK4 steps per sample and step (s);
+    free: names estimated, unknowns first; channels: the signal of each model output column
+    (its housing is `Problem.housings`, data); n_sub, dt: RK4 steps per sample and step (s);
     points_per_mesh: stiffness table; orders: pinion orders of the features; n_settle,
     n_window, n_profile_settle, n_cold: output samples settled before a window, in a window,
     before a profile point's window, from the quiet start; iterations: Levenberg-Marquardt
@@ -42,7 +42,6 @@ class Settings:
 
     free: tuple
     channels: tuple
-    spall_wheelset: int
     n_sub: int
     dt: float
     points_per_mesh: int
@@ -72,6 +71,8 @@ class Settings:
 class Problem(eqx.Module):
     """One record's problem: settings (static) and arrays over PARAMETERS (7,) and features (F,).
 
+    drive: the spalled drive, 0-based (() int); housings: the housing of each model output
+    column, 0-based ((C,) int): data, so that problems of different drives form one batch.
     measured, sigma: the record's TSA amplitudes and their noise (m/s^2); shaft: the pinion's
     speed from the mesh line (rev/s); fixed: every parameter's value when not estimated (SI);
     lo, hi: bounds; prior_mean, prior_sd: Gaussian priors (sd inf: none). A batch of records is
@@ -80,6 +81,8 @@ class Problem(eqx.Module):
 
     settings: Settings = eqx.field(static=True)
     feature_names: tuple = eqx.field(static=True)
+    drive: np.ndarray
+    housings: np.ndarray
     measured: np.ndarray
     sigma: np.ndarray
     shaft: np.ndarray
@@ -120,8 +123,9 @@ class Problem(eqx.Module):
 
 
 def batch_key(settings: Settings) -> tuple:
-    """What records of one batch must share (sample rate, channels and housings, orders, the
-    estimated names, precision of the fit): the rest of their settings are windows."""
+    """What records of one batch must share (sample rate, signals, orders, the estimated names,
+    precision of the fit): the rest of their settings are windows; the drive and the housings
+    are data (`Problem.drive`, `Problem.housings`), which may differ within a batch."""
     return dataclasses.replace(settings, n_settle=0, n_window=0, n_profile_settle=0, n_cold=0)
 
 
@@ -159,7 +163,7 @@ def stack(problems, **settings) -> Problem:
     windows (lowest speed) serve every record; `settings` replaces further fields."""
     s = [p.settings for p in problems]
     if len({batch_key(c) for c in s}) > 1:
-        raise RecordError("a batch of records must share sample rate, housings and channels")
+        raise RecordError("a batch of records must share sample rate, channels and the number of housings")
     problems = [p.replace(**{**windows_of(s), **settings}) for p in problems]
     import jax
 
@@ -167,7 +171,7 @@ def stack(problems, **settings) -> Problem:
 
 
 def _channels(record, rec, wheelset, housings, channels):
-    """(((signal, 0-based housing), ...), housings 1-based, {signal: (n, W) array}) present in the record."""
+    """((signal, ...), housings 1-based, {signal: (n, W) array}) present in the record."""
     hs = select_housings(housings, wheelset, rec.wheelsets)
     if channels is None:
         channels = ("gearbox_acc_z",) + (("gearbox_acc_x",) if "gearbox_acc_x" in record else ())
@@ -241,18 +245,20 @@ def build_problem(
             sig.append(np.asarray(s))
             names += [f"{c}[{h}] order {k}" for k in orders]
             chan.append((c, h - 1))
+    signal_names, housing_index = zip(*chan)
     # numerics of the model window
     fs = rec.sample_rate
     n_sub = max(int(round(1.0 / (fs * dt))), 1)
     b = parameter_bounds(vehicle)
     base = _fixed_values(vehicle, fixed, b)
     settings = Settings(
-        free=unknowns + nuisance, channels=tuple(chan), spall_wheelset=wheelset - 1, n_sub=n_sub,
+        free=unknowns + nuisance, channels=signal_names, n_sub=n_sub,
         dt=float(1.0 / (fs * n_sub)), points_per_mesh=points_per_mesh, orders=tuple(int(k) for k in orders),
         **model_windows(fs, shaft), iterations=iterations,
     )
     return Problem(
-        settings=settings, feature_names=tuple(names), measured=np.concatenate(meas), sigma=np.concatenate(sig),
+        settings=settings, feature_names=tuple(names), drive=np.asarray(int(wheelset) - 1), housings=np.array(housing_index),
+        measured=np.concatenate(meas), sigma=np.concatenate(sig),
         shaft=np.asarray(shaft, dtype=np.float64), fixed=np.array([base[n] for n in PARAMETERS]),
         lo=np.array([b[n][0] for n in PARAMETERS]), hi=np.array([b[n][1] for n in PARAMETERS]),
         prior_mean=np.array([PRIORS.get(n, (0.0, np.inf))[0] for n in PARAMETERS]),

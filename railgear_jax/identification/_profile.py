@@ -2,8 +2,9 @@
 
 D(L) = loss(L, others re-fitted) - loss_min, the others re-fitted to first order about the
 optimum from a fresh, longer-settled model run at each grid length. The 95 % interval is
-{L : D(L) <= 3.84}; detection is D(0) > 2.71, the 5 % level of the likelihood-ratio test
-against a healthy gear with the length on its boundary (asymptotic law 0.5 chi2_0 + 0.5 chi2_1).
+{L : D(L) <= 3.84}; detection is D(0) above `_drives.detection_threshold`, the level of
+the likelihood-ratio test against a healthy gear with the length on its boundary (asymptotic
+law 0.5 chi2_0 + 0.5 chi2_1) that keeps the false alarms per record at 5 % over the drives tested.
 """
 
 from __future__ import annotations
@@ -19,9 +20,6 @@ from ._lm import LMState
 from ._priors import slope, to_coordinate, to_physical
 from ._problem import Settings
 from ._residuals import residual_fn
-
-DETECTION_THRESHOLD = 2.71
-"""D(0) above this rejects the healthy gear at the 5 % level (0.5 chi2_0 + 0.5 chi2_1)."""
 
 INTERVAL_THRESHOLD = 3.84
 """chi2_1 95 % quantile: the profile-likelihood interval's threshold."""

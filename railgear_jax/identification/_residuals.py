@@ -41,7 +41,7 @@ def forward_model(problem: Problem, vehicle, n_settle=None) -> ForwardModel:
     """The ForwardModel of `problem`'s settings, settling `n_settle` samples (default its n_settle)."""
     s = problem.settings
     return ForwardModel(
-        vehicle, s.channels, s.spall_wheelset, n_settle=s.n_settle if n_settle is None else n_settle,
+        vehicle, s.channels, problem.housings, problem.drive, n_settle=s.n_settle if n_settle is None else n_settle,
         n_window=s.n_window, n_sub=s.n_sub, dt=s.dt, points_per_mesh=s.points_per_mesh,
     )
 
@@ -90,7 +90,7 @@ def speed_and_cold_state(problem: Problem, vehicle, p0):
     def settle(carry, _):
         v, _, _ = carry
         y, creep = fm.quiet_start(p0, v)
-        return (v_shaft - creep[s.spall_wheelset], y, v), None
+        return (v_shaft - jnp.take(creep, problem.drive), y, v), None
 
     y_shape = jax.eval_shape(fm.quiet_start, p0, v_shaft)[0]
     carry = (v_shaft, jnp.zeros(y_shape.shape, y_shape.dtype), v_shaft)

@@ -26,7 +26,12 @@ class Identification:
             vector in parameters measured in their allowed ranges).
         weakest_spread: that combination's 95 % half-width, in allowed ranges (`SPREAD_LIMIT`).
         status: "converged", "at_bound", "not_identifiable" or "failed".
-        detected: the healthy gear is rejected at the 5 % level (`detection_statistic`).
+        detected: the healthy gear is rejected (`detection_statistic` above
+            `_drives.detection_threshold` of the drives tested: 5 % false alarms per record).
+        wheelset: the drive found spalled, 1..4 (the detected drive of largest D(0)), None when
+            no drive is detected; the drive given, with `identify(wheelset=N)`.
+        drives: {drive: `DriveTest`} of every drive tested. The other fields are those of the
+            drive `wheelset` or, with none detected, of the drive of largest D(0).
         profile_length, profile_deviance: the length's profile D(L) on a grid (m, -).
         loss_history: loss per iteration of the best start.
         starts: per start (estimate dict, final loss).
@@ -65,24 +70,36 @@ class Identification:
     shaft_speed: float
     model_speed: float
     wall_s: float
+    wheelset: int | None = None
+    drives: dict = dataclasses.field(default_factory=dict)
 
     def __repr__(self) -> str:
         parts = []
         for n in self.unknowns:
             lo, hi = self.interval_95[n]
             parts.append(f"{n} {self.estimate[n] / MM:.2f} mm [{lo / MM:.2f}, {hi / MM:.2f}]")
+        drive = "no drive" if self.wheelset is None else f"drive {self.wheelset}"
         return (
-            f"Identification({'; '.join(parts)}; status {self.status}; "
+            f"Identification({drive}: {'; '.join(parts)}; status {self.status}; "
             f"{'detected' if self.detected else 'not detected'} (D(0) = {self.detection_statistic:.1f}); "
             f"{self.wall_s:.1f} s)"
         )
 
     def to_json(self) -> dict:
-        """The JSON summary (mm at this edge): estimate_mm, interval_95_mm, status, detected, ..."""
+        """The JSON summary (mm at this edge): wheelset, drives ({"1": {detected,
+        detection_statistic, estimate_mm, interval_95_mm}, ...}), estimate_mm, interval_95_mm,
+        status, detected, ..."""
         mm = lambda n, x: x / MM if n in UNKNOWNS or n in ("eccentricity", "manufacturing") else x  # noqa: E731
+
+        def sizes(estimate, interval):
+            return {"estimate_mm": {n: mm(n, estimate[n]) for n in self.unknowns},
+                    "interval_95_mm": {n: [mm(n, interval[n][0]), mm(n, interval[n][1])] for n in self.unknowns}}
+
         return {
-            "estimate_mm": {n: mm(n, self.estimate[n]) for n in self.unknowns},
-            "interval_95_mm": {n: [mm(n, self.interval_95[n][0]), mm(n, self.interval_95[n][1])] for n in self.unknowns},
+            "wheelset": self.wheelset,
+            "drives": {str(k): {"detected": bool(t.detected), "detection_statistic": float(t.detection_statistic),
+                                **sizes(t.estimate, t.interval_95)} for k, t in self.drives.items()},
+            **sizes(self.estimate, self.interval_95),
             "nuisance": {
                 n: {"estimate": mm(n, self.estimate[n]), "interval_95": [mm(n, v) for v in self.interval_95[n]],
                     "unit": "-" if n == "damping_ratio" else "mm"}

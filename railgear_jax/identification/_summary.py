@@ -12,12 +12,15 @@ import os
 import pathlib
 import tempfile
 
-from ._profile import DETECTION_THRESHOLD
+from ..vehicle._bodies import N_WHEELSETS
+
 
 #: The columns of summary.csv, one row per record in the order the records were given:
-#: record (file name), drive (the suspected wheelset), the length estimate and its 95 % interval
-#: (mm), detected, D(0) (the likelihood-ratio statistic of the healthy gear, detected above
-#: DETECTION_THRESHOLD), status, reason (why a record was refused or failed), the record's length
+#: record (file name), drive (the drive found spalled, RESULT.json's `wheelset`: empty when no
+#: drive is detected; the drive given with wheelset=N; before a result, the option), the length
+#: estimate and its 95 % interval (mm, on that drive or, none detected, on the drive of largest
+#: D(0)), detected, D(0) (the likelihood-ratio statistic of the healthy gear, detected above
+#: `_drives.detection_threshold` of the drives tested), status, reason (why a record was refused or failed), the record's length
 #: (s) and the wall time of its identification (s, its share of its batch; the stored one for a
 #: record skipped as done).
 SUMMARY_COLUMNS = ("record", "drive", "length_mm", "length_lo_mm", "length_hi_mm", "detected", "D0_likelihood_ratio",
@@ -34,12 +37,12 @@ IDENTIFIED = ("converged", "at_bound", "not_identifiable", "failed")
 FAILURES = (ERROR, "failed")
 
 
-def result_json(res, *, record, wheelset, track_class, model_drift, sha256) -> dict:
-    """RESULT.json of one identified record: `Identification.to_json()` with the record's path,
-    drive, track class, the model-drift switch and the record file's SHA-256 checksum."""
+def result_json(res, *, record, track_class, model_drift, sha256) -> dict:
+    """RESULT.json of one identified record: `Identification.to_json()` (the drive found,
+    `wheelset`, and each drive's test, `drives`) with the record's path, track class, the
+    model-drift switch and the record file's SHA-256 checksum."""
     out = res.to_json()
-    out.update(record=os.path.abspath(record), wheelset=wheelset, track_class=track_class, model_drift=model_drift,
-               record_sha256=sha256)
+    out.update(record=os.path.abspath(record), track_class=track_class, model_drift=model_drift, record_sha256=sha256)
     return out
 
 
@@ -95,15 +98,17 @@ def check_stored(path, sha256: str, settings: dict) -> tuple[dict | None, str]:
         est = d["estimate_mm"]["length"]
         lo, hi = d["interval_95_mm"]["length"]
         ok = _finite(lo) and _finite(hi) and isinstance(d["detected"], bool) and _finite(d["wall_s"])
+        ok = ok and isinstance(d["drives"], dict) and bool(d["drives"]) and (d["wheelset"] is None or d["wheelset"] in range(1, N_WHEELSETS + 1))
         ok = ok and isinstance(d["detection_statistic"], (int, float)) and (_finite(est) or st == "failed")
     except (KeyError, TypeError, ValueError):
         ok = False
     return (d, "") if ok else (None, f"{p.name} is incomplete (a field is missing or not a finite number)")
 
 
-def summary_row(name: str, drive: int, stored: dict | None, *, status: str | None = None, reason: str = "",
+def summary_row(name: str, drive, stored: dict | None, *, status: str | None = None, reason: str = "",
                 record_s: float | None = None) -> dict:
-    """One row of summary.csv (SUMMARY_COLUMNS) from a stored result, or a status and its reason."""
+    """One row of summary.csv (SUMMARY_COLUMNS) from a stored result, or a status and its reason
+    (`drive`: the wheelset option, shown until a result names the drive)."""
     row = dict.fromkeys(SUMMARY_COLUMNS, "")
     row.update(record=name, drive=drive, record_s="" if record_s is None else round(float(record_s), 4))
     if stored is None:
@@ -111,8 +116,9 @@ def summary_row(name: str, drive: int, stored: dict | None, *, status: str | Non
         return row
     row.update(status=stored["status"], reason=stored.get("reason", ""), wall_s=round(float(stored.get("wall_s", 0.0)), 2))
     if stored["status"] in IDENTIFIED:
+        found = stored.get("wheelset", drive)
         lo, hi = stored["interval_95_mm"]["length"]
-        row.update(length_mm=round(stored["estimate_mm"]["length"], 4), length_lo_mm=round(lo, 4), length_hi_mm=round(hi, 4),
+        row.update(drive="" if found is None else found, length_mm=round(stored["estimate_mm"]["length"], 4), length_lo_mm=round(lo, 4), length_hi_mm=round(hi, 4),
                    detected=bool(stored["detected"]), D0_likelihood_ratio=round(float(stored["detection_statistic"]), 4))
     return row
 
@@ -144,7 +150,7 @@ def plot_summary(rows, path) -> None:
         det = r["detected"] in (True, "True")
         ax.errorbar([i], [L], yerr=[[L - lo], [hi - L]], fmt="o", ms=6, capsize=3, color="C3" if det else "C0",
                     mfc="C3" if det else "white")
-    ax.plot([], [], "o", color="C3", label=f"detected (D(0) > {DETECTION_THRESHOLD:g})")
+    ax.plot([], [], "o", color="C3", label="detected")
     ax.plot([], [], "o", color="C0", mfc="white", label="not detected")
     ax.set_xticks(range(n), [r["record"] for r in rows], rotation=60, ha="right", fontsize=7)
     ax.set_xlim(-0.7, n - 0.3)

@@ -55,7 +55,9 @@ from ._validate import check_dtype, check_seed, check_solver, effective_step, ma
 
 # ---- tables and cases ----------------------------------------------------------------------
 def case_tables(pair, spalls=None, spall_wheelset: int = 1, points_per_mesh: int = DEFAULT_POINTS_PER_MESH) -> MeshStiffnessTable:
-    """The four mesh stiffness tables, values (4, n): `spalls` on wheelset `spall_wheelset` (1..4).
+    """The four mesh stiffness tables, values (4, n): `spalls` on wheelset `spall_wheelset` (1..4;
+    an int, or a traced integer array: the drive is then data, and cases of different drives
+    vmap into one program).
 
     The healthy table is mesh-periodic, so it is tiled onto the spalled table's period.
     """
@@ -67,7 +69,8 @@ def case_tables(pair, spalls=None, spall_wheelset: int = 1, points_per_mesh: int
     bad = stiffness_table(pair, spalls, points_per_mesh=points_per_mesh)
     cycles = bad.values.shape[-1] // points_per_mesh
     h = jnp.tile(healthy.values[:points_per_mesh], cycles)
-    vals = jnp.stack([bad.values if i == spall_wheelset - 1 else h for i in range(N_WHEELSETS)])
+    spalled = jnp.arange(N_WHEELSETS) == jnp.asarray(spall_wheelset) - 1
+    vals = jnp.where(spalled[:, None], bad.values[None, :], h[None, :])
     return MeshStiffnessTable(values=vals, period=bad.period)
 
 
@@ -83,7 +86,7 @@ def build_case(
 ) -> Case:
     """One Case from its inputs: pure and traceable (no validation; jit, vmap, grad apply).
 
-    `profile` is a TrackProfile or None (smooth); `spall_wheelset` is 1..4 (static);
+    `profile` is a TrackProfile or None (smooth); `spall_wheelset` is 1..4 (an int or a traced integer);
     `dtype` (jnp.float32 or jnp.float64; None: as computed) rounds the case's arrays.
     """
     tables = case_tables(vehicle.gear, spalls, spall_wheelset, points_per_mesh)
