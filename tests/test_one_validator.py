@@ -8,6 +8,7 @@ import pytest
 import railgear_jax as rg
 from railgear_jax import cli
 from railgear_jax.gear import validate_spalls
+from railgear_jax.identification import check_wheelset
 from railgear_jax.simulation import check_seed, check_track_name
 
 
@@ -58,3 +59,16 @@ def test_the_api_the_cli_and_a_sweep_spec_refuse_with_the_same_message(case, tmp
         with pytest.raises(rg.SweepSpecError) as e:
             rg.SweepSpec.from_dict(spec)
         assert str(e.value).endswith(message), (str(e.value), message)
+
+
+@pytest.mark.parametrize("bad", ["5", "0", "x", "2.5"])
+def test_identify_and_its_command_refuse_a_drive_with_the_same_message(bad, tmp_path, capsys):
+    """`--wheelset` is read by the library's `check_wheelset`, before the records are opened."""
+    message = _message(lambda: check_wheelset(bad))
+    assert "'auto' or a drive number 1..4" in message
+    assert cli.main(["identify", str(tmp_path / "missing.nc"), "--wheelset", bad, "--out", str(tmp_path / "r.json")]) == 2
+    line = capsys.readouterr().err.strip()
+    assert line.endswith(": " + message), (line, message)
+    with pytest.raises(ValueError) as e:
+        rg.identify(None, wheelset=bad)
+    assert str(e.value) == message

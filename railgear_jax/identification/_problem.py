@@ -160,11 +160,13 @@ def windows_of(settings) -> dict:
 
 def stack(problems, **settings) -> Problem:
     """One batch Problem from records of the same sample rate, channels and orders: the longest
-    windows (lowest speed) serve every record; `settings` replaces further fields."""
+    windows (lowest speed) serve every record; `settings` replaces further fields. The batch has
+    no feature names (each record's, which name its housings, are its own Problem's), so that
+    records of other drives and housings share its program."""
     s = [p.settings for p in problems]
     if len({batch_key(c) for c in s}) > 1:
         raise RecordError("a batch of records must share sample rate, channels and the number of housings")
-    problems = [p.replace(**{**windows_of(s), **settings}) for p in problems]
+    problems = [dataclasses.replace(p.replace(**{**windows_of(s), **settings}), feature_names=()) for p in problems]
     import jax
 
     return jax.tree.map(lambda *x: np.stack(x), *problems)

@@ -287,6 +287,10 @@ REFUSED_BEFORE_COMPILATION = {
     "tvms tooth": (["tvms", "--spall-length-mm", "5", "--on", "gear", "--tooth", "133"], "--tooth"),
     "identify record": (["identify", "missing.nc", "--out", "r.json"], "does not exist"),
     "identify track": (["identify", "missing.nc", "--out", "r.json", "--track-class", "nosuch"], "--track-class"),
+    "identify wheelset 5": (["identify", "missing.nc", "--out", "r.json", "--wheelset", "5"],
+                            "--wheelset: wheelset must be 'auto' or a drive number 1..4, got 5"),
+    "identify wheelset x": (["identify", "missing.nc", "--out", "r.json", "--wheelset", "x"],
+                            "--wheelset: wheelset must be 'auto' or a drive number 1..4, got 'x'"),
 }
 
 

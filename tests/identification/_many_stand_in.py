@@ -26,11 +26,14 @@ def stand_in_fit(problems, vehicle, *, starts, profile_points, dtype="float64", 
     return out
 
 
-def _dying(shaft, marker, problems, vehicle, run_kw, windows):
-    if any(float(p.shaft) == shaft for p in problems) and not os.path.exists(marker):
+def _dying(shaft, marker, sets, vehicle, run_kw, windows, given):
+    from railgear_jax.identification import _drives
+
+    if any(float(p.shaft) == shaft for s in sets for p in s.values()) and not os.path.exists(marker):
         open(marker, "w").close()
         os._exit(1)  # the worker process dies mid-task
-    return stand_in_fit(problems, vehicle, **run_kw, windows=windows), f"pid {os.getpid()}"
+    fits = iter(stand_in_fit([p for s in sets for p in s.values()], vehicle, **run_kw, windows=windows))
+    return [_drives.combine({k: next(fits) for k in s}, given) for s in sets], f"pid {os.getpid()}"
 
 
 def dying_task(shaft: float, marker: str):

@@ -8,6 +8,7 @@ a track seed the identification never sees, Gaussian noise of 10 % of each chann
 steady state). Every test that runs the identification is slow (minutes on 2 cores).
 """
 
+import json
 import math
 import os
 
@@ -22,8 +23,9 @@ SETTLE_S = 0.5
 NOISE = 0.10
 
 
-def simulate_record(speed_kmh, length_mm, *, seed, duration=1.0, track=None, width_mm=4.0, depth_mm=4.0):
-    """A synthetic record (xarray.Dataset) and its truth; the simulator's API is used here only."""
+def simulate_record(speed_kmh, length_mm, *, seed, duration=1.0, track=None, width_mm=4.0, depth_mm=4.0, wheelset=1):
+    """A synthetic record (xarray.Dataset) and its truth, the spall on drive `wheelset`; the
+    simulator's API is used here only."""
     from railgear_jax.vehicle import ConstantSpeed
 
     rng = np.random.default_rng(seed)
@@ -41,7 +43,7 @@ def simulate_record(speed_kmh, length_mm, *, seed, duration=1.0, track=None, wid
         dt=1e-5,
         points_per_mesh=128,
         sample_rate=10_000.0,
-        spall_wheelset=1,
+        spall_wheelset=wheelset,
         track=track,
         seed=int(rng.integers(1000, 10**6)),
     )
@@ -209,6 +211,52 @@ def test_healthy_record_is_identified_healthy():
     r = identify(rec)
     print("healthy:", r)
     assert (not r.detected) or r.interval_95["length"][0] <= 1e-4, r
+
+
+# ---- which drive ------------------------------------------------------------------------------------
+TOY = {"nuisance": (), "channels": ("gearbox_acc_z",), "iterations": 2, "profile_points": 5}
+"""A cheap fit (length only, the vertical channel, 2 iterations, 5 profile points): one program."""
+
+
+@pytest.fixture(scope="module")
+def two_drive_toy():
+    """0.3 s at 70.18 km/h, 12 mm on drive 3, the housings of drives 2 and 3 only; identified with
+    the drive unknown, and with drive 3 given (a batch of two copies: the same program, as the two
+    drives' model windows are the same)."""
+    rec, truth = simulate_record(70.18, 12.0, seed=71, duration=0.3, wheelset=3)
+    rec = rec.sel(wheelset=[2, 3])
+    from railgear_jax.identification import build_problem
+
+    windows = [build_problem(rec, rg.Vehicle(), wheelset=k, **{k_: TOY[k_] for k_ in ("nuisance", "channels", "iterations")}).settings
+               for k in (2, 3)]
+    assert windows[0] == windows[1], windows  # else the two calls below would run other windows
+    return rec, truth, identify(rec, **TOY), identify([rec, rec], wheelset=3, **TOY)[0]
+
+
+@pytest.mark.slow
+def test_auto_names_the_spalled_drive_of_two(two_drive_toy):
+    rec, truth, auto, _ = two_drive_toy
+    print("drive unknown:", auto, {k: (t.detected, round(t.detection_statistic, 2)) for k, t in auto.drives.items()})
+    assert sorted(auto.drives) == [2, 3]
+    assert auto.wheelset == 3 and auto.detected and auto.drives[3].detected
+    assert not auto.drives[2].detected and auto.drives[2].detection_statistic < auto.drives[3].detection_statistic
+    lo, hi = auto.interval_95["length"]
+    assert abs(auto.estimate["length"] - truth["length"]) < 2e-3 and lo < hi
+
+
+@pytest.mark.slow
+def test_the_drive_given_reads_as_its_entry_with_the_drive_unknown(two_drive_toy):
+    """Same program, same features: identical numbers."""
+    _, _, auto, given = two_drive_toy
+    t = auto.drives[3]
+    assert given.wheelset == 3 and list(given.drives) == [3]
+    assert given.estimate == t.estimate == auto.estimate and given.interval_95 == t.interval_95
+    assert given.detection_statistic == t.detection_statistic == given.drives[3].detection_statistic
+    assert np.array_equal(given.measured, auto.measured) and np.array_equal(given.fitted, auto.fitted)
+    out = json.loads(json.dumps(auto.to_json()))
+    assert out["wheelset"] == 3 and set(out["drives"]) == {"2", "3"}
+    assert out["drives"]["3"]["estimate_mm"]["length"] == pytest.approx(1e3 * t.estimate["length"], rel=1e-12)
+    assert isinstance(out["drives"]["2"]["detected"], bool) and out["drives"]["2"]["detected"] is False
 
 
 # ---- coverage of the 95 % interval ----------------------------------------------------------------
