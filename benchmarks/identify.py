@@ -5,9 +5,11 @@
     python benchmarks/identify.py --indicator-study
     python benchmarks/identify.py --drift-study [--windows 16]
     python benchmarks/identify.py --many [--records 16] [--duration 1.0] [--workers 2] [--baseline 16]
+    python benchmarks/identify.py --drives [--duration 1.0] [--healthy 0]
 
 Measures (f64, the identification's defaults: step 2e-5 s, 64 points per mesh, 8-revolution
-model windows, 10 Levenberg-Marquardt iterations, one start, DEFAULT_NUISANCE):
+model windows, 10 Levenberg-Marquardt iterations, one start, DEFAULT_NUISANCE; the drive given,
+wheelset=1, unless said):
   * one identification of a 1 s record at 60 km/h, wall time including compilation, and a
     second call (compiled); the same with the model in float32 (`dtype=jnp.float32`);
   * a batch of `--batch` records (lengths 4-20 mm, 40-70 km/h) as one vmapped program;
@@ -26,6 +28,11 @@ y_a + T_a (theta - theta_a) the fit uses, both in units of the record's TSA nois
 `--indicator-study`: the paper's indicators as inversion features (the README's table):
 `indicator_information` on one 1 s record (60 km/h, 10 mm, smooth, seed 52), each
 indicator's equivalent length error from the record's noise and from the nuisance priors.
+
+`--drives`: the cost of the drive unknown (`wheelset="auto"`, the four drives as one vmapped
+batch) against the drive given (`wheelset=2`), both on the same record (60 km/h, 12 mm on drive 2,
+smooth), each a first call (compilation included) and a second; with `--healthy N`, the false
+alarms over N healthy records (smooth, 45-70 km/h, one batch): records with any drive detected.
 
 `--drift-study`: how far the model's continued state moves the features by itself (the
 other drives' cross-talk beating against the spalled pinion; `identify(model_drift=True)`).
@@ -63,6 +70,8 @@ def main() -> None:
     ap.add_argument("--records", type=int, default=16, help="--many: records per set (default 16)")
     ap.add_argument("--workers", type=int, default=2, help="--many: Dask workers of the command (0: none, default 2)")
     ap.add_argument("--baseline", type=int, default=None, help="--many: records run as separate processes (default all)")
+    ap.add_argument("--drives", action="store_true", help="only the cost of the drive unknown vs given (see above)")
+    ap.add_argument("--healthy", type=int, default=0, help="--drives: healthy records for the false-alarm count (default 0)")
     args = ap.parse_args()
     if args.many:
         from _identify_many import many
@@ -94,7 +103,9 @@ def main() -> None:
     rec, truth = simulate_record(60.0, 12.0, seed=901, duration=args.duration)
     print(f"record simulated in {time.perf_counter() - t:.1f} s (not counted)")
 
-    kw = {} if args.iterations is None else {"iterations": args.iterations}
+    kw = {"wheelset": 1} if args.iterations is None else {"wheelset": 1, "iterations": args.iterations}
+    if args.drives:
+        return drives(args.duration, args.healthy, kw, identify, simulate_record, np)
     if args.skip_single:
         return _batch(args, kw, identify, simulate_records, np)
     t = time.perf_counter()
@@ -106,10 +117,10 @@ def main() -> None:
     print(f"one identification of a {args.duration:g} s record: {t_first:.1f} s incl. compilation, {t_second:.1f} s compiled")
     print(f"  {r}  (truth {1e3 * truth['length']:.2f} mm)")
     t = time.perf_counter()
-    r32 = identify(rec, dtype=jnp.float32)
+    r32 = identify(rec, dtype=jnp.float32, **kw)
     t32_first = time.perf_counter() - t
     t = time.perf_counter()
-    identify(rec, dtype=jnp.float32)
+    identify(rec, dtype=jnp.float32, **kw)
     t32 = time.perf_counter() - t
     print(f"the same in float32: {t32_first:.1f} s incl. compilation, {t32:.1f} s compiled "
           f"({t_second / t32:.2f}x faster than float64 compiled)\n  {r32}")
@@ -147,6 +158,36 @@ def main() -> None:
         _batch(args, kw, identify, simulate_records, np)
     else:
         _peak()
+
+
+def drives(duration, n_healthy, kw, identify, simulate_record, np):
+    """The drive unknown (four drives, one batch) against the drive given, on one record."""
+    rec, truth = simulate_record(60.0, 12.0, seed=902, duration=duration, wheelset=2)
+    kw = {k: v for k, v in kw.items() if k != "wheelset"}
+    times = {}
+    for name, wheelset in (("given", 2), ("auto", "auto")):
+        t = time.perf_counter()
+        r = identify(rec, wheelset=wheelset, **kw)
+        first = time.perf_counter() - t
+        t = time.perf_counter()
+        identify(rec, wheelset=wheelset, **kw)
+        times[name] = (first, time.perf_counter() - t)
+        print(f"wheelset={wheelset!r}: {first:.1f} s incl. compilation, {times[name][1]:.1f} s compiled; {r}")
+        print("  drives: " + "; ".join(f"{k}: D(0) = {t_.detection_statistic:.1f}{' detected' if t_.detected else ''}, "
+                                      f"{1e3 * t_.estimate['length']:.2f} mm" for k, t_ in r.drives.items()))
+    (gf, gs), (af, as_) = times["given"], times["auto"]
+    print(f"{duration:g} s record, truth {1e3 * truth['length']:.2f} mm on drive 2: drive unknown / drive given = "
+          f"{af / gf:.2f}x incl. compilation, {as_ / gs:.2f}x compiled")
+    if n_healthy:
+        rng = np.random.default_rng(903)
+        recs = [simulate_record(float(v), 0.0, seed=int(s), duration=duration)[0]
+                for v, s in zip(rng.uniform(45, 70, n_healthy), rng.integers(10**4, 10**5, n_healthy))]
+        t = time.perf_counter()
+        res = identify(recs, **kw)
+        alarms = [r for r in res if any(t_.detected for t_ in r.drives.values())]
+        print(f"{n_healthy} healthy records (one batch, {time.perf_counter() - t:.1f} s): {len(alarms)} with a drive "
+              f"detected; largest D(0) per record: {[round(max(t_.detection_statistic for t_ in r.drives.values()), 2) for r in res]}")
+    _peak()
 
 
 def _peak():

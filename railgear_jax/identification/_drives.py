@@ -60,8 +60,10 @@ def drives_to_test(record, wheelset) -> tuple[int, ...]:
         return (wheelset,)
     from ._record import RecordError, check_labels
 
-    acc = record["gearbox_acc_z"] if "gearbox_acc_z" in record else None
-    if acc is None or "wheelset" not in acc.dims:
+    acc = record.get("gearbox_acc_z") if hasattr(record, "get") else None
+    if acc is None:
+        return (1,)  # not a record with that channel: the first drive's `check_record` says what is wrong
+    if "wheelset" not in acc.dims:
         raise RecordError(f"wheelset={AUTO!r} needs the record's 'wheelset' coordinate (the housing of each "
                           "gearbox_acc_z column); give the suspected drive, wheelset=1..4")
     return tuple(sorted(check_labels(record["wheelset"].values, "coordinate 'wheelset'")))

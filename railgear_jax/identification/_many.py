@@ -26,8 +26,8 @@ import sys
 import time
 
 from .._progress import format_duration
-from ._files import expand_records, load_record, sha256_file
 from ._drives import AUTO
+from ._files import expand_records, load_record, sha256_file
 from ._record import RecordError
 from ._summary import (
     ERROR,

@@ -14,7 +14,6 @@ import tempfile
 
 from ..vehicle._bodies import N_WHEELSETS
 
-
 #: The columns of summary.csv, one row per record in the order the records were given:
 #: record (file name), drive (the drive found spalled, RESULT.json's `wheelset`: empty when no
 #: drive is detected; the drive given with wheelset=N; before a result, the option), the length

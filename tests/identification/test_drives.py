@@ -13,7 +13,12 @@ from _many_stand_in import stand_in_fit
 from _shared import record
 
 import railgear_jax as rg
-from railgear_jax.identification import FAMILY_LEVEL, build_problem, check_wheelset, detection_threshold
+from railgear_jax.identification import (
+    FAMILY_LEVEL,
+    build_problem,
+    check_wheelset,
+    detection_threshold,
+)
 
 
 def _false_alarm(c: float, m: int) -> float:

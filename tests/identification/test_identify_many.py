@@ -92,7 +92,8 @@ def test_every_record_has_its_row_and_a_bad_record_its_reason(tmp_path, stand_in
         assert r["status"] == "converged" and r["reason"] == ""
         assert float(r["length_lo_mm"]) < float(r["length_mm"]) < float(r["length_hi_mm"])
         assert r["detected"] in ("True", "False") and float(r["D0_likelihood_ratio"]) > 0
-        assert math.isclose(float(r["record_s"]), 0.4) and r["drive"] == "1"
+        # one housing, drive 1: the drive found when detected, none (empty) when not
+        assert math.isclose(float(r["record_s"]), 0.4) and r["drive"] == ("1" if r["detected"] == "True" else "")
     assert rep.n_failed == 0 and len(rep.computed) == len(paths)
     # one group (same sample rate and housing): every batch is one program of the default batch size
     assert {c for c in stand_in} == {(4, stand_in[0][1])} and rep.groups == 1
@@ -100,7 +101,9 @@ def test_every_record_has_its_row_and_a_bad_record_its_reason(tmp_path, stand_in
     import hashlib
 
     assert stored["record_sha256"] == hashlib.sha256(paths[0].read_bytes()).hexdigest()
-    assert stored["wheelset"] == 1 and stored["settings"]["iterations"] == 2
+    assert stored["wheelset"] == (1 if stored["detected"] else None) and stored["settings"]["iterations"] == 2
+    assert list(stored["drives"]) == ["1"] and stored["settings"]["wheelset"] == "auto"
+    assert {r["drive"] for r in rows if r["record"] != "nan.nc"} == {"1", ""}  # some of the stand-in's records detected, some not
 
 
 def test_a_record_that_raises_fails_alone_and_sets_the_exit_status(tmp_path, stand_in, capsys, monkeypatch):
