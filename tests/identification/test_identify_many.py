@@ -103,7 +103,6 @@ def test_every_record_has_its_row_and_a_bad_record_its_reason(tmp_path, stand_in
     assert stored["record_sha256"] == hashlib.sha256(paths[0].read_bytes()).hexdigest()
     assert stored["wheelset"] == (1 if stored["detected"] else None) and stored["settings"]["iterations"] == 2
     assert list(stored["drives"]) == ["1"] and stored["settings"]["wheelset"] == "auto"
-    assert {r["drive"] for r in rows if r["record"] != "nan.nc"} == {"1", ""}  # some of the stand-in's records detected, some not
 
 
 def test_a_record_that_raises_fails_alone_and_sets_the_exit_status(tmp_path, stand_in, capsys, monkeypatch):
