@@ -90,7 +90,7 @@ def main() -> None:
     import jax.numpy as jnp
     import numpy as np
 
-    sys.path.insert(0, str(Path(__file__).resolve().parents[1] / "tests"))
+    sys.path.insert(0, str(Path(__file__).resolve().parents[1] / "tests" / "identification"))
     from test_identify import simulate_record, simulate_records  # the one place that makes synthetic records
 
     from railgear_jax import Vehicle
@@ -130,7 +130,7 @@ def main() -> None:
     problem = build_problem(rec, veh, nuisance=DEFAULT_NUISANCE, iterations=10)
     cfg = problem.settings
     v = problem.shaft_rate * veh.wheel_radius / veh.ratio
-    fm = R.model(problem, veh)
+    fm = R.forward_model(problem, veh)
     theta = jnp.asarray(problem.start_coordinates((8e-3,))[0])
     y0, _ = jax.jit(fm.quiet_start)(problem.physical(theta), v)
     f = R.residual_fn(problem, veh, v)
@@ -223,7 +223,7 @@ def indicator_study() -> None:
     import jax
 
     jax.config.update("jax_enable_x64", True)
-    sys.path.insert(0, str(Path(__file__).resolve().parents[1] / "tests"))
+    sys.path.insert(0, str(Path(__file__).resolve().parents[1] / "tests" / "identification"))
     from test_identify import simulate_record
 
     from railgear_jax.identification import indicator_information
@@ -241,7 +241,7 @@ def phase_study() -> None:
     jax.config.update("jax_enable_x64", True)
     import jax.numpy as jnp
 
-    sys.path.insert(0, str(Path(__file__).resolve().parents[1] / "tests"))
+    sys.path.insert(0, str(Path(__file__).resolve().parents[1] / "tests" / "identification"))
     from test_identify import simulate_record
 
     from railgear_jax import Vehicle
@@ -297,7 +297,7 @@ def drift_study(windows: int) -> None:
     import jax.numpy as jnp
     import numpy as np
 
-    sys.path.insert(0, str(Path(__file__).resolve().parents[1] / "tests"))
+    sys.path.insert(0, str(Path(__file__).resolve().parents[1] / "tests" / "identification"))
     from test_identify import SMOOTH_CASES, simulate_record
 
     from railgear_jax import Vehicle

@@ -72,7 +72,7 @@ def main() -> None:
     import jax.numpy as jnp
     import numpy as np
 
-    sys.path.insert(0, str(Path(__file__).resolve().parents[1] / "tests"))
+    sys.path.insert(0, str(Path(__file__).resolve().parents[1] / "tests" / "identification"))
     from test_identify import simulate_record  # the one place that makes synthetic records
 
     from railgear_jax import Vehicle
