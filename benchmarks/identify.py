@@ -277,7 +277,7 @@ def phase_study() -> None:
     steps = {"length +2 mm": {"length": true["length"] + 2e-3}, "eccentricity +5 um": {"eccentricity": true["eccentricity"] + 5e-6},
              "phase +0.5 rad": {"eccentricity_phase": math.pi + 0.5}, "phase +1.5 rad": {"eccentricity_phase": math.pi + 1.5}}
     # the drives' wheels creep at different rates: their mesh phases drift against each other
-    _, creep = jax.jit(R.model(problem, veh).quiet_start)(problem.physical(th0), v)
+    _, creep = jax.jit(R.forward_model(problem, veh).quiet_start)(problem.physical(th0), v)
     beat = 2 * math.pi * veh.wheel_radius / (veh.gear.gear_teeth * jnp.abs(creep[1:] - creep[0]))
     print(f"creep of the four wheelsets {[round(float(c), 4) for c in creep]} m/s: mesh beat periods against drive 1 "
           f"{[round(float(b), 2) for b in beat]} s")
