@@ -122,3 +122,30 @@ def test_auto_tests_the_drives_whose_housings_the_record_holds():
     assert [list(p.housings) for p in both.values()] == [[0, 2, 0, 2]] * 2
     with pytest.raises(rg.RecordError, match="not housing 2"):
         _identify.build_problems(rec, rg.Vehicle(), {**build, "wheelset": 2})
+
+
+def test_the_command_tests_every_drive_by_default_and_writes_the_drive_found(tmp_path, capsys, monkeypatch):
+    """`railgear identify` without --wheelset asks for "auto" and writes RESULT.json's `wheelset` and
+    `drives` (the fit replaced by the combination of fixed per-drive results)."""
+    from railgear_jax import cli
+    from railgear_jax.identification import _identify
+
+    path = tmp_path / "r.nc"
+    record(duration=0.4, n_h=2).assign_coords(wheelset=[1, 3]).to_netcdf(path)
+    asked = []
+
+    def fake(rec, vehicle, *, wheelset, **kw):
+        asked.append(wheelset)
+        return _fake({1: 1.0, 3: 40.0} if wheelset == "auto" else {wheelset: 40.0}, given=wheelset != "auto")
+
+    monkeypatch.setattr(_identify, "identify", fake)
+    assert cli.main(["identify", str(path), "--out", str(tmp_path / "a.json")]) == 0
+    out = json.loads((tmp_path / "a.json").read_text())
+    assert asked == ["auto"] and out["wheelset"] == 3 and set(out["drives"]) == {"1", "3"}
+    text = capsys.readouterr().out
+    assert "spalled drive: 3" in text and "threshold 3.82" in text
+    assert cli.main(["identify", str(path), "--wheelset", "3", "--out", str(tmp_path / "b.json")]) == 0
+    out = json.loads((tmp_path / "b.json").read_text())
+    assert asked[-1] == 3 and out["wheelset"] == 3 and list(out["drives"]) == ["3"]
+    assert cli.main(["identify", str(path), "--wheelset", "2", "--out", str(tmp_path / "c.json")]) == 2
+    assert "not housing 2" in capsys.readouterr().err and not (tmp_path / "c.json").exists()
