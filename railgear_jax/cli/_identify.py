@@ -142,8 +142,8 @@ def main(args: argparse.Namespace) -> int:
     except (CliError, ValueError) as e:  # RecordError is a ValueError
         print(f"railgear identify: {' '.join(str(e).split())}", file=sys.stderr)
         return 2
-    from ..identification._files import load_record, sha256_file
     from ..identification._drives import drives_to_test
+    from ..identification._files import load_record, sha256_file
     from ..identification._record import RecordError, check_record
 
     try:
