@@ -59,6 +59,7 @@ _PUBLIC: dict[str, str] = {
     "register_indicator": ".signal",
     # studies
     "reproduce": ".study.reproduce",
+    "robustness": ".study.robustness",
     "SweepSpec": ".study.sweep",
     "load_sweep_spec": ".study.sweep",
     "run_sweep": ".study.sweep",

@@ -14,7 +14,7 @@ from ._common import CliError as CliError
 # Each entry is a module with `register(subparsers)`: one sub-command per owning module.
 # These modules import only argparse and the standard library at module level, so that
 # `railgear --help` and argument errors cost no JAX import of their own.
-_COMMAND_MODULES: tuple[str, ...] = ("._tvms", "._simulate", "._sweep", "._reproduce", "._identify")
+_COMMAND_MODULES: tuple[str, ...] = ("._tvms", "._simulate", "._sweep", "._reproduce", "._robustness", "._identify")
 
 
 def build_parser() -> Parser:

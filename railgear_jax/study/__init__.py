@@ -1,8 +1,9 @@
 """Many runs: the TVMS study (`_tvms_study`), sweeps (`railgear_jax.study.sweep`) and the
 paper's Section 4 study (`railgear_jax.study.reproduce`) and its findings as measured
-quantities (`railgear_jax.study.findings`)."""
+quantities (`railgear_jax.study.findings`) and their robustness to the assumptions
+(`railgear_jax.study.robustness`)."""
 
-_SUBPACKAGES = ("sweep", "reproduce", "findings")
+_SUBPACKAGES = ("sweep", "reproduce", "findings", "robustness")
 
 
 def __getattr__(name: str):

@@ -289,6 +289,15 @@ class Vehicle(eqx.Module):
     def without_resistance(self) -> "Vehicle":
         return eqx.tree_at(lambda v: (v.davis_a, v.davis_b, v.davis_c), self, (0.0, 0.0, 0.0))
 
+    @classmethod
+    def calibrated_to_paper(cls) -> "Vehicle":
+        """`Vehicle()` with the assumptions fitted to the paper's Fig. 8 / Fig. 10 sizes (a named
+        alternative; the defaults stay the documented ones). The values, how they were obtained
+        and the loss reached are in one table: `railgear_jax.study.findings.CALIBRATED`."""
+        from ..study.findings._calibrated import calibrated_vehicle
+
+        return calibrated_vehicle(cls())
+
     # ---- parameters by dotted path ---------------------------------------------------------
     def leaf_paths(self) -> tuple[str, ...]:
         """The dotted path of every float parameter ("kzp", "gear.face_width", ...)."""

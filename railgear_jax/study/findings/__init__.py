@@ -13,6 +13,11 @@ its printed verdicts from here.
 `short_cf_change`: #3 on a constant-speed window, with the smooth crest factor
 `smooth_crest_factor`) with respect to physical assumptions by forward mode, each derivative
 scaled by the assumption's plausible range.
+
+`paper_form(vehicle)` is the paper-sized short form (a traction window at 70 km/h, the CF as
+CF_64) of #3, #4 and #6's gap (`PAPER_FORM_FINDINGS`); `calibrate()` fits `CALIBRATED_NAMES`
+to the paper's sizes through it with optax, and `CALIBRATION` / `CALIBRATED` hold the result
+behind `Vehicle.calibrated_to_paper()`.
 """
 
 from ._registry import ABOUT as ABOUT
@@ -27,3 +32,20 @@ from ._sensitivity import SMOOTH_CF_ORDER as SMOOTH_CF_ORDER
 from ._sensitivity import local_sensitivities as local_sensitivities
 from ._sensitivity import short_cf_change as short_cf_change
 from ._sensitivity import smooth_crest_factor as smooth_crest_factor
+from ._calibrated import CALIBRATED as CALIBRATED
+from ._calibrated import CALIBRATION as CALIBRATION
+from ._calibrated import calibrated_vehicle as calibrated_vehicle
+from ._calibration import CALIBRATED_NAMES as CALIBRATED_NAMES
+from ._calibration import calibrate as calibrate
+from ._calibration import calibration_loss as calibration_loss
+from ._calibration import carried_targets as carried_targets
+from ._calibration import from_free as from_free
+from ._calibration import loss_function as loss_function
+from ._calibration import range_distance as range_distance
+from ._calibration import to_free as to_free
+from ._paper_form import PAPER_FORM_COMPONENTS as PAPER_FORM_COMPONENTS
+from ._paper_form import PAPER_FORM_FINDINGS as PAPER_FORM_FINDINGS
+from ._paper_form import paper_form as paper_form
+from ._registry import PAPER_CF_CHANGE as PAPER_CF_CHANGE
+from ._registry import PAPER_LONGITUDINAL_GAP as PAPER_LONGITUDINAL_GAP
+from ._registry import PAPER_OTHERS_BOUND as PAPER_OTHERS_BOUND

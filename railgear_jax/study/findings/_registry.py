@@ -32,6 +32,12 @@ SIDEBAND_SIGNIFICANT_DB = 3.0
 MATCH_FRACTION = 0.10
 #: #5: a line "fits" when its R^2 reaches this.
 LINEAR_R2 = 0.98
+#: The paper's sizes at the largest spall: the vertical CF change (#3, "about +8 %"), the
+#: longitudinal CF change below the vertical one (#6, "about 3 points"), and the bound on the
+#: other three indicators' changes (#4, "less than 1 %"), % and points.
+PAPER_CF_CHANGE = 8.0
+PAPER_LONGITUDINAL_GAP = 3.0
+PAPER_OTHERS_BOUND = 1.0
 #: The largest spall of the paper's study, mm: the sizes it states (#3, #4, #6) are at this length.
 PAPER_LARGEST_MM = 20.0
 #: #1: the loss extent "does not widen" when it moves by less than this fraction over the lengths.
@@ -240,11 +246,11 @@ FINDINGS: dict[str, Finding] = {
                 "smallest rise of eq. (30) between neighbouring lengths over the four indicators, percentage points",
                 "> 0", lambda s: _smallest_step(s, "vertical"), lambda v: bool(v > 0)),
         Finding("cf_change_20mm", 3, "Fig. 8", "the crest factor is the most sensitive, about +8 % at 20 mm",
-                "eq. (30) of the vertical CF at 20 mm, %", f"within {ABOUT:.0%} of +8 % (6 to 10 %)",
-                cf_change_largest, _about(8.0)),
+                "eq. (30) of the vertical CF at 20 mm, %", f"within {ABOUT:.0%} of +{PAPER_CF_CHANGE:g} % (6 to 10 %)",
+                cf_change_largest, _about(PAPER_CF_CHANGE)),
         Finding("others_below_1pct", 4, "Fig. 8", "RMS, kurtosis and variance change by less than 1 % at 20 mm",
-                "largest abs. eq. (30) of RMS, kurtosis, variance at 20 mm, %", "< 1 %",
-                others_largest, lambda v: bool(v < 1.0)),
+                "largest abs. eq. (30) of RMS, kurtosis, variance at 20 mm, %", f"< {PAPER_OTHERS_BOUND:g} %",
+                others_largest, lambda v: bool(v < PAPER_OTHERS_BOUND)),
         Finding("cf_linear_in_length", 5, "Fig. 8", "the crest factor grows linearly with spall length once the fault exists",
                 "R^2 of a line through the CF change over the spalled lengths", f">= {LINEAR_R2:g}",
                 cf_linearity, lambda v: bool(v >= LINEAR_R2)),
@@ -252,8 +258,8 @@ FINDINGS: dict[str, Finding] = {
                 "[smallest longitudinal rise, CF minus largest other change, vertical minus longitudinal CF change], points",
                 "all three > 0", longitudinal_order, lambda v: bool(np.all(v > 0))),
         Finding("longitudinal_gap", 6, "Fig. 10", "the longitudinal CF change is about 3 points below the vertical one",
-                "vertical minus longitudinal CF change at 20 mm, points", f"within {ABOUT:.0%} of 3 (2.25 to 3.75)",
-                longitudinal_gap, _about(3.0)),
+                "vertical minus longitudinal CF change at 20 mm, points", f"within {ABOUT:.0%} of {PAPER_LONGITUDINAL_GAP:g} (2.25 to 3.75)",
+                longitudinal_gap, _about(PAPER_LONGITUDINAL_GAP)),
         Finding("smooth_cf_orders_windows", 7, "Fig. 9a", "on a smooth track the CF every 2 s orders the severities in every window",
                 "fraction of windows with the CF strictly rising with length", "= 1", smooth_cf_ordered, lambda v: bool(v == 1.0)),
         Finding("cf_speed_slope", 8, "Fig. 9a", "the CF is lower at low speeds than at high speeds",

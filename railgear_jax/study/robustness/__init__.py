@@ -1,0 +1,29 @@
+"""Which of the paper's findings survive the parameters it does not give.
+
+`robustness(out, config)` writes into folder `out`, in three resumable stages:
+
+1. **sensitivities** — `sensitivities.csv` and `tornado_<finding>.png`: for each finding the
+   paper-sized short form measures (`railgear_jax.study.findings.PAPER_FORM_FINDINGS`: #3,
+   #4, #6's gap), (high - low) dF/dtheta of each assumption by forward mode, ranked.
+2. **calibration** — `calibration.json`, `calibration.csv`: the assumptions fitted to the
+   paper's sizes (`calibrate`; the quick form reports the stored table `CALIBRATION`), each
+   value's distance from its default in units of its range, the loss.
+3. **comparison** — `comparison.csv`: every finding's verdict (the findings registry on
+   `reproduce`) at the defaults and at the calibrated values, and "holds across the plausible
+   ranges?" to first order: the value at the defaults +- its summed |scaled sensitivities|
+   against the predicate (only for the findings with a short form).
+
+`QUICK` (the leading six assumptions, the stored calibration, `reproduce`'s quick form) and
+`FULL` (every physical Vehicle assumption, the calibration run again, the paper's run);
+`railgear robustness --out DIR [--quick]` runs them.
+"""
+
+from ._config import FULL as FULL
+from ._config import LEADING_NAMES as LEADING_NAMES
+from ._config import QUICK as QUICK
+from ._config import RobustnessConfig as RobustnessConfig
+from ._config import vehicle_assumptions as vehicle_assumptions
+from ._outputs import CALIBRATION_COLUMNS as CALIBRATION_COLUMNS
+from ._outputs import COMPARISON_COLUMNS as COMPARISON_COLUMNS
+from ._outputs import SENSITIVITY_COLUMNS as SENSITIVITY_COLUMNS
+from ._study import robustness as robustness

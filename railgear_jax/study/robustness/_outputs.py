@@ -1,0 +1,79 @@
+"""The robustness study's tables and figures: rows in, CSV / JSON / PNG out, and the
+first-order reading of the sensitivities against a finding's predicate."""
+
+from __future__ import annotations
+
+import csv
+import io
+import json
+
+import numpy as np
+
+#: Points at which a finding's first-order interval is tested against its predicate.
+INTERVAL_POINTS = 101
+
+SENSITIVITY_COLUMNS = ("finding", "rank", "assumption", "unit", "low", "high", "default",
+                       "short_form_value", "scaled_sensitivity")
+CALIBRATION_COLUMNS = ("assumption", "unit", "low", "high", "default", "calibrated", "range_distance",
+                       "loss_at_defaults", "loss")
+COMPARISON_COLUMNS = ("finding", "row", "figure", "claim", "criterion", "value_defaults", "verdict_defaults",
+                      "value_calibrated", "verdict_calibrated", "changed", "first_order_low", "first_order_high",
+                      "holds across the plausible ranges? (first order)")
+
+
+def _csv_text(columns, rows) -> str:
+    buf = io.StringIO()
+    w = csv.DictWriter(buf, fieldnames=list(columns), lineterminator="\n")
+    w.writeheader()
+    for r in rows:
+        w.writerow({c: r[c] for c in columns})
+    return buf.getvalue()
+
+
+def write_csv(out, name: str, columns, rows) -> None:
+    text = _csv_text(columns, rows)
+    out.write(name, lambda p: p.write_text(text))
+
+
+def write_json(out, name: str, data) -> None:
+    text = json.dumps(data, indent=1)
+    out.write(name, lambda p: p.write_text(text))
+
+
+def tornado_name(finding: str) -> str:
+    return f"tornado_{finding}.png"
+
+
+def write_tornado(out, finding: str, rows, unit: str) -> None:
+    """Horizontal bars of (high - low) dF/dtheta of one finding, the largest on top."""
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    rows = sorted(rows, key=lambda r: r["rank"], reverse=True)
+    vals = [r["scaled_sensitivity"] for r in rows]
+    fig, ax = plt.subplots(figsize=(7.0, 1.2 + 0.28 * len(rows)))
+    ax.barh([r["assumption"] for r in rows], vals, color=["tab:red" if v < 0 else "tab:blue" for v in vals])
+    ax.axvline(0.0, color="k", lw=0.8)
+    ax.set_xlabel(f"(high - low) dF/dtheta, {unit} (first order, paper-sized short form)")
+    ax.set_title(f"{finding}: value {rows[0]['short_form_value']:+.4g} {unit} at the defaults")
+    fig.tight_layout()
+    out.write(tornado_name(finding), lambda p: fig.savefig(p, dpi=100))
+    plt.close(fig)
+
+
+def first_order_interval(value: float, short_value: float, scaled) -> tuple[float, float]:
+    """The registry's value +- its summed |scaled sensitivities|, carried from the short form
+    by their ratio: value (1 +- sum|s_i| / |short_value|)."""
+    r = float(np.sum(np.abs(scaled))) / abs(short_value)
+    return value - abs(value) * r, value + abs(value) * r
+
+
+def holds_across(finding, low: float, high: float) -> str:
+    """"yes" / "no" / "depends": whether the predicate holds at every, no or some of
+    `INTERVAL_POINTS` points of [low, high]."""
+    if not (np.isfinite(low) and np.isfinite(high)):
+        return "not measurable here"
+    held = [finding.holds(x) for x in np.linspace(low, high, INTERVAL_POINTS)]
+    return "yes" if all(held) else "no" if not any(held) else "depends"

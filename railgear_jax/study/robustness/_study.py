@@ -1,0 +1,192 @@
+"""`robustness(out, config)`: the local sensitivities, the calibration and the comparison of
+the findings at the defaults and at the calibrated values, as resumable stages.
+
+Each stage is recorded in `stages.json` with a fingerprint of what it ran with, through the
+mechanism of `reproduce` (`reproduce._study`); a stage whose files are present with the same
+fingerprint is loaded, not recomputed (`force=True` redoes all). The comparison's two
+`reproduce` runs go to `reproduce-defaults/` and `reproduce-calibrated/` in `out`, and
+resume there by `reproduce`'s own stages.
+"""
+
+from __future__ import annotations
+
+import csv
+import json
+import sys
+import time
+
+import numpy as np
+
+from ..reproduce._study import _read_stages, _stage_done, _write_stages
+from . import _outputs
+from ._config import CALIBRATION_FILES, COMPARISON_FILES, QUICK, SENSITIVITY_FILES, RobustnessConfig
+
+#: The unit of each paper-form finding's value.
+_UNITS = {"cf_change_20mm": "%", "others_below_1pct": "%", "longitudinal_gap": "points"}
+
+
+def _log(msg: str, progress: bool) -> None:
+    if progress:
+        print(f"railgear robustness: {msg}", file=sys.stderr, flush=True)
+
+
+def compute_sensitivities(config: RobustnessConfig, progress: bool = False) -> list[dict]:
+    """The paper-form findings' values at the defaults and (high - low) dF/dtheta for each of
+    `config.assumption_names`, by forward mode; rows ranked by |scaled| per finding."""
+    import jax.numpy as jnp
+
+    from ..._assumption_model import assumption
+    from ..findings._paper_form import PAPER_FORM_FINDINGS, paper_form
+    from ..findings._sensitivity import local_sensitivities
+
+    names = config.assumption_names
+    form = dict(config.form)
+
+    def f(v):
+        y = paper_form(v, solver="scan", **form)
+        return jnp.stack([g(y) for g in PAPER_FORM_FINDINGS.values()])
+
+    value, scaled = local_sensitivities(f, names)
+    value, scaled = np.asarray(value), np.asarray(scaled)
+    rows = []
+    for i, key in enumerate(PAPER_FORM_FINDINGS):
+        order = np.argsort(-np.abs(scaled[i]))
+        for rank, j in enumerate(order, 1):
+            a = assumption(names[j])
+            rows.append({"finding": key, "rank": rank, "assumption": names[j], "unit": a.unit, "low": a.low,
+                         "high": a.high, "default": a.value, "short_form_value": float(value[i]),
+                         "scaled_sensitivity": float(scaled[i, j])})
+    return rows
+
+
+def compute_calibration(config: RobustnessConfig, progress: bool = False) -> dict:
+    """The calibration: run again (`config.recalibrate`) or the stored table."""
+    from ..findings._calibrated import CALIBRATION
+    from ..findings._calibration import calibrate, range_record
+
+    if config.recalibrate:
+        return {**calibrate(iterations=config.iterations, progress=progress, **dict(config.form)), "source": "computed"}
+    return {**CALIBRATION, **range_record(CALIBRATION["names"], CALIBRATION["values"]),
+            "source": "stored: railgear_jax.study.findings.CALIBRATION"}
+
+
+def _calibration_rows(cal: dict) -> list[dict]:
+    from ..._assumption_model import assumption
+
+    return [{"assumption": n, "unit": assumption(n).unit, "low": lo, "high": hi, "default": d, "calibrated": x,
+             "range_distance": r, "loss_at_defaults": cal["loss_at_defaults"], "loss": cal["loss"]}
+            for n, lo, hi, d, x, r in zip(cal["names"], cal["low"], cal["high"], cal["defaults"], cal["values"], cal["range_distance"])]
+
+
+def compute_comparison(out, config: RobustnessConfig, cal: dict, sensitivities: list[dict], progress: bool = False) -> list[dict]:
+    """The registry's verdicts on `reproduce` at the defaults and at the calibrated values, with
+    the first-order interval of each paper-form finding over the plausible ranges."""
+    from ..._assumption_model import with_assumption
+    from ..._io import output_dir
+    from ...vehicle import Vehicle
+    from ..findings import FINDINGS, evaluate
+    from ..reproduce import reproduce
+
+    vehicle = Vehicle()
+    for n, x in zip(cal["names"], cal["values"]):
+        vehicle = with_assumption(vehicle, n, x)
+    _log("comparison: reproduce at the defaults ...", progress)
+    at_defaults = evaluate(reproduce(output_dir(out.requested / "reproduce-defaults"), config.study, progress=progress))
+    _log("comparison: reproduce at the calibrated values ...", progress)
+    at_calibrated = evaluate(reproduce(output_dir(out.requested / "reproduce-calibrated"), config.study, vehicle=vehicle, progress=progress))
+    rows = []
+    for key, f in FINDINGS.items():
+        d, c = at_defaults[key], at_calibrated[key]
+        mine = [r for r in sensitivities if r["finding"] == key]
+        low = high = float("nan")
+        across = "not measured (no short form)"
+        if mine:
+            low, high = _outputs.first_order_interval(float(d.value), mine[0]["short_form_value"], [r["scaled_sensitivity"] for r in mine])
+            across = _outputs.holds_across(f, low, high)
+        rows.append({"finding": key, "row": f.row, "figure": f.figure, "claim": f.claim, "criterion": f.criterion,
+                     "value_defaults": _outputs_value(d.value), "verdict_defaults": d.word,
+                     "value_calibrated": _outputs_value(c.value), "verdict_calibrated": c.word,
+                     "changed": d.holds != c.holds, "first_order_low": low, "first_order_high": high,
+                     "holds across the plausible ranges? (first order)": across})
+    return rows
+
+
+def _outputs_value(v) -> str:
+    a = np.atleast_1d(np.asarray(v, dtype=float))
+    return " ".join("nan" if np.isnan(x) else f"{x:.6g}" for x in a)
+
+
+def _read_csv(path) -> list[dict]:
+    with open(path, newline="") as fh:
+        rows = list(csv.DictReader(fh))
+    for r in rows:
+        for k in ("rank",):
+            r[k] = int(r[k])
+        for k in ("low", "high", "default", "short_form_value", "scaled_sensitivity"):
+            r[k] = float(r[k])
+    return rows
+
+
+def robustness(out, config: RobustnessConfig = QUICK, *, force: bool = False, progress: bool = True) -> dict:
+    """Run the robustness study into folder `out` (a path or an `OutputDir`); returns a summary
+    dict (the stages' results and timings). Files: sensitivities.csv, tornado_<finding>.png,
+    calibration.json, calibration.csv, comparison.csv, stages.json, and the two `reproduce`
+    folders of the comparison."""
+    from ..._io import output_dir
+    from ..._precision import require_x64
+    from ..findings._paper_form import PAPER_FORM_FINDINGS
+
+    require_x64("robustness")
+    if not isinstance(config, RobustnessConfig):
+        raise TypeError(f"config must be a RobustnessConfig, got {type(config).__name__}")
+    out = output_dir(out, "railgear-robustness-")
+    stages = {} if force else _read_stages(out)
+    timings = {}
+
+    t0 = time.perf_counter()
+    files = SENSITIVITY_FILES + tuple(_outputs.tornado_name(k) for k in PAPER_FORM_FINDINGS)
+    fp = config.fingerprint("names", "form")
+    names = config.assumption_names
+    if _stage_done(out, stages, "sensitivities", fp, files):
+        _log("stage 1/3 sensitivities: already done, loading sensitivities.csv", progress)
+        sens = _read_csv(out.requested / "sensitivities.csv")
+    else:
+        _log(f"stage 1/3 sensitivities: {len(PAPER_FORM_FINDINGS)} findings x {len(names)} assumptions by forward mode ...", progress)
+        sens = compute_sensitivities(config, progress)
+        _outputs.write_csv(out, "sensitivities.csv", _outputs.SENSITIVITY_COLUMNS, sens)
+        for k in PAPER_FORM_FINDINGS:
+            _outputs.write_tornado(out, k, [r for r in sens if r["finding"] == k], _UNITS[k])
+        stages["sensitivities"] = {"fingerprint": fp, "wall_s": time.perf_counter() - t0}
+        _write_stages(out, stages)
+    timings["sensitivities_s"] = time.perf_counter() - t0
+
+    t0 = time.perf_counter()
+    fp = config.fingerprint("recalibrate", "iterations", "form")
+    if _stage_done(out, stages, "calibration", fp, CALIBRATION_FILES):
+        _log("stage 2/3 calibration: already done, loading calibration.json", progress)
+        cal = json.loads((out.requested / "calibration.json").read_text())
+    else:
+        what = f"{config.iterations} optax iterations" if config.recalibrate else "the stored table"
+        _log(f"stage 2/3 calibration: {what} ...", progress)
+        cal = compute_calibration(config, progress)
+        _outputs.write_json(out, "calibration.json", cal)
+        _outputs.write_csv(out, "calibration.csv", _outputs.CALIBRATION_COLUMNS, _calibration_rows(cal))
+        stages["calibration"] = {"fingerprint": fp, "wall_s": time.perf_counter() - t0}
+        _write_stages(out, stages)
+    timings["calibration_s"] = time.perf_counter() - t0
+
+    t0 = time.perf_counter()
+    fp = config.fingerprint("names", "form", "study") + "-" + json.dumps(cal["values"])
+    if _stage_done(out, stages, "comparison", fp, COMPARISON_FILES):
+        _log("stage 3/3 comparison: already done, loading comparison.csv", progress)
+        with open(out.requested / "comparison.csv", newline="") as fh:
+            comparison = list(csv.DictReader(fh))
+    else:
+        _log("stage 3/3 comparison: the findings registry at the defaults and at the calibrated values ...", progress)
+        comparison = compute_comparison(out, config, cal, sens, progress)
+        _outputs.write_csv(out, "comparison.csv", _outputs.COMPARISON_COLUMNS, comparison)
+        stages["comparison"] = {"fingerprint": fp, "wall_s": time.perf_counter() - t0}
+        _write_stages(out, stages)
+    timings["comparison_s"] = time.perf_counter() - t0
+    _log(f"done in {sum(timings.values()):.1f} s -> {out.where()}", progress)
+    return {"sensitivities": sens, "calibration": cal, "comparison": comparison, "timings_s": timings, "out": str(out.path)}
