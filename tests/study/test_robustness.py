@@ -90,6 +90,7 @@ def test_the_calibrated_vehicle_is_closer_to_the_papers_sizes_than_the_defaults(
 
 
 # ---- the study's files on a small configuration ----------------------------------------------
+# (slow: compiling the forward-mode pass and two reproduce runs takes 4-5 minutes on 2 shared cores)
 
 TINY = RobustnessConfig(
     names=("coupling_torsional_stiffness", "face_width"),
@@ -113,6 +114,7 @@ def _rows(path):
         return r.fieldnames, list(r)
 
 
+@pytest.mark.slow
 def test_the_study_writes_its_tables_with_their_columns(study):
     cols, sens = _rows(study / "sensitivities.csv")
     assert tuple(cols) == SENSITIVITY_COLUMNS
@@ -137,6 +139,7 @@ def test_the_study_writes_its_tables_with_their_columns(study):
     assert {k for k, v in across.items() if v != "not measured (no short form)"} <= set(PAPER_FORM_FINDINGS)
 
 
+@pytest.mark.slow
 def test_a_finished_stage_is_not_recomputed(study, monkeypatch):
     calls = []
 
@@ -160,4 +163,4 @@ def test_a_bad_out_is_refused_before_any_work(out, tmp_path, capsys):
     out = out.replace("FILE", str(tmp_path / "FILE"))
     assert cli.main(["robustness", "--quick", "--out", out]) == 2
     err = capsys.readouterr().err.strip().splitlines()
-    assert len(err) == 1 and err[0].startswith("railgear robustness: --out"), err
+    assert len(err) == 1 and err[0].startswith("railgear robustness: error: --out:"), err

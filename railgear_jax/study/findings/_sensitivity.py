@@ -89,8 +89,8 @@ def assumption_values(names: Sequence[str], vehicle=None):
 
 
 def local_sensitivities(finding, names: Sequence[str], vehicle=None):
-    """(value, scaled): the finding `finding(vehicle) -> scalar` at `vehicle` (default
-    `Vehicle()`) and (high - low) dF/dtheta for each assumption of `names` (k,), by forward
+    """(value, scaled): the finding `finding(vehicle) -> scalar` (or (m,) vector) at `vehicle`
+    (default `Vehicle()`) and (high - low) dF/dtheta for each assumption of `names` ((k,) or (m, k)), by forward
     mode: one tangent per assumption, batched (jax.jacfwd).
 
     "dedendum_coefficient" has no finite derivative at its default: the ISO 53 A rack's tip
@@ -120,4 +120,5 @@ def local_sensitivities(finding, names: Sequence[str], vehicle=None):
     if not bool(jnp.all(jnp.isfinite(jac))):
         raise ValueError(f"local_sensitivities: derivatives not finite for {list(names)}; an entry at a limit of its model "
                          "(dedendum_coefficient at its default) spreads nan through the batch: leave it out")
-    return value, jac * span
+    # a vector finding (m,) has a jacobian (m, k): each row scaled by the ranges
+    return value, jac * span.reshape((1,) * (jac.ndim - 1) + span.shape)
