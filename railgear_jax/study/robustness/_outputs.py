@@ -9,8 +9,9 @@ import json
 
 import numpy as np
 
-#: Points at which a finding's first-order interval is tested against its predicate.
-INTERVAL_POINTS = 101
+#: Points at which a finding's first-order interval is tested against its predicate (spaced by
+#: 1e-4 of the interval, so that a narrow band, "about 3 points" on +-150, is not stepped over).
+INTERVAL_POINTS = 10_001
 
 SENSITIVITY_COLUMNS = ("finding", "rank", "assumption", "unit", "low", "high", "default",
                        "short_form_value", "scaled_sensitivity")
