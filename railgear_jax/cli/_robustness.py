@@ -46,6 +46,7 @@ def main(args: argparse.Namespace) -> int:
     result = robustness(out, QUICK if args.quick else FULL, force=args.force, progress=True)
     for r in result["comparison"]:
         print(f"#{r['row']} {r['finding']}: defaults {r['verdict_defaults']}, calibrated {r['verdict_calibrated']}; "
-              f"across the ranges (first order): {r['holds across the plausible ranges? (first order)']}")
+              f"across the ranges (first order): {r['holds across the plausible ranges? (first order)']}; "
+              f"at every range end (one at a time): {r['holds at every range end? (one at a time)']}")
     print(f"wrote sensitivities, tornado plots, calibration and comparison to {out.where()}")
     return 0

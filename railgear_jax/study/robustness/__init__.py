@@ -4,14 +4,16 @@
 
 1. **sensitivities** — `sensitivities.csv` and `tornado_<finding>.png`: for each finding the
    paper-sized short form measures (`railgear_jax.study.findings.PAPER_FORM_FINDINGS`: #3,
-   #4, #6's gap), (high - low) dF/dtheta of each assumption by forward mode, ranked.
+   #4, #6's gap), (high - low) dF/dtheta of each assumption by forward mode, ranked, and the
+   finding with that assumption at its low and at its high end, one at a time.
 2. **calibration** — `calibration.json`, `calibration.csv`: the assumptions fitted to the
    paper's sizes (`calibrate`; the quick form reports the stored table `CALIBRATION`), each
    value's distance from its default in units of its range, the loss.
 3. **comparison** — `comparison.csv`: every finding's verdict (the findings registry on
    `reproduce`) at the defaults and at the calibrated values, and "holds across the plausible
    ranges?" to first order: the value at the defaults +- its summed |scaled sensitivities|
-   against the predicate (only for the findings with a short form).
+   against the predicate, and "holds at every range end?" one at a time (the value carried to
+   each end by the short form's ratio); only for the findings with a short form.
 
 `QUICK` (the leading six assumptions, the stored calibration, `reproduce`'s quick form) and
 `FULL` (every physical Vehicle assumption, the calibration run again, the paper's run);

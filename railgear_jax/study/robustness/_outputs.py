@@ -14,12 +14,12 @@ import numpy as np
 INTERVAL_POINTS = 10_001
 
 SENSITIVITY_COLUMNS = ("finding", "rank", "assumption", "unit", "low", "high", "default",
-                       "short_form_value", "scaled_sensitivity")
+                       "short_form_value", "scaled_sensitivity", "value_at_low", "value_at_high")
 CALIBRATION_COLUMNS = ("assumption", "unit", "low", "high", "default", "calibrated", "range_distance",
                        "loss_at_defaults", "loss")
 COMPARISON_COLUMNS = ("finding", "row", "figure", "claim", "criterion", "value_defaults", "verdict_defaults",
                       "value_calibrated", "verdict_calibrated", "changed", "first_order_low", "first_order_high",
-                      "holds across the plausible ranges? (first order)")
+                      "holds across the plausible ranges? (first order)", "holds at every range end? (one at a time)")
 
 
 def _csv_text(columns, rows) -> str:
@@ -46,18 +46,23 @@ def tornado_name(finding: str) -> str:
 
 
 def write_tornado(out, finding: str, rows, unit: str) -> None:
-    """Horizontal bars of (high - low) dF/dtheta of one finding, the largest on top."""
+    """Horizontal bars of (high - low) dF/dtheta of one finding, the largest on top, and beside
+    each the finite change from its low to its high end, one at a time."""
     import matplotlib
 
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
 
     rows = sorted(rows, key=lambda r: r["rank"], reverse=True)
-    vals = [r["scaled_sensitivity"] for r in rows]
-    fig, ax = plt.subplots(figsize=(7.0, 1.2 + 0.28 * len(rows)))
-    ax.barh([r["assumption"] for r in rows], vals, color=["tab:red" if v < 0 else "tab:blue" for v in vals])
+    y = np.arange(len(rows))
+    fig, ax = plt.subplots(figsize=(7.0, 1.4 + 0.4 * len(rows)))
+    ax.barh(y + 0.2, [r["scaled_sensitivity"] for r in rows], height=0.4, color="tab:blue", label="(high - low) dF/dtheta (first order)")
+    ax.barh(y - 0.2, [r["value_at_high"] - r["value_at_low"] for r in rows], height=0.4, color="tab:orange",
+            label="F(high) - F(low), one at a time")
+    ax.set_yticks(y, [r["assumption"] for r in rows])
     ax.axvline(0.0, color="k", lw=0.8)
-    ax.set_xlabel(f"(high - low) dF/dtheta, {unit} (first order, paper-sized short form)")
+    ax.legend(fontsize=8)
+    ax.set_xlabel(f"change across the range, {unit} (paper-sized short form)")
     ax.set_title(f"{finding}: value {rows[0]['short_form_value']:+.4g} {unit} at the defaults")
     fig.tight_layout()
     out.write(tornado_name(finding), lambda p: fig.savefig(p, dpi=100))
@@ -77,4 +82,13 @@ def holds_across(finding, low: float, high: float) -> str:
     if not (np.isfinite(low) and np.isfinite(high)):
         return "not measurable here"
     held = [finding.holds(x) for x in np.linspace(low, high, INTERVAL_POINTS)]
+    return "yes" if all(held) else "no" if not any(held) else "depends"
+
+
+def holds_at_ends(finding, value: float, rows) -> str:
+    """"yes" / "no" / "depends": the predicate at the registry's value carried to each range end
+    of each assumption, one at a time (value x short form at the end / short form at the defaults)."""
+    if not np.isfinite(value):
+        return "not measurable here"
+    held = [finding.holds(value * r[end] / r["short_form_value"]) for r in rows for end in ("value_at_low", "value_at_high")]
     return "yes" if all(held) else "no" if not any(held) else "depends"

@@ -48,6 +48,7 @@ def compute_sensitivities(config: RobustnessConfig, progress: bool = False) -> l
 
     value, scaled = local_sensitivities(f, names)
     value, scaled = np.asarray(value), np.asarray(scaled)
+    ends = range_ends(names, form)
     rows = []
     for i, key in enumerate(PAPER_FORM_FINDINGS):
         order = np.argsort(-np.abs(scaled[i]))
@@ -55,8 +56,24 @@ def compute_sensitivities(config: RobustnessConfig, progress: bool = False) -> l
             a = assumption(names[j])
             rows.append({"finding": key, "rank": rank, "assumption": names[j], "unit": a.unit, "low": a.low,
                          "high": a.high, "default": a.value, "short_form_value": float(value[i]),
-                         "scaled_sensitivity": float(scaled[i, j])})
+                         "scaled_sensitivity": float(scaled[i, j]), "value_at_low": float(ends[j, 0, i]),
+                         "value_at_high": float(ends[j, 1, i])})
     return rows
+
+
+def range_ends(names, form: dict) -> np.ndarray:
+    """The paper-form findings with one assumption at a time at its low and at its high end,
+    the others at their defaults: (k, 2, n_findings)."""
+    import jax
+    import jax.numpy as jnp
+
+    from ..._assumption_model import assumption, with_assumption
+    from ...vehicle import Vehicle
+    from ..findings._paper_form import PAPER_FORM_FINDINGS, paper_form
+
+    f = jax.jit(lambda v: jnp.stack([g(paper_form(v, **form)) for g in PAPER_FORM_FINDINGS.values()]))
+    return np.array([[np.asarray(f(with_assumption(Vehicle(), n, x))) for x in (assumption(n).low, assumption(n).high)]
+                     for n in names])
 
 
 def compute_calibration(config: RobustnessConfig, progress: bool = False) -> dict:
@@ -99,15 +116,17 @@ def compute_comparison(out, config: RobustnessConfig, cal: dict, sensitivities: 
         d, c = at_defaults[key], at_calibrated[key]
         mine = [r for r in sensitivities if r["finding"] == key]
         low = high = float("nan")
-        across = "not measured (no short form)"
+        across = ends = "not measured (no short form)"
         if mine:
             low, high = _outputs.first_order_interval(float(d.value), mine[0]["short_form_value"], [r["scaled_sensitivity"] for r in mine])
             across = _outputs.holds_across(f, low, high)
+            ends = _outputs.holds_at_ends(f, float(d.value), mine)
         rows.append({"finding": key, "row": f.row, "figure": f.figure, "claim": f.claim, "criterion": f.criterion,
                      "value_defaults": _outputs_value(d.value), "verdict_defaults": d.word,
                      "value_calibrated": _outputs_value(c.value), "verdict_calibrated": c.word,
                      "changed": d.holds != c.holds, "first_order_low": low, "first_order_high": high,
-                     "holds across the plausible ranges? (first order)": across})
+                     "holds across the plausible ranges? (first order)": across,
+                     "holds at every range end? (one at a time)": ends})
     return rows
 
 
@@ -122,7 +141,7 @@ def _read_csv(path) -> list[dict]:
     for r in rows:
         for k in ("rank",):
             r[k] = int(r[k])
-        for k in ("low", "high", "default", "short_form_value", "scaled_sensitivity"):
+        for k in ("low", "high", "default", "short_form_value", "scaled_sensitivity", "value_at_low", "value_at_high"):
             r[k] = float(r[k])
     return rows
 
