@@ -20,18 +20,6 @@ to the paper's sizes through it with optax, and `CALIBRATION` / `CALIBRATED` hol
 behind `Vehicle.calibrated_to_paper()`.
 """
 
-from ._registry import ABOUT as ABOUT
-from ._registry import FINDINGS as FINDINGS
-from ._registry import MIN_SPEED_SPAN as MIN_SPEED_SPAN
-from ._registry import Finding as Finding
-from ._registry import Verdict as Verdict
-from ._registry import evaluate as evaluate
-from ._registry import findings_table as findings_table
-from ._registry import to_json as to_json
-from ._sensitivity import SMOOTH_CF_ORDER as SMOOTH_CF_ORDER
-from ._sensitivity import local_sensitivities as local_sensitivities
-from ._sensitivity import short_cf_change as short_cf_change
-from ._sensitivity import smooth_crest_factor as smooth_crest_factor
 from ._calibrated import CALIBRATED as CALIBRATED
 from ._calibrated import CALIBRATION as CALIBRATION
 from ._calibrated import calibrated_vehicle as calibrated_vehicle
@@ -46,6 +34,18 @@ from ._calibration import to_free as to_free
 from ._paper_form import PAPER_FORM_COMPONENTS as PAPER_FORM_COMPONENTS
 from ._paper_form import PAPER_FORM_FINDINGS as PAPER_FORM_FINDINGS
 from ._paper_form import paper_form as paper_form
+from ._registry import ABOUT as ABOUT
+from ._registry import FINDINGS as FINDINGS
+from ._registry import MIN_SPEED_SPAN as MIN_SPEED_SPAN
 from ._registry import PAPER_CF_CHANGE as PAPER_CF_CHANGE
 from ._registry import PAPER_LONGITUDINAL_GAP as PAPER_LONGITUDINAL_GAP
 from ._registry import PAPER_OTHERS_BOUND as PAPER_OTHERS_BOUND
+from ._registry import Finding as Finding
+from ._registry import Verdict as Verdict
+from ._registry import evaluate as evaluate
+from ._registry import findings_table as findings_table
+from ._registry import to_json as to_json
+from ._sensitivity import SMOOTH_CF_ORDER as SMOOTH_CF_ORDER
+from ._sensitivity import local_sensitivities as local_sensitivities
+from ._sensitivity import short_cf_change as short_cf_change
+from ._sensitivity import smooth_crest_factor as smooth_crest_factor

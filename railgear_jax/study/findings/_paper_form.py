@@ -27,7 +27,12 @@ from __future__ import annotations
 import jax
 import jax.numpy as jnp
 
-from ..._defaults import DEFAULT_SAMPLE_RATE, DEFAULT_SPALL_SIZE, DEFAULT_STEP, effective_step
+from ..._defaults import (
+    DEFAULT_SAMPLE_RATE,
+    DEFAULT_SPALL_SIZE,
+    DEFAULT_STEP,
+    effective_step,
+)
 from ..._units import KMH
 from ._sensitivity import PAPER_SPALL_LENGTH, smooth_crest_factor
 

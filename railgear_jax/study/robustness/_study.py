@@ -19,7 +19,13 @@ import numpy as np
 
 from ..reproduce._study import _read_stages, _stage_done, _write_stages
 from . import _outputs
-from ._config import CALIBRATION_FILES, COMPARISON_FILES, QUICK, SENSITIVITY_FILES, RobustnessConfig
+from ._config import (
+    CALIBRATION_FILES,
+    COMPARISON_FILES,
+    QUICK,
+    SENSITIVITY_FILES,
+    RobustnessConfig,
+)
 
 #: The unit of each paper-form finding's value.
 _UNITS = {"cf_change_20mm": "%", "others_below_1pct": "%", "longitudinal_gap": "points"}
