@@ -164,3 +164,16 @@ def test_a_bad_out_is_refused_before_any_work(out, tmp_path, capsys):
     assert cli.main(["robustness", "--quick", "--out", out]) == 2
     err = capsys.readouterr().err.strip().splitlines()
     assert len(err) == 1 and err[0].startswith("railgear robustness: error: --out:"), err
+
+
+def test_help_and_a_refused_out_import_no_jax(tmp_path):
+    import subprocess
+    import sys
+
+    code = ("import sys\nfrom railgear_jax import cli\n"
+            f"rc = [cli.main(['robustness', '--help']), cli.main(['robustness', '--quick', '--out', {str(tmp_path / 'f' / 'sub')!r}])]\n"
+            "print(rc, 'jax' in sys.modules)")
+    (tmp_path / "f").write_text("a file")
+    out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, timeout=120)
+    assert out.stdout.strip().splitlines()[-1] == "[0, 2] False", (out.stdout, out.stderr)
+    assert "--out" in out.stderr
