@@ -4,6 +4,8 @@ Obtained by `calibrate()` (`_calibration`: optax.adam on jax.value_and_grad of t
 paper-sized short form, each value kept in its plausible range by a sigmoid map), run once
 with the settings in `CALIBRATION`; `railgear robustness` (full form) runs it again. The
 defaults (`railgear_jax.ASSUMPTIONS`) stay the documented ones: this is a named alternative.
+It fits the paper form (`paper_form`); the full run at these values moves #3 away from the
+paper's size (docs/robustness.md, "Calibration against the paper").
 """
 
 from __future__ import annotations

@@ -55,13 +55,13 @@ def write_tornado(out, finding: str, rows, unit: str) -> None:
 
     rows = sorted(rows, key=lambda r: r["rank"], reverse=True)
     y = np.arange(len(rows))
-    fig, ax = plt.subplots(figsize=(7.0, 1.4 + 0.4 * len(rows)))
+    fig, ax = plt.subplots(figsize=(7.0, 1.9 + 0.4 * len(rows)))
     ax.barh(y + 0.2, [r["scaled_sensitivity"] for r in rows], height=0.4, color="tab:blue", label="(high - low) dF/dtheta (first order)")
     ax.barh(y - 0.2, [r["value_at_high"] - r["value_at_low"] for r in rows], height=0.4, color="tab:orange",
             label="F(high) - F(low), one at a time")
     ax.set_yticks(y, [r["assumption"] for r in rows])
     ax.axvline(0.0, color="k", lw=0.8)
-    ax.legend(fontsize=8)
+    ax.legend(fontsize=8, loc="upper center", bbox_to_anchor=(0.5, -0.25), ncol=2)  # below: not over the top bar
     ax.set_xlabel(f"change across the range, {unit} (paper-sized short form)")
     ax.set_title(f"{finding}: value {rows[0]['short_form_value']:+.4g} {unit} at the defaults")
     fig.tight_layout()
