@@ -90,7 +90,7 @@ def test_the_calibrated_vehicle_is_closer_to_the_papers_sizes_than_the_defaults(
 
 
 # ---- the study's files on a small configuration ----------------------------------------------
-# (slow: compiling the forward-mode pass and two reproduce runs takes 4-5 minutes on 2 shared cores)
+# (slow: compiling the forward-mode pass and two reproduce runs took 2.6-8 minutes on 2 shared cores)
 
 TINY = RobustnessConfig(
     names=("coupling_torsional_stiffness", "face_width"),
