@@ -174,6 +174,6 @@ def test_help_and_a_refused_out_import_no_jax(tmp_path):
             f"rc = [cli.main(['robustness', '--help']), cli.main(['robustness', '--quick', '--out', {str(tmp_path / 'f' / 'sub')!r}])]\n"
             "print(rc, 'jax' in sys.modules)")
     (tmp_path / "f").write_text("a file")
-    out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, timeout=120)
+    out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, timeout=120, check=False)
     assert out.stdout.strip().splitlines()[-1] == "[0, 2] False", (out.stdout, out.stderr)
     assert "--out" in out.stderr
