@@ -13,8 +13,24 @@ its printed verdicts from here.
 `short_cf_change`: #3 on a constant-speed window, with the smooth crest factor
 `smooth_crest_factor`) with respect to physical assumptions by forward mode, each derivative
 scaled by the assumption's plausible range.
+
+`design_spec` writes a Latin hypercube over the leading assumptions (`LEADING`) as a sweep
+spec; `global_study` runs it through the sweep engine and `analyse_global` reads the store:
+per finding the fraction of the design where the paper's claim holds, the range reached and
+the assumptions that decide it (`GlobalStudy`).
 """
 
+from ._global import GLOBAL_FINDINGS as GLOBAL_FINDINGS
+from ._global import LEADING as LEADING
+from ._global import GlobalStudy as GlobalStudy
+from ._global import analyse_global as analyse_global
+from ._global import case_keys as case_keys
+from ._global import decisive as decisive
+from ._global import design_points as design_points
+from ._global import design_spec as design_spec
+from ._global import global_study as global_study
+from ._global import latin_hypercube as latin_hypercube
+from ._global import spec_toml as spec_toml
 from ._registry import ABOUT as ABOUT
 from ._registry import FINDINGS as FINDINGS
 from ._registry import MIN_SPEED_SPAN as MIN_SPEED_SPAN

@@ -1,0 +1,329 @@
+"""A global study of the leading assumptions: a Latin hypercube over their plausible ranges,
+run through the sweep engine, and the findings its indicators carry, design point by point.
+
+The design: n points of a Latin hypercube over the `[low, high]` of each named physical
+assumption (`LEADING` by default: the six that move #3's short form most, docs/robustness.md).
+Each point is run at the healthy pinion and the paper's 20 mm spall (width = depth = 4 mm) at
+one constant speed, as an explicit `[[case]]` list of a sweep spec (`design_spec`); an
+assumption's value goes onto the Vehicle leaves its `ASSUMPTIONS` entry's `paths` name
+("vehicle.<field>", every field of an entry that sets several).
+
+The analysis (`analyse_global`, from `open_sweep`'s dataset): per design point, eq. (30) of
+each indicator of the vertical and longitudinal housing accelerations at 20 mm over the
+healthy case, read by the findings registry's own measures and predicates (`FINDINGS`) for
+the findings those changes carry (`GLOBAL_FINDINGS`: #3, #4, #6's size). For each finding:
+the fraction of the design points where the paper's claim holds, the range reached with the
+assumption values at its ends, and which assumptions decide it (Spearman rank correlation
+and standardized regression coefficients of the finding on the assumptions).
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import os
+import pathlib
+from collections.abc import Mapping, Sequence
+
+import numpy as np
+
+from ..._assumption_model import assumption, assumption_fields
+from ..._defaults import DEFAULT_SPALL_SIZE
+from ..._units import KMH, MM
+from ..reproduce._config import DIRECTIONS
+from ..sweep._schema import VEHICLE_PREFIX
+from ._registry import FINDINGS, PAPER_LARGEST_MM
+from ._sensitivity import SHORT_SPEED
+
+#: The leading six physical assumptions of the local ranking of #3's short form
+#: (docs/robustness.md), each a single float leaf of the Vehicle.
+LEADING = (
+    "primary_vertical_stiffness",
+    "gearbox_suspender_lever",
+    "primary_bottom_height",
+    "primary_longitudinal_stiffness",
+    "coupling_torsional_stiffness",
+    "wheel_radius",
+)
+#: The global study's short form: constant speed (km/h), simulated time from the steady state
+#: and the window at its end over which the indicators are taken (s), and the spall lengths (mm).
+GLOBAL_SPEED_KMH = SHORT_SPEED / KMH
+GLOBAL_DURATION_S = 0.25
+GLOBAL_WINDOW_S = 0.2
+GLOBAL_LENGTHS_MM = (0.0, PAPER_LARGEST_MM)
+#: The findings that the healthy and the 20 mm indicators of one design point carry.
+GLOBAL_FINDINGS = ("cf_change_20mm", "others_below_1pct", "longitudinal_gap")
+#: The sweep channel of each direction of the study ("vertical" -> "gearbox_acc_z").
+CHANNELS = {d: "gearbox_" + v for d, v in DIRECTIONS.items()}
+
+
+def latin_hypercube(n: int, k: int, seed: int = 0) -> np.ndarray:
+    """A Latin hypercube of n points in [0, 1)^k, (n, k): each of the n equal strata of
+    each variable holds exactly one point, placed uniformly within it (numpy's Generator)."""
+    if not (isinstance(n, int) and n >= 2 and isinstance(k, int) and k >= 1):
+        raise ValueError(f"latin_hypercube: n must be an int >= 2 and k an int >= 1, got n={n!r}, k={k!r}")
+    rng = np.random.default_rng(seed)
+    strata = np.argsort(rng.random((n, k)), axis=0)  # an independent permutation per column
+    return (strata + rng.random((n, k))) / n
+
+
+def _vehicle():
+    from ...vehicle import Vehicle
+
+    return Vehicle()
+
+
+def case_keys(name: str) -> tuple[str, ...]:
+    """The sweep keys ("vehicle.<field>") that assumption `name` sets, from its `paths`.
+
+    Raises:
+        ValueError: an unknown name, an entry that is not physical, one on no Vehicle field.
+    """
+    a = assumption(name)
+    fields = assumption_fields(name, _vehicle())
+    if not a.is_physical or not fields:
+        raise ValueError(f"assumption {name!r} cannot be swept: it is {a.kind} and sets {list(a.paths) or 'no model field'}; "
+                         "a global study takes physical assumptions on Vehicle leaves")
+    return tuple(VEHICLE_PREFIX + f for f in fields)
+
+
+def design_points(names: Sequence[str] = LEADING, n: int = 32, seed: int = 0) -> np.ndarray:
+    """The Latin hypercube scaled to each assumption's [low, high], SI, (n, len(names))."""
+    for name in names:
+        case_keys(name)
+    lo = np.array([assumption(m).low for m in names])
+    hi = np.array([assumption(m).high for m in names])
+    return lo + latin_hypercube(n, len(names), seed) * (hi - lo)
+
+
+def _toml_value(v) -> str:
+    if isinstance(v, str):
+        return '"' + v.replace("\\", "\\\\").replace('"', '\\"') + '"'
+    if isinstance(v, (list, tuple)):
+        return "[" + ", ".join(_toml_value(x) for x in v) + "]"
+    return repr(float(v)) if isinstance(v, float) else repr(v)
+
+
+def spec_toml(spec: Mapping) -> str:
+    """A spec dict ([sweep], [fixed], [[case]]) as TOML text."""
+    lines = []
+    for section in ("sweep", "fixed"):
+        if section in spec:
+            lines += [f"[{section}]"] + [f'"{k}" = {_toml_value(v)}' for k, v in spec[section].items()] + [""]
+    for case in spec.get("case", ()):
+        lines += ["[[case]]"] + [f'"{k}" = {_toml_value(v)}' for k, v in case.items()] + [""]
+    return "\n".join(lines)
+
+
+def design_spec(
+    names: Sequence[str] = LEADING,
+    n: int = 32,
+    *,
+    seed: int = 0,
+    points: np.ndarray | None = None,
+    lengths_mm: Sequence[float] = GLOBAL_LENGTHS_MM,
+    speed_kmh: float = GLOBAL_SPEED_KMH,
+    duration_s: float = GLOBAL_DURATION_S,
+    window_s: float = GLOBAL_WINDOW_S,
+    chunk_size: int = 16,
+    path: str | os.PathLike | None = None,
+) -> dict:
+    """The sweep spec of a design: each point (a row of `points`, default
+    `design_points(names, n, seed)`, SI) at each spall length, a `[[case]]` per pair (the
+    lengths of a point next to each other), at constant `speed_kmh`; written as TOML to
+    `path` if given. Returns the spec dict (`run_sweep` and `load_sweep_spec` read it)."""
+    points = design_points(names, n, seed) if points is None else np.asarray(points, dtype=float)
+    if points.ndim != 2 or points.shape[1] != len(names):
+        raise ValueError(f"design_spec: points must be (n, {len(names)}) for {list(names)}, got shape {points.shape}")
+    keys = [case_keys(m) for m in names]
+    cases = [
+        {"spall_length_mm": float(a), **{k: float(x) for ks, x in zip(keys, p) for k in ks}}
+        for p in points for a in lengths_mm
+    ]
+    spec = {
+        "sweep": {
+            "name": "global_study",
+            "description": f"Latin hypercube of {len(points)} points (seed {seed}) over {', '.join(names)}",
+            "duration_s": float(duration_s), "window_s": float(window_s), "chunk_size": int(chunk_size),
+        },
+        "fixed": {"speed_kmh": float(speed_kmh), "spall_width_mm": DEFAULT_SPALL_SIZE / MM, "spall_depth_mm": DEFAULT_SPALL_SIZE / MM},
+        "case": cases,
+    }
+    if path is not None:
+        pathlib.Path(path).write_text(spec_toml(spec))
+    return spec
+
+
+# ---- the analysis -------------------------------------------------------------------------------
+
+
+def _ranks(x: np.ndarray) -> np.ndarray:
+    """Ranks along axis 0 (ties broken by order: the values of a design are continuous)."""
+    return np.argsort(np.argsort(x, axis=0), axis=0).astype(float)
+
+
+def _standardized(x: np.ndarray) -> np.ndarray:
+    return (x - x.mean(axis=0)) / x.std(axis=0)
+
+
+def decisive(design: np.ndarray, y: np.ndarray) -> tuple[np.ndarray, np.ndarray, float]:
+    """(Spearman rank correlation (k,), standardized regression coefficients (k,), R^2 of the
+    linear fit) of the finding `y` (n,) on the design's columns (n, k), over the finite y."""
+    ok = np.isfinite(y)
+    x, y = design[ok], y[ok]
+    if y.size < design.shape[1] + 2 or np.ptp(y) == 0:
+        nan = np.full(design.shape[1], np.nan)
+        return nan, nan, float("nan")
+    rho = (_standardized(_ranks(x)) * _standardized(_ranks(y))[:, None]).mean(axis=0)
+    xs, ys = _standardized(x), _standardized(y)
+    src, *_ = np.linalg.lstsq(xs, ys, rcond=None)
+    r2 = 1.0 - np.sum((ys - xs @ src) ** 2) / np.sum(ys**2)
+    return rho, src, float(r2)
+
+
+def _point_summary(changes: Mapping[str, Mapping[str, np.ndarray]], lengths_mm: np.ndarray) -> dict:
+    """The part of a study's summary the registry's measures of one design point read:
+    eq. (30) per indicator and direction over the spall lengths (healthy first)."""
+    return {
+        "spall_length_mm": [float(a) for a in lengths_mm],
+        "last_record": {d: {"smooth": {"relative_change_percent": {k: np.asarray(v) for k, v in c.items()}}} for d, c in changes.items()},
+    }
+
+
+@dataclasses.dataclass(frozen=True)
+class GlobalStudy:
+    """The findings over a design.
+
+    Attributes:
+        names: the assumptions, in the design's column order.
+        design: their values at each design point, SI, (n, k).
+        values: finding key -> its value at each point (n,) (nan: not measured, e.g. a failed case).
+        holds: finding key -> the registry's predicate at each point (n,): 1.0, 0.0 or nan.
+        speed_kmh: the constant speed; window_s: the indicators' window, s.
+    """
+
+    names: tuple[str, ...]
+    design: np.ndarray
+    values: dict
+    holds: dict
+    speed_kmh: float
+    window_s: float
+
+    def fraction(self, key: str) -> tuple[float, int]:
+        """(fraction of the measured design points where the claim holds, points measured)."""
+        h = self.holds[key][np.isfinite(self.holds[key])]
+        return (float(h.mean()) if h.size else float("nan")), int(h.size)
+
+    def extremes(self, key: str) -> dict:
+        """{"min"/"max": (value, {assumption: value at that point, SI})} over the measured points."""
+        v = self.values[key]
+        out = {}
+        for end, i in (("min", np.nanargmin(v)), ("max", np.nanargmax(v))):
+            out[end] = (float(v[i]), dict(zip(self.names, map(float, self.design[i]))))
+        return out
+
+    def ranking(self, key: str) -> list[tuple[str, float, float]]:
+        """[(assumption, rank correlation, standardized regression coefficient)], most
+        decisive first (by |rank correlation|); and see `r2`."""
+        rho, src, _ = decisive(self.design, self.values[key])
+        return sorted(zip(self.names, map(float, rho), map(float, src)), key=lambda t: -abs(t[1]) if np.isfinite(t[1]) else 0.0)
+
+    def r2(self, key: str) -> float:
+        """R^2 of the finding's linear fit on the assumptions (how far the SRCs explain it)."""
+        return decisive(self.design, self.values[key])[2]
+
+    def report(self) -> str:
+        """Per finding: the claim, the fraction where it holds, the range with the assumption
+        values at its ends, and the ranking (Markdown)."""
+        out = [f"Design: {len(self.design)} points over {len(self.names)} assumptions, {self.speed_kmh:g} km/h, "
+               f"indicators over the last {self.window_s:g} s.", ""]
+        for key in self.values:
+            f = FINDINGS[key]
+            frac, m = self.fraction(key)
+            out += [f"### #{f.row} {key}: {f.claim}", "",
+                    f"{f.quantity}; claim: {f.criterion}. Holds at {frac:.0%} of {m} design points."]
+            if m:
+                for end, (v, at) in self.extremes(key).items():
+                    vals = ", ".join(f"{n} = {x:.4g}" for n, x in at.items())
+                    out.append(f"- {end} {v:+.4g} at {vals}")
+                out += ["", f"| assumption | low .. high | rank correlation | SRC |", "| --- | --- | --- | --- |"]
+                for n, rho, src in self.ranking(key):
+                    a = assumption(n)
+                    out.append(f"| {n} | {a.low:.4g} .. {a.high:.4g} {a.unit} | {rho:+.3f} | {src:+.3f} |")
+                out += ["", f"R^2 of the linear fit: {self.r2(key):.3f}"]
+            out.append("")
+        return "\n".join(out)
+
+
+def _names_in(keys: Sequence[str]) -> tuple[str, ...]:
+    """The physical assumptions whose every Vehicle key is among `keys`, in the keys' order."""
+    from ..._assumptions import ASSUMPTIONS
+
+    found = {}
+    for name, a in ASSUMPTIONS.items():
+        if a.is_physical and assumption_fields(name, _vehicle()):
+            ks = case_keys(name)
+            if all(k in keys for k in ks):
+                found[name] = min(list(keys).index(k) for k in ks)
+    return tuple(sorted(found, key=found.get))
+
+
+def analyse_global(ds, names: Sequence[str] | None = None, findings: Sequence[str] = GLOBAL_FINDINGS) -> GlobalStudy:
+    """The findings of a design's sweep: `ds` is `open_sweep`'s dataset (or a store path) of
+    a case list that runs each design point at the healthy pinion and at the lengths of
+    `design_spec`; a case that did not run OK (status != 0) counts as not measured.
+
+    `names` defaults to the physical assumptions whose Vehicle keys the cases carry.
+
+    Raises:
+        ValueError: not a case list; a design point without exactly one case per spall length.
+    """
+    from ...signal import relative_change
+    from ..sweep import open_sweep
+
+    if not hasattr(ds, "data_vars"):
+        ds = open_sweep(ds)
+    if "case" not in ds.dims:
+        raise ValueError("analyse_global: the sweep is a grid; a design runs as a [[case]] list (design_spec)")
+    keys = [str(k) for k in ds.coords if str(k).startswith(VEHICLE_PREFIX)]
+    names = _names_in(keys) if names is None else tuple(names)
+    cols = np.stack([np.asarray(ds.coords[case_keys(n)[0]].values, dtype=float) for n in names], axis=1)
+    design, point = np.unique(cols, axis=0, return_inverse=True)
+    point = point.reshape(-1)
+    lengths = np.asarray(ds.coords["spall_length_mm"].values, dtype=float)
+    grid = np.unique(lengths)
+    counts = np.zeros((len(design), len(grid)), dtype=int)
+    np.add.at(counts, (point, np.searchsorted(grid, lengths)), 1)
+    if grid[0] != 0.0 or np.any(counts != 1):
+        raise ValueError(f"analyse_global: each design point needs exactly one case at each of the spall lengths "
+                         f"{grid.tolist()} mm, a healthy one (0 mm) among them; the cases give {counts.min()}..{counts.max()}")
+    ok = np.asarray(ds["status"].values) == 0
+    order = np.lexsort((lengths, point)).reshape(len(design), len(grid))  # (points, lengths)
+    indicators = [k for k in ds.data_vars if "channel" in ds[k].dims]
+    changes = {}
+    for d, ch in CHANNELS.items():
+        changes[d] = {}
+        for k in indicators:
+            v = np.asarray(ds[k].sel(channel=ch).isel(wheelset=0).values, dtype=float)
+            v = np.where(ok, v, np.nan)[order]
+            changes[d][k] = np.asarray(relative_change(v, axis=1))
+    values = {k: np.empty(len(design)) for k in findings}
+    holds = {k: np.empty(len(design)) for k in findings}
+    for i in range(len(design)):  # the registry's measures read one summary at a time
+        summary = _point_summary({d: {k: c[i] for k, c in cd.items()} for d, cd in changes.items()}, grid)
+        for k in findings:
+            v = FINDINGS[k].verdict(summary)
+            values[k][i] = float(v.value)
+            holds[k][i] = np.nan if v.holds is None else float(v.holds)
+    return GlobalStudy(names, design, values, holds, float(ds.attrs.get("fixed.speed_kmh", np.nan)),
+                       float(ds.attrs.get("window_s", np.nan)))
+
+
+def global_study(spec, out: str | os.PathLike, *, workers: int | None = None, progress: bool = True,
+                 max_chunks: int | None = None) -> GlobalStudy:
+    """Run (or resume) a design's sweep (`spec`: `design_spec`'s dict, a SweepSpec or a TOML
+    path) into the store `out` with the package's sweep engine (`run_sweep`: resumable,
+    `workers` Dask processes), then `analyse_global` of the store."""
+    from ..sweep import run_sweep
+
+    run_sweep(spec, out, progress=progress, workers=workers, max_chunks=max_chunks)
+    return analyse_global(out)
