@@ -1,10 +1,11 @@
 """The global study of the leading assumptions: a Latin hypercube through the sweep engine.
 
     python benchmarks/global_study.py [--n 64] [--seed 0] [--store DIR] [--chunk-size 16]
-                                      [--duration 0.25] [--window 0.2] [--workers N]
+                                      [--duration S] [--window S] [--workers N]
 
 Writes the design (`design_spec`: n points over `LEADING`, each at 0 and 20 mm, 70 km/h,
-`--duration` s from the steady state, indicators over the last `--window` s) as
+`--duration` s from the steady state, indicators over the last `--window` s, by default
+`GLOBAL_DURATION_S` and `GLOBAL_WINDOW_S`) as
 STORE.toml (beside the store), runs it with `run_sweep` exactly as `railgear sweep STORE.toml
 --out STORE` does, runs it again (the resume: it must compute 0 chunks), and reads the store
 with `analyse_global`.
@@ -36,15 +37,15 @@ def main() -> None:
     from _machine import cpu_name  # here, not at the top: the tests load this file by path
 
     from railgear_jax import run_sweep
-    from railgear_jax.study.findings import LEADING, analyse_global, design_spec
+    from railgear_jax.study.findings import GLOBAL_DURATION_S, GLOBAL_WINDOW_S, LEADING, analyse_global, design_spec
 
     p = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     p.add_argument("--n", type=int, default=64)
     p.add_argument("--seed", type=int, default=0)
     p.add_argument("--store", type=pathlib.Path, default=None)
     p.add_argument("--chunk-size", type=int, default=16)
-    p.add_argument("--duration", type=float, default=0.25)
-    p.add_argument("--window", type=float, default=0.2)
+    p.add_argument("--duration", type=float, default=GLOBAL_DURATION_S)
+    p.add_argument("--window", type=float, default=GLOBAL_WINDOW_S)
     p.add_argument("--workers", type=int, default=None)
     a = p.parse_args()
     store = a.store or pathlib.Path(tempfile.mkdtemp(prefix="global_study_"))

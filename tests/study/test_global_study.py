@@ -18,10 +18,12 @@ from railgear_jax.study.findings import (
     LEADING,
     analyse_global,
     case_keys,
+    decisive,
     design_points,
     design_spec,
     global_study,
     latin_hypercube,
+    rank_significance,
 )
 
 CHANNELS = ["gearbox_acc_z", "gearbox_acc_x"]
@@ -81,6 +83,19 @@ def test_design_spec_round_trip_on_the_vehicle_leaves(tmp_path):
             np.testing.assert_array_equal(np.asarray(a), np.asarray(b))
 
 
+def test_rank_correlation_against_scipy_and_its_significance_level():
+    import scipy.stats
+
+    rng = np.random.default_rng(0)
+    x, y = rng.random((50, 3)), rng.random(50)
+    rho, _, _ = decisive(x, y + x[:, 0])
+    np.testing.assert_allclose(rho, [scipy.stats.spearmanr(x[:, j], y + x[:, 0]).statistic for j in range(3)], rtol=1e-12)
+    # independent draws: |rho| beyond the 5 % level about 5 % of the time (binomial sd 0.5 %)
+    n, trials = 64, 2000
+    rhos = np.array([decisive(rng.random((n, 1)), rng.random(n))[0][0] for _ in range(trials)])
+    assert np.mean(np.abs(rhos) > rank_significance(n)) == pytest.approx(0.05, abs=0.02)
+
+
 # ---- the analysis on a synthetic store ----------------------------------------------------------
 
 
@@ -133,6 +148,7 @@ def test_analysis_recovers_a_known_dependence():
     # the paper's "about +8 %": 6 to 10 %
     frac, m = g.fraction("cf_change_20mm")
     assert m == 40 and frac == pytest.approx(np.mean(np.abs(y - 8.0) <= 2.0))
+    assert g.positive("cf_change_20mm") == np.mean(y > 0)
     assert g.fraction("others_below_1pct") == (1.0, 40) and g.fraction("longitudinal_gap") == (1.0, 40)
     ranked = g.ranking("cf_change_20mm")
     assert [r[0] for r in ranked[:2]] == ["gearbox_suspender_lever", "wheel_radius"]

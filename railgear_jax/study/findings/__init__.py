@@ -20,7 +20,11 @@ per finding the fraction of the design where the paper's claim holds, the range 
 the assumptions that decide it (`GlobalStudy`).
 """
 
+from ._global import GLOBAL_DURATION_S as GLOBAL_DURATION_S
 from ._global import GLOBAL_FINDINGS as GLOBAL_FINDINGS
+from ._global import GLOBAL_LENGTHS_MM as GLOBAL_LENGTHS_MM
+from ._global import GLOBAL_SPEED_KMH as GLOBAL_SPEED_KMH
+from ._global import GLOBAL_WINDOW_S as GLOBAL_WINDOW_S
 from ._global import LEADING as LEADING
 from ._global import GlobalStudy as GlobalStudy
 from ._global import analyse_global as analyse_global
@@ -30,6 +34,7 @@ from ._global import design_points as design_points
 from ._global import design_spec as design_spec
 from ._global import global_study as global_study
 from ._global import latin_hypercube as latin_hypercube
+from ._global import rank_significance as rank_significance
 from ._global import spec_toml as spec_toml
 from ._registry import ABOUT as ABOUT
 from ._registry import FINDINGS as FINDINGS

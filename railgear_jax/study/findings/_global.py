@@ -180,6 +180,12 @@ def decisive(design: np.ndarray, y: np.ndarray) -> tuple[np.ndarray, np.ndarray,
     return rho, src, float(r2)
 
 
+def rank_significance(n: int) -> float:
+    """|Spearman rho| beyond which it differs from 0 at the 5 % level for n points (two-sided,
+    the large-sample normal approximation 1.96 / sqrt(n - 1))."""
+    return 1.96 / np.sqrt(n - 1)
+
+
 def _point_summary(changes: Mapping[str, Mapping[str, np.ndarray]], lengths_mm: np.ndarray) -> dict:
     """The part of a study's summary the registry's measures of one design point read:
     eq. (30) per indicator and direction over the spall lengths (healthy first)."""
@@ -213,6 +219,12 @@ class GlobalStudy:
         h = self.holds[key][np.isfinite(self.holds[key])]
         return (float(h.mean()) if h.size else float("nan")), int(h.size)
 
+    def positive(self, key: str) -> float:
+        """Fraction of the measured design points where the finding's value is > 0 (the
+        paper's direction for #3 and #6's gap)."""
+        v = self.values[key][np.isfinite(self.values[key])]
+        return float((v > 0).mean()) if v.size else float("nan")
+
     def extremes(self, key: str) -> dict:
         """{"min"/"max": (value, {assumption: value at that point, SI})} over the measured points."""
         v = self.values[key]
@@ -240,16 +252,18 @@ class GlobalStudy:
             f = FINDINGS[key]
             frac, m = self.fraction(key)
             out += [f"### #{f.row} {key}: {f.claim}", "",
-                    f"{f.quantity}; claim: {f.criterion}. Holds at {frac:.0%} of {m} design points."]
+                    f"{f.quantity}; claim: {f.criterion}. Holds at {frac:.0%} of {m} design points; "
+                    f"value > 0 at {self.positive(key):.0%}."]
             if m:
                 for end, (v, at) in self.extremes(key).items():
                     vals = ", ".join(f"{n} = {x:.4g}" for n, x in at.items())
                     out.append(f"- {end} {v:+.4g} at {vals}")
-                out += ["", f"| assumption | low .. high | rank correlation | SRC |", "| --- | --- | --- | --- |"]
+                out += ["", "| assumption | low .. high | rank correlation | SRC |", "| --- | --- | --- | --- |"]
                 for n, rho, src in self.ranking(key):
                     a = assumption(n)
                     out.append(f"| {n} | {a.low:.4g} .. {a.high:.4g} {a.unit} | {rho:+.3f} | {src:+.3f} |")
-                out += ["", f"R^2 of the linear fit: {self.r2(key):.3f}"]
+                out += ["", f"R^2 of the linear fit: {self.r2(key):.3f}; a rank correlation beyond "
+                        f"+-{rank_significance(m):.3f} differs from 0 at the 5 % level ({m} points)."]
             out.append("")
         return "\n".join(out)
 
