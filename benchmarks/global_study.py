@@ -34,10 +34,18 @@ def main() -> None:
     import jax
 
     jax.config.update("jax_enable_x64", True)
-    from _machine import cpu_name  # here, not at the top: the tests load this file by path
+    from _machine import (
+        cpu_name,  # here, not at the top: the tests load this file by path
+    )
 
     from railgear_jax import run_sweep
-    from railgear_jax.study.findings import GLOBAL_DURATION_S, GLOBAL_WINDOW_S, LEADING, analyse_global, design_spec
+    from railgear_jax.study.findings import (
+        GLOBAL_DURATION_S,
+        GLOBAL_WINDOW_S,
+        LEADING,
+        analyse_global,
+        design_spec,
+    )
 
     p = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     p.add_argument("--n", type=int, default=64)

@@ -12,7 +12,14 @@ import numpy as np
 import pytest
 import xarray as xr
 
-from railgear_jax import ASSUMPTIONS, Vehicle, load_sweep_spec, open_sweep, run_sweep, with_assumption
+from railgear_jax import (
+    ASSUMPTIONS,
+    Vehicle,
+    load_sweep_spec,
+    open_sweep,
+    run_sweep,
+    with_assumption,
+)
 from railgear_jax.study.findings import (
     FINDINGS,
     LEADING,
@@ -154,7 +161,7 @@ def test_analysis_recovers_a_known_dependence():
     assert [r[0] for r in ranked[:2]] == ["gearbox_suspender_lever", "wheel_radius"]
     assert ranked[0][1] > 0 > ranked[1][1]
     # exactly linear: the SRCs are the coefficients times sd(x_j) / sd(y), none on the others
-    src = dict((r[0], r[2]) for r in ranked)
+    src = {r[0]: r[2] for r in ranked}
     for name, b in (("gearbox_suspender_lever", 6.0), ("wheel_radius", -3.0)):
         a = ASSUMPTIONS[name]
         expected = b / (a.high - a.low) * x[:, LEADING.index(name)].std() / y.std()
@@ -181,7 +188,7 @@ def test_analysis_failed_case_not_measured_and_missing_case_refused():
 
 
 def test_the_registry_predicate_decides():
-    ds, x, y = _synthetic(n=16)
+    ds, _, _ = _synthetic(n=16)
     g = analyse_global(ds)
     f = FINDINGS["cf_change_20mm"]
     np.testing.assert_array_equal(g.holds["cf_change_20mm"], [float(f.holds(v)) for v in g.values["cf_change_20mm"]])

@@ -20,6 +20,7 @@ and standardized regression coefficients of the finding on the assumptions).
 from __future__ import annotations
 
 import dataclasses
+import functools
 import os
 import pathlib
 from collections.abc import Mapping, Sequence
@@ -66,6 +67,7 @@ def latin_hypercube(n: int, k: int, seed: int = 0) -> np.ndarray:
     return (strata + rng.random((n, k))) / n
 
 
+@functools.cache
 def _vehicle():
     from ...vehicle import Vehicle
 
@@ -246,14 +248,14 @@ class GlobalStudy:
     def report(self) -> str:
         """Per finding: the claim, the fraction where it holds, the range with the assumption
         values at its ends, and the ranking (Markdown)."""
-        out = [f"Design: {len(self.design)} points over {len(self.names)} assumptions, {self.speed_kmh:g} km/h, "
-               f"indicators over the last {self.window_s:g} s.", ""]
+        out = [(f"Design: {len(self.design)} points over {len(self.names)} assumptions, {self.speed_kmh:g} km/h, "
+                f"indicators over the last {self.window_s:g} s."), ""]
         for key in self.values:
             f = FINDINGS[key]
             frac, m = self.fraction(key)
             out += [f"### #{f.row} {key}: {f.claim}", "",
-                    f"{f.quantity}; claim: {f.criterion}. Holds at {frac:.0%} of {m} design points; "
-                    f"value > 0 at {self.positive(key):.0%}."]
+                    (f"{f.quantity}; claim: {f.criterion}. Holds at {frac:.0%} of {m} design points; "
+                     f"value > 0 at {self.positive(key):.0%}.")]
             if m:
                 for end, (v, at) in self.extremes(key).items():
                     vals = ", ".join(f"{n} = {x:.4g}" for n, x in at.items())
@@ -262,8 +264,8 @@ class GlobalStudy:
                 for n, rho, src in self.ranking(key):
                     a = assumption(n)
                     out.append(f"| {n} | {a.low:.4g} .. {a.high:.4g} {a.unit} | {rho:+.3f} | {src:+.3f} |")
-                out += ["", f"R^2 of the linear fit: {self.r2(key):.3f}; a rank correlation beyond "
-                        f"+-{rank_significance(m):.3f} differs from 0 at the 5 % level ({m} points)."]
+                out += ["", (f"R^2 of the linear fit: {self.r2(key):.3f}; a rank correlation beyond "
+                             f"+-{rank_significance(m):.3f} differs from 0 at the 5 % level ({m} points).")]
             out.append("")
         return "\n".join(out)
 
