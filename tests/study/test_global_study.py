@@ -197,7 +197,7 @@ def test_the_registry_predicate_decides():
 # ---- a tiny real run -------------------------------------------------------------------------------
 
 
-@pytest.mark.slow  # about 60 s, nearly all of it compiling the simulator
+@pytest.mark.slow  # 40 to 65 s on the shared 2-core machine, nearly all of it compiling the simulator
 def test_tiny_design_runs_through_the_sweep_engine_and_resumes(tmp_path):
     spec = design_spec(LEADING, 2, seed=0, duration_s=0.05, window_s=0.04, chunk_size=2)
     store = tmp_path / "store"
