@@ -18,6 +18,11 @@ scaled by the assumption's plausible range.
 CF_64) of #3, #4 and #6's gap (`PAPER_FORM_FINDINGS`); `calibrate()` fits `CALIBRATED_NAMES`
 to the paper's sizes through it with optax, and `CALIBRATION` / `CALIBRATED` hold the result
 behind `Vehicle.calibrated_to_paper()`.
+
+`design_spec` writes a Latin hypercube over the leading assumptions (`LEADING`) as a sweep
+spec; `global_study` runs it through the sweep engine and `analyse_global` reads the store:
+per finding the fraction of the design where the paper's claim holds, the range reached and
+the assumptions that decide it (`GlobalStudy`).
 """
 
 from ._calibrated import CALIBRATED as CALIBRATED
@@ -31,6 +36,22 @@ from ._calibration import from_free as from_free
 from ._calibration import loss_function as loss_function
 from ._calibration import range_distance as range_distance
 from ._calibration import to_free as to_free
+from ._global import GLOBAL_DURATION_S as GLOBAL_DURATION_S
+from ._global import GLOBAL_FINDINGS as GLOBAL_FINDINGS
+from ._global import GLOBAL_LENGTHS_MM as GLOBAL_LENGTHS_MM
+from ._global import GLOBAL_SPEED_KMH as GLOBAL_SPEED_KMH
+from ._global import GLOBAL_WINDOW_S as GLOBAL_WINDOW_S
+from ._global import LEADING as LEADING
+from ._global import GlobalStudy as GlobalStudy
+from ._global import analyse_global as analyse_global
+from ._global import case_keys as case_keys
+from ._global import decisive as decisive
+from ._global import design_points as design_points
+from ._global import design_spec as design_spec
+from ._global import global_study as global_study
+from ._global import latin_hypercube as latin_hypercube
+from ._global import rank_significance as rank_significance
+from ._global import spec_toml as spec_toml
 from ._paper_form import PAPER_FORM_COMPONENTS as PAPER_FORM_COMPONENTS
 from ._paper_form import PAPER_FORM_FINDINGS as PAPER_FORM_FINDINGS
 from ._paper_form import paper_form as paper_form
