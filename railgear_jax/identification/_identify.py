@@ -67,8 +67,13 @@ def identify(
             successive windows (the other drives' beating cross-talk, docs/identification.md):
             features the beat moves weigh less. Off by default (measured trade-off there).
 
+    A record whose speed changes by more than `SPEED_TOLERANCE` (a traction run) is fitted in
+    speed bands, one model window per band (`_joint`, docs/identification.md "Records at
+    varying speed"); it is identified alone, not in a batch.
+
     Returns:
-        An `Identification` (a list of them for a batch).
+        An `Identification` (a list of them for a batch); a `BandedIdentification` (with
+        `speed_bands`) for a record at varying speed.
 
     Raises:
         RecordError (a ValueError) for a record that cannot be identified, before compiling.
@@ -87,6 +92,15 @@ def identify(
 
         raise RecordError("record: an empty batch; give at least one record Dataset")
     t0 = _time.perf_counter()
+    from ._joint import identify_varying, is_varying
+
+    varying = [i for i, r in enumerate(records) if is_varying(r, vehicle, build["wheelset"])]
+    if varying and batch:
+        from ._record import RecordError
+
+        raise RecordError(f"record {varying[0]} of the batch changes speed: a record at varying speed is identified alone")
+    if varying:
+        return identify_varying(records[0], vehicle, build, **run, t0=t0)
     from ._problem import build_problem
 
     problems = [build_problem(r, vehicle, **build) for r in records]

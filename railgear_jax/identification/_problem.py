@@ -203,8 +203,12 @@ def _fixed_values(vehicle, fixed, bounds) -> dict:
 def build_problem(
     record, vehicle, *, wheelset: int = 1, unknowns=("length",), nuisance=(), housings=None, channels=None,
     orders=None, fixed=None, iterations: int = 1, dt: float = DEFAULT_STEP, points_per_mesh: int = DEFAULT_POINTS_PER_MESH,
+    tracking=None,
 ) -> Problem:
-    """Validate (before compiling) and extract the record's features (arguments as `identify`'s)."""
+    """Validate (before compiling) and extract the record's features (arguments as `identify`'s).
+
+    tracking: (pinion speed rev/s, pinion angle (n,) rad from 0) of the record, in place of the
+    constant speed read from its mesh line (a speed band of a varying record, `_bands`)."""
     unknowns, nuisance = tuple(unknowns), tuple(nuisance)
     for u in unknowns:
         if u not in UNKNOWNS:
@@ -224,9 +228,12 @@ def build_problem(
     # shaft speed from the spalled housing's mesh line
     r_w = float(np.asarray(vehicle.wheel_radius))
     zp = vehicle.gear.pinion_teeth
-    f_guess = vehicle.gear.gear_teeth * float(np.mean(rec.speed)) / (2 * math.pi * r_w)
-    shaft = mesh_line(rec.acc[:, ws.index(wheelset)], rec.sample_rate, f_guess) / zp
-    angle = 2 * math.pi * shaft * (rec.time - rec.time[0])
+    if tracking is None:
+        f_guess = vehicle.gear.gear_teeth * float(np.mean(rec.speed)) / (2 * math.pi * r_w)
+        shaft = mesh_line(rec.acc[:, ws.index(wheelset)], rec.sample_rate, f_guess) / zp
+        angle = 2 * math.pi * shaft * (rec.time - rec.time[0])
+    else:
+        shaft, angle = tracking
     n_revs = int(np.floor(angle[-1] / (2 * math.pi))) - 1
     if n_revs < MIN_REVOLUTIONS:
         raise RecordError(f"the record holds {n_revs} whole pinion revolutions; at least {MIN_REVOLUTIONS} are needed")

@@ -70,6 +70,10 @@ MAX_SAMPLE_RATE = 500.0e3
 """Hz: above every vibration acquisition (typically 10-200 kHz); time in s in a ms channel
 reads a rate 1000 times higher (a 1 kHz record: 1 MHz)."""
 
+SPEED_TOLERANCE = 0.05
+"""Largest relative speed change, (max - min) / mean, of a record fitted at one constant speed;
+a record whose speed changes more is fitted in speed bands (`_bands`)."""
+
 LINE_PROMINENCE = 10.0
 """A spectral line's least ratio of its peak magnitude (within 4 % of its frequency) to the
 median magnitude within 25 % of it: noise alone reaches about 3 (the largest of some hundred
@@ -235,7 +239,7 @@ def _time(record) -> np.ndarray:
     return np.asarray(tc.values, dtype=float) * factor
 
 
-def check_record(record, vehicle, wheelset: int) -> CheckedRecord:
+def check_record(record, vehicle, wheelset: int, varying: bool = False) -> CheckedRecord:
     """Validate a record Dataset for identification of drive `wheelset` (1..N_WHEELSETS).
 
     Checks (each a RecordError naming it): the channels exist with units of `UNITS`
@@ -244,6 +248,8 @@ def check_record(record, vehicle, wheelset: int) -> CheckedRecord:
     the housing of `wheelset` is present, the sample rate is at least twice the mesh
     frequency, the record holds at least `MIN_REVOLUTIONS` pinion revolutions, and its mesh
     line is not at `KMH` times the speed channel's (km/h in a m/s channel, `LINE_PROMINENCE`).
+    The speed is constant within `SPEED_TOLERANCE` unless `varying`; a varying record must not
+    decelerate (the model's windows run at full traction torque).
     """
     try:
         import xarray as xr
@@ -311,10 +317,15 @@ def check_record(record, vehicle, wheelset: int) -> CheckedRecord:
             f"at least {MIN_REVOLUTIONS} are needed"
         )
     rel = (v.max() - v.min()) / v.mean()
-    if rel > 0.05:
+    if rel > SPEED_TOLERANCE and not varying:
         raise RecordError(
-            f"speed varies by {100 * rel:.1f} % over the record; identification needs a constant-speed record "
-            "(within 5 %): cut it into constant-speed pieces"
+            f"speed varies by {100 * rel:.1f} % over the record; this step needs a constant-speed record "
+            f"(within {100 * SPEED_TOLERANCE:g} %): `identify` fits a record at varying speed in speed bands"
+        )
+    if rel > SPEED_TOLERANCE and np.polyfit(t - t[0], v, 1)[0] < 0:
+        raise RecordError(
+            f"speed falls from {v[0] / KMH:.1f} to {v[-1] / KMH:.1f} km/h over the record: the model's windows run at full "
+            "traction torque; a decelerating (coasting or braking) record is not supported"
         )
     f_guess = vehicle.gear.gear_teeth * float(np.mean(v)) / (2 * math.pi * r_w)
     x = a[:, list(ws).index(wheelset)]

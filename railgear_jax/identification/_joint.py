@@ -1,0 +1,135 @@
+"""The joint fit of a record at varying speed: one parameter vector, one model window per speed band.
+
+    record --`band_problems`--> K band Problems (stacked: leading band axis, the slowest band's windows)
+           --`joint_fit_program`--> Levenberg-Marquardt over r = (r_1, ..., r_K, priors)
+           --`joint_profile_program`--> the length's profile over the same joint residual
+           --> `_identify`'s summary --> `BandedIdentification` (speed_bands_kmh added)
+
+Each band k has its own model window at its mean pinion speed, its own cold start and its own
+continued state (`Anchor`, leading band axis); the bands share the parameters (unknowns and
+nuisance), so the residual vector is the bands' feature residuals (`residual_fn`, vmapped over
+the bands: one compiled program) followed by the priors, once. The Levenberg-Marquardt solver,
+the profile's deviance and interval, the Laplace covariance and the detection test are the
+constant-speed fit's, applied to this residual.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import functools
+import time as _time
+
+import equinox as eqx
+import jax
+import jax.numpy as jnp
+import numpy as np
+
+from .._units import KMH
+from ._fit import Fit
+from ._lm import LevenbergMarquardt
+from ._priors import to_coordinate
+from ._profile import GRID_MARGIN
+from ._residuals import Anchor, in_model_dtype, model_drift, residual_fn, speed_and_cold_state
+from ._result import Identification
+
+
+@dataclasses.dataclass(frozen=True, repr=False)
+class BandedIdentification(Identification):
+    """An `Identification` of a record at varying speed; speed_bands: the bands' mean vehicle
+    speeds (m/s). `feature_names`, `measured`, `fitted`, `sigma`, `model_drift` run over the bands
+    in turn; `shaft_speed` and `model_speed` are the bands' means."""
+
+    speed_bands: tuple = ()
+
+    def to_json(self) -> dict:
+        return {**super().to_json(), "speed_bands_kmh": [float(v) / KMH for v in self.speed_bands]}
+
+
+def joint_residuals(r, n_features: int):
+    """(K, F + P) band residual vectors -> (K F + P,): every band's features, the priors once
+    (each band's residual ends with the same prior terms of the shared parameters)."""
+    return jnp.concatenate([r[:, :n_features].reshape((-1,) + r.shape[2:]), r[0, n_features:]])
+
+
+def _fit_joint(settings, vehicle, bands, starts) -> Fit:
+    n_features = bands.measured.shape[-1]
+    v, y_cold = jax.vmap(lambda pr: speed_and_cold_state(pr, vehicle, pr.physical(starts[0])))(bands)
+    vehicle, bands, starts = in_model_dtype(bands, (vehicle, bands, starts))
+    if settings.model_drift:
+        drift = jax.vmap(lambda pr, vk, y: model_drift(pr, vehicle, vk, starts[0], y))(bands, v, y_cold)
+    else:
+        drift = jnp.zeros(bands.measured.shape, y_cold.dtype)
+
+    def evaluate(theta, anchors):
+        def band(pr, vk, dk, anchor):
+            f = residual_fn(pr, vehicle, vk, dk)
+            (jr, jy), (r, y_end, A) = jax.jacfwd(lambda th: f(th, anchor), has_aux=True)(theta)
+            return r, jr, Anchor(theta, y_end, jy), A
+
+        r, J, anchors, A = jax.vmap(band)(bands, v, drift, anchors)
+        return joint_residuals(r, n_features), joint_residuals(J, n_features), anchors, A.reshape(-1)
+
+    solver = LevenbergMarquardt(evaluate, settings.iterations)
+    state = jax.vmap(lambda th: solver.run(th, jax.vmap(lambda y: Anchor.still(th, y))(y_cold)))(starts)
+    return Fit(state, jnp.sum(state.residuals * state.residuals, axis=-1), v, drift)
+
+
+@functools.lru_cache(maxsize=None)
+def joint_fit_program(settings):
+    """A jitted (vehicle, band Problem (K, ...), starts (S, n)) -> Fit (speed (K,), drift (K, F))."""
+    return eqx.filter_jit(functools.partial(_fit_joint, settings))
+
+
+def _profile_joint(settings, vehicle, bands, best, speed, drift, grid):
+    n_features = bands.measured.shape[-1]
+
+    def at(L):
+        def band(pr, vk, dk, anchor):
+            f = residual_fn(pr, vehicle, vk, dk, n_settle=settings.n_profile_settle)
+            theta = best.theta.at[0].set(to_coordinate(L, pr.lo[0], pr.hi[0], GRID_MARGIN))
+            return f(theta, anchor)[0][0]
+
+        return joint_residuals(jax.vmap(band)(bands, speed, drift, best.anchor), n_features)
+
+    return jax.vmap(at)(grid)
+
+
+@functools.lru_cache(maxsize=None)
+def joint_profile_program(settings):
+    """A jitted (vehicle, band Problem, best LMState, speeds (K,), drifts (K, F), grid (G,)) -> (G, R)."""
+    return eqx.filter_jit(functools.partial(_profile_joint, settings))
+
+
+def is_varying(record, vehicle, wheelset) -> bool:
+    """Whether `record` (checked, RecordError otherwise) is fitted in speed bands: its speed
+    changes by more than SPEED_TOLERANCE."""
+    from ._bands import speed_varies
+    from ._record import check_record
+
+    return speed_varies(check_record(record, vehicle, wheelset, varying=True))
+
+
+def identify_varying(record, vehicle, build: dict, *, starts, profile_points, dtype="float64", model_drift=False, t0=None):
+    """The `BandedIdentification` of one record at varying speed (`identify`'s options)."""
+    from ._bands import band_problems
+    from ._identify import _summarise
+    from ._problem import stack
+    from ._profile import profile_grid
+
+    t0 = _time.perf_counter() if t0 is None else t0
+    problems, speeds = band_problems(record, vehicle, build)
+    bands = stack(problems, dtype=dtype, model_drift=model_drift)
+    th0 = problems[0].start_coordinates(starts)
+    fit = joint_fit_program(bands.settings)(vehicle, bands, th0).host()
+    best = fit.best()
+    # the record as one problem over the bands' features (the summary's view)
+    names = tuple(f"band {k + 1} ({v / KMH:.1f} km/h) {n}" for k, (p, v) in enumerate(zip(problems, speeds)) for n in p.feature_names)
+    whole = dataclasses.replace(problems[0], settings=bands.settings, feature_names=names,
+                                measured=np.concatenate([p.measured for p in problems]),
+                                sigma=np.concatenate([p.sigma for p in problems]),
+                                shaft=np.asarray(np.mean([p.shaft for p in problems])))
+    grid = profile_grid(whole, best, profile_points)
+    prof = np.asarray(joint_profile_program(bands.settings)(vehicle, bands, best, fit.speed, fit.drift, grid), np.float64)
+    summary_fit = Fit(fit.starts, fit.costs, np.asarray(np.mean(fit.speed)), np.asarray(fit.drift).reshape(-1))
+    res = _summarise(whole, summary_fit, (grid, prof), _time.perf_counter() - t0)
+    return BandedIdentification(**{f.name: getattr(res, f.name) for f in dataclasses.fields(res)}, speed_bands=tuple(speeds))

@@ -1,0 +1,143 @@
+"""Records at varying speed: the tracked pinion angle, the speed bands, their refusals and the
+joint fit.
+
+Fast tests use synthetic records whose pinion angle is known by construction: pinion-locked
+tones sum_k A_k cos(k theta + phi_k) (k = 22 the mesh) on a speed ramp, the wheels creeping
+0.5-0.9 % faster than the speed channel says, in white noise. The slow tests use a simulated
+traction run (full traction from 50 km/h on a smooth track, step 1e-5 s and 128 points per mesh
+as the identification never runs, nuisance off its defaults, 10 % noise).
+"""
+
+import math
+
+import numpy as np
+import pytest
+
+import railgear_jax as rg
+from railgear_jax import KMH
+from railgear_jax.identification import RecordError, build_problem, identify, record_from_arrays
+
+from _shared import VEHICLE
+
+FS = 10_000.0
+ORDERS = {3: 0.4, 7: 0.6, 10: 0.5, 22: 1.0, 44: 0.3}  # pinion order -> amplitude, m/s^2
+
+
+def _ramp(v0_kmh, v1_kmh, duration, *, creep=(0.005, 0.002), noise=1.0, seed=0):
+    """(time, signal, speed channel, true pinion angle): a synthetic record on a linear speed ramp."""
+    t = np.arange(int(duration * FS)) / FS
+    v = (v0_kmh + (v1_kmh - v0_kmh) * t / duration) * KMH
+    rolling = v * (1.0 + creep[0] + creep[1] * t)
+    theta = VEHICLE.ratio / float(VEHICLE.wheel_radius) * np.concatenate([[0.0], np.cumsum(0.5 * (rolling[1:] + rolling[:-1])) / FS])
+    rng = np.random.default_rng(seed)
+    x = sum(a * np.cos(k * theta + 0.7 * k) for k, a in ORDERS.items()) + noise * rng.standard_normal(t.size)
+    return t, x, v, theta
+
+
+def _record(v0_kmh, v1_kmh, duration, **kw):
+    t, x, v, _ = _ramp(v0_kmh, v1_kmh, duration, **kw)
+    return record_from_arrays(t, x, v, acc_x=x[::-1].copy())
+
+
+def test_tracked_angle_follows_the_pinion_through_a_speed_ramp():
+    from railgear_jax.identification._bands import track_angle
+
+    t, x, v, theta = _ramp(45.0, 60.0, 2.0)
+    err = track_angle(t, x, v, VEHICLE) - theta
+    err -= err.mean()
+    assert np.abs(err).max() < 0.005 * 2 * math.pi  # 1/200 revolution over ~70 revolutions
+    # the speed channel alone misses the creep: a quarter of a revolution over the record
+    speed_only = VEHICLE.ratio / float(VEHICLE.wheel_radius) * np.cumsum(v) / FS - theta
+    assert np.ptp(speed_only) > 0.2 * 2 * math.pi
+
+
+def test_bands_span_their_width_and_hold_their_revolutions():
+    from railgear_jax.identification._bands import BAND_REVOLUTIONS, BAND_WIDTH, MAX_BANDS, cut_bands, track_angle
+
+    # full traction (~1 m/s^2) over 33 % and 11 % of speed
+    for v1, duration, n_expected in ((60.0, 4.0, MAX_BANDS), (50.0, 1.5, 2)):
+        t, x, v, theta = _ramp(45.0, v1, duration)
+        bands = cut_bands(t, track_angle(t, x, v, VEHICLE))
+        assert len(bands) == n_expected
+        for b, c in zip(bands, bands[1:]):
+            assert b.stop <= c.start  # disjoint, in time order on a rising speed
+        for b in bands:
+            rate = np.diff(theta[b]) * FS
+            assert np.ptp(rate) / np.mean(rate) <= BAND_WIDTH * 1.02
+            assert (theta[b.stop - 1] - theta[b.start]) / (2 * math.pi) >= BAND_REVOLUTIONS
+
+
+def test_band_features_of_a_constant_speed_record_match_the_whole_record():
+    """A constant-speed record cut in two halves, each fitted on its tracked angle, reads the
+    whole record's TSA amplitudes (from its mesh line) within the halves' noise."""
+    from railgear_jax.identification._bands import track_angle
+
+    t, x, v, _ = _ramp(55.0, 55.0, 1.0, creep=(0.004, 0.0), noise=2.0)
+    rec = record_from_arrays(t, x, v)
+    whole = build_problem(rec, VEHICLE)
+    angle = track_angle(t, x, v, VEHICLE)
+    n = t.size // 2
+    for b in (slice(0, n), slice(n, t.size)):
+        a = angle[b] - angle[b.start]
+        half = build_problem(rec.isel(time=b), VEHICLE, tracking=(a[-1] / (2 * math.pi * (t[b][-1] - t[b][0])), a))
+        assert abs(float(half.shaft) / float(whole.shaft) - 1.0) < 1e-4
+        z = (half.measured - whole.measured) / half.sigma
+        assert np.max(np.abs(z)) < 4.5 and np.sqrt(np.mean(z**2)) < 1.5
+        tones = [i for i, name in enumerate(whole.feature_names) if int(name.split()[-1]) in ORDERS]
+        assert len(tones) == len(ORDERS) and np.all(np.abs(z[tones]) < 3.0)  # not smeared by the tracking
+
+
+@pytest.fixture
+def no_compile(monkeypatch):
+    from railgear_jax.identification import _joint
+
+    def boom(*a, **k):
+        raise AssertionError("compiled for a refused record")
+
+    monkeypatch.setattr(_joint, "joint_fit_program", boom)
+
+
+PER_METRE = VEHICLE.ratio / (2 * math.pi * float(VEHICLE.wheel_radius))  # pinion revolutions per metre
+
+
+def _band_revolutions(v_kmh, acc):
+    """Revolutions of a BAND_WIDTH band at v (km/h) accelerating at acc (m/s^2), creep left out."""
+    from railgear_jax.identification._bands import BAND_WIDTH
+
+    return BAND_WIDTH * (v_kmh * KMH) ** 2 / acc * PER_METRE
+
+
+NUMBER = r"(\d+\.\d+)"
+REFUSED = {  # record, message (numbers as groups), the numbers' expected values
+    "decelerating": (lambda: _record(60.0, 50.0, 1.0), "speed falls from 60.0 to 50.0 km/h over the record: the model's windows "
+                     "run at full traction torque; a decelerating \\(coasting or braking\\) record is not supported", lambda g: ()),
+    "too short": (lambda: _record(50.0, 56.0, 0.25), f"the record is too short: {NUMBER} pinion revolutions in 0.25 s; a record at "
+                  "varying speed needs at least 10 in each speed band", lambda g: (53.0 * KMH * 0.25 * PER_METRE,)),
+    "too few revolutions per band": (lambda: _record(50.0, 62.0, 1.0), f"the speed band at {NUMBER} km/h \\(\\+-2 %\\) holds {NUMBER} "
+                                     f"pinion revolutions \\(the record accelerates at {NUMBER} m/s\\^2 there\\); at least 10 are "
+                                     "needed per band", lambda g: (51.0, _band_revolutions(float(g[0]), 12 * KMH), 12 * KMH)),
+    "above the model's speed range": (lambda: _record(70.0, 85.0, 1.0), "speed reaches 85.0 km/h, above the model's range for a "
+                                      "record at varying speed \\(up to 80 km/h", lambda g: ()),
+}
+
+
+@pytest.mark.parametrize("case", sorted(REFUSED))
+def test_varying_record_refused_before_compiling(case, no_compile):
+    import re
+
+    make, words, expected = REFUSED[case]
+    with pytest.raises(RecordError) as err:
+        identify(make())
+    m = re.search(words, str(err.value))
+    assert m, str(err.value)
+    got = [float(x) for x in m.groups()]
+    # the first band's centre sits half a band above the record's lowest pinion speed, which
+    # runs 0.5 % above the speed channel (the creep): 51.0 km/h for 50 km/h
+    np.testing.assert_allclose(got, expected(m.groups()), rtol=0.05)
+
+
+def test_varying_record_in_a_batch_refused(no_compile):
+    from _shared import record
+
+    with pytest.raises(RecordError, match="record 1 of the batch changes speed"):
+        identify([record(), _record(50.0, 58.0, 1.0)])
