@@ -127,7 +127,8 @@ def cut_bands(time, angle, *, width: float = BAND_WIDTH, max_bands: int = MAX_BA
 
 
 def band_problems(record, vehicle, build: dict):
-    """(one `Problem` per speed band, the bands' mean vehicle speeds m/s) of a record at varying
+    """(one `Problem` per speed band, the bands' mean vehicle speeds m/s (K,), their pinions'
+    angular accelerations rad/s^2 (K,)) of a record at varying
     speed; `build`: `build_problem`'s keyword arguments. RecordError (before compiling) for a
     decelerating record, a speed above MAX_MODEL_SPEED, a record or band with fewer than
     BAND_REVOLUTIONS pinion revolutions."""
@@ -149,7 +150,7 @@ def band_problems(record, vehicle, build: dict):
             f"needs at least {BAND_REVOLUTIONS} in each speed band"
         )
     angle = track_angle(t, rec.acc[:, list(rec.wheelsets).index(wheelset)], v, vehicle)
-    problems, speeds = [], []
+    problems, speeds, accelerations = [], [], []
     for b in cut_bands(t, angle):
         span = float(angle[b.stop - 1] - angle[b.start]) / (2 * math.pi)
         vb = float(np.mean(v[b]))
@@ -163,4 +164,5 @@ def band_problems(record, vehicle, build: dict):
         tracking = (span / dur, angle[b] - angle[b.start])
         problems.append(build_problem(record.isel(time=b), vehicle, **build, tracking=tracking))
         speeds.append(vb)
-    return problems, np.array(speeds)
+        accelerations.append(2.0 * np.polyfit(t[b] - t[b.start], angle[b], 2)[0])
+    return problems, np.array(speeds), np.array(accelerations)

@@ -6,7 +6,8 @@
            --> `_identify`'s summary --> `BandedIdentification` (speed_bands_kmh added)
 
 Each band k has its own model window at its mean pinion speed, its own cold start and its own
-continued state (`Anchor`, leading band axis); the bands share the parameters (unknowns and
+continued state (`Anchor`, leading band axis), and its own held torque (`band_vehicles`: the
+traction run's mesh torque at the band's acceleration); the bands share the parameters (unknowns and
 nuisance), so the residual vector is the bands' feature residuals (`residual_fn`, vmapped over
 the bands: one compiled program) followed by the priors, once. The Levenberg-Marquardt solver,
 the profile's deviance and interval, the Laplace covariance and the detection test are the
@@ -51,22 +52,41 @@ def joint_residuals(r, n_features: int):
     return jnp.concatenate([r[:, :n_features].reshape((-1,) + r.shape[2:]), r[0, n_features:]])
 
 
-def _fit_joint(settings, vehicle, bands, starts) -> Fit:
+def band_vehicles(vehicle, shaft_rate, acceleration):
+    """The vehicle of each band's model window (leaves with a leading band axis, K).
+
+    A constant-speed window holds the motor curve's torque T(omega) (`ConstantSpeed`); in a
+    traction run at the same speed the mesh carries T(omega) - (I_rotor + I_pinion) alpha_p, the
+    rest accelerating the drive's rotating parts. Each band's motor curve is scaled by
+    1 - (I_rotor + I_pinion) alpha_p / T(omega_p) so that its window holds the run's mesh torque
+    (3 % less at 1 m/s^2 for `Vehicle()`). shaft_rate, acceleration: (K,) the bands' pinion
+    speeds (rad/s) and angular accelerations (rad/s^2).
+    """
+    from ..vehicle._motor import motor_curve
+
+    t_max, p_max = np.asarray(vehicle.motor_max_torque, float), np.asarray(vehicle.motor_max_power, float)
+    inertia = float(np.asarray(vehicle.rotor_inertia)) + float(np.asarray(vehicle.pinion_inertia))
+    scale = 1.0 - inertia * np.asarray(acceleration) / motor_curve(np.asarray(shaft_rate), t_max, p_max)
+    stacked = jax.tree.map(lambda x: np.stack([np.asarray(x)] * scale.size), vehicle)
+    return eqx.tree_at(lambda v: (v.motor_max_torque, v.motor_max_power), stacked, (scale * t_max, scale * p_max))
+
+
+def _fit_joint(settings, vehicles, bands, starts) -> Fit:
     n_features = bands.measured.shape[-1]
-    v, y_cold = jax.vmap(lambda pr: speed_and_cold_state(pr, vehicle, pr.physical(starts[0])))(bands)
-    vehicle, bands, starts = in_model_dtype(bands, (vehicle, bands, starts))
+    v, y_cold = jax.vmap(lambda pr, veh: speed_and_cold_state(pr, veh, pr.physical(starts[0])))(bands, vehicles)
+    vehicles, bands, starts = in_model_dtype(bands, (vehicles, bands, starts))
     if settings.model_drift:
-        drift = jax.vmap(lambda pr, vk, y: model_drift(pr, vehicle, vk, starts[0], y))(bands, v, y_cold)
+        drift = jax.vmap(lambda pr, veh, vk, y: model_drift(pr, veh, vk, starts[0], y))(bands, vehicles, v, y_cold)
     else:
         drift = jnp.zeros(bands.measured.shape, y_cold.dtype)
 
     def evaluate(theta, anchors):
-        def band(pr, vk, dk, anchor):
-            f = residual_fn(pr, vehicle, vk, dk)
+        def band(pr, veh, vk, dk, anchor):
+            f = residual_fn(pr, veh, vk, dk)
             (jr, jy), (r, y_end, A) = jax.jacfwd(lambda th: f(th, anchor), has_aux=True)(theta)
             return r, jr, Anchor(theta, y_end, jy), A
 
-        r, J, anchors, A = jax.vmap(band)(bands, v, drift, anchors)
+        r, J, anchors, A = jax.vmap(band)(bands, vehicles, v, drift, anchors)
         return joint_residuals(r, n_features), joint_residuals(J, n_features), anchors, A.reshape(-1)
 
     solver = LevenbergMarquardt(evaluate, settings.iterations)
@@ -76,27 +96,27 @@ def _fit_joint(settings, vehicle, bands, starts) -> Fit:
 
 @functools.lru_cache(maxsize=None)
 def joint_fit_program(settings):
-    """A jitted (vehicle, band Problem (K, ...), starts (S, n)) -> Fit (speed (K,), drift (K, F))."""
+    """A jitted (band vehicles, band Problem (K, ...), starts (S, n)) -> Fit (speed (K,), drift (K, F))."""
     return eqx.filter_jit(functools.partial(_fit_joint, settings))
 
 
-def _profile_joint(settings, vehicle, bands, best, speed, drift, grid):
+def _profile_joint(settings, vehicles, bands, best, speed, drift, grid):
     n_features = bands.measured.shape[-1]
 
     def at(L):
-        def band(pr, vk, dk, anchor):
-            f = residual_fn(pr, vehicle, vk, dk, n_settle=settings.n_profile_settle)
+        def band(pr, veh, vk, dk, anchor):
+            f = residual_fn(pr, veh, vk, dk, n_settle=settings.n_profile_settle)
             theta = best.theta.at[0].set(to_coordinate(L, pr.lo[0], pr.hi[0], GRID_MARGIN))
             return f(theta, anchor)[0][0]
 
-        return joint_residuals(jax.vmap(band)(bands, speed, drift, best.anchor), n_features)
+        return joint_residuals(jax.vmap(band)(bands, vehicles, speed, drift, best.anchor), n_features)
 
     return jax.vmap(at)(grid)
 
 
 @functools.lru_cache(maxsize=None)
 def joint_profile_program(settings):
-    """A jitted (vehicle, band Problem, best LMState, speeds (K,), drifts (K, F), grid (G,)) -> (G, R)."""
+    """A jitted (band vehicles, band Problem, best LMState, speeds (K,), drifts (K, F), grid (G,)) -> (G, R)."""
     return eqx.filter_jit(functools.partial(_profile_joint, settings))
 
 
@@ -117,10 +137,11 @@ def identify_varying(record, vehicle, build: dict, *, starts, profile_points, dt
     from ._profile import profile_grid
 
     t0 = _time.perf_counter() if t0 is None else t0
-    problems, speeds = band_problems(record, vehicle, build)
+    problems, speeds, accelerations = band_problems(record, vehicle, build)
     bands = stack(problems, dtype=dtype, model_drift=model_drift)
+    vehicles = band_vehicles(vehicle, bands.shaft_rate, accelerations)
     th0 = problems[0].start_coordinates(starts)
-    fit = joint_fit_program(bands.settings)(vehicle, bands, th0).host()
+    fit = joint_fit_program(bands.settings)(vehicles, bands, th0).host()
     best = fit.best()
     # the record as one problem over the bands' features (the summary's view)
     names = tuple(f"band {k + 1} ({v / KMH:.1f} km/h) {n}" for k, (p, v) in enumerate(zip(problems, speeds)) for n in p.feature_names)
@@ -129,7 +150,7 @@ def identify_varying(record, vehicle, build: dict, *, starts, profile_points, dt
                                 sigma=np.concatenate([p.sigma for p in problems]),
                                 shaft=np.asarray(np.mean([p.shaft for p in problems])))
     grid = profile_grid(whole, best, profile_points)
-    prof = np.asarray(joint_profile_program(bands.settings)(vehicle, bands, best, fit.speed, fit.drift, grid), np.float64)
+    prof = np.asarray(joint_profile_program(bands.settings)(vehicles, bands, best, fit.speed, fit.drift, grid), np.float64)
     summary_fit = Fit(fit.starts, fit.costs, np.asarray(np.mean(fit.speed)), np.asarray(fit.drift).reshape(-1))
     res = _summarise(whole, summary_fit, (grid, prof), _time.perf_counter() - t0)
     return BandedIdentification(**{f.name: getattr(res, f.name) for f in dataclasses.fields(res)}, speed_bands=tuple(speeds))

@@ -141,3 +141,76 @@ def test_varying_record_in_a_batch_refused(no_compile):
 
     with pytest.raises(RecordError, match="record 1 of the batch changes speed"):
         identify([record(), _record(50.0, 58.0, 1.0)])
+
+
+STABLE_S, RAMP_S, SETTLE_S = 0.2, 0.1, 0.5
+
+
+def simulate_traction_record(start_kmh, length_mm, *, traction_s, seed, track=None, noise=0.10):
+    """A traction-run record: `traction_s` s of full traction after STABLE_S s at `start_kmh`, a
+    torque ramp of RAMP_S s and SETTLE_S s (the ramp's transient) that are cut off; step 1e-5 s,
+    128 points per mesh, nuisance drawn off the identification's defaults, the spall on a random
+    tooth of drive 1, `noise` times each channel's RMS of white noise. Returns (record, truth, the
+    simulation's Dataset over the record's time)."""
+    from railgear_jax.vehicle import TractionRun
+
+    rng = np.random.default_rng(seed)
+    truth = dict(mesh_damping_ratio=rng.uniform(0.05, 0.10), eccentricity_error=rng.uniform(5e-6, 15e-6),
+                 manufacturing_error=rng.uniform(2e-6, 8e-6))
+    tooth = int(rng.integers(0, 22))
+    ds = rg.simulate(rg.Vehicle(**truth), TractionRun(start_speed=start_kmh * KMH, stable_time=STABLE_S, ramp_time=RAMP_S,
+                                                      traction_time=RAMP_S + SETTLE_S + traction_s),
+                     rg.Spall(length_mm * 1e-3, 4e-3, 4e-3, tooth=tooth), dt=1e-5, points_per_mesh=128, sample_rate=FS,
+                     spall_wheelset=1, track=track, seed=int(rng.integers(1000, 10**6)), progress=False)
+    cut = STABLE_S + RAMP_S + SETTLE_S
+    ds = ds.sel(time=slice(cut - 1e-9, None))
+    ds = ds.assign_coords(time=("time", ds.time.values - ds.time.values[0], {"units": "s"}))
+    rec = ds[["gearbox_acc_z", "gearbox_acc_x", "speed"]].copy(deep=True)
+    for c in ("gearbox_acc_z", "gearbox_acc_x"):
+        a = rec[c].values
+        rec[c].values = a + noise * np.sqrt(np.mean(a**2, axis=0)) * rng.standard_normal(a.shape)
+    truth.update(length=length_mm * 1e-3, tooth=tooth)
+    return rec, truth, ds
+
+
+@pytest.fixture(scope="module")
+def traction():
+    """1.5 s of full traction from 52 to 57 km/h, 10 mm (smooth track)."""
+    return simulate_traction_record(50.0, 10.0, traction_s=1.5, seed=3)
+
+
+@pytest.mark.slow
+def test_tracked_angle_is_the_simulated_pinion_angle(traction):
+    """The simulator's pinion angle, read off its spalled drive's mesh stiffness (lowest once per
+    revolution, where the spalled tooth meshes), against the angle tracked from the record."""
+    from railgear_jax.identification._bands import track_angle
+
+    rec, _, ds = traction
+    t = rec.time.values
+    angle = track_angle(t, rec.gearbox_acc_z.sel(wheelset=1).values, rec.speed.values, VEHICLE)
+    k_m = ds.mesh_stiffness.sel(wheelset=1).values
+    rev = np.floor(angle / (2 * math.pi)).astype(int)
+    n = int(rev.max())
+    dips = np.array([np.flatnonzero(rev == r)[np.argmin(k_m[rev == r])] for r in range(1, n)])
+    # the same tooth every revolution: revolution r's dip at a fixed angle + 2 pi r
+    offset = (angle[dips] - 2 * math.pi * np.arange(1, n)) / (2 * math.pi)
+    assert n > 50 and np.ptp(offset) < 0.01  # 1/100 revolution (a sample is 1/300)
+    speed_only = np.cumsum(rec.speed.values) / FS * PER_METRE
+    assert np.ptp(speed_only[dips] - np.arange(1, n)) > 0.1  # the creep, which the tracking removes
+
+
+@pytest.mark.slow
+def test_varying_speed_fit_recovers_the_truth(traction):
+    rec, truth, _ = traction
+    res = identify(rec)
+    lo, hi = res.interval_95["length"]
+    half = 0.5 * (hi - lo)
+    L = truth["length"]
+    out = res.to_json()
+    bands = out["speed_bands_kmh"]
+    v = rec.speed.values / KMH
+    assert len(bands) == 2 and all(v.min() < b < v.max() for b in bands)  # 11 % of speed: two 4 % bands
+    assert res.status == "converged" and res.detected
+    assert lo <= L <= hi
+    assert half < 2.0e-3  # a fifth of the spall's length
+    assert abs(res.estimate["length"] - L) < 3 * half
