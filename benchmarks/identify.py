@@ -5,6 +5,7 @@
     python benchmarks/identify.py --indicator-study
     python benchmarks/identify.py --drift-study [--windows 16]
     python benchmarks/identify.py --many [--records 16] [--duration 1.0] [--workers 2] [--baseline 16]
+    python benchmarks/identify.py --traction [--duration 2] [--start-kmh 50] [--length-mm 10] [--track fra6] [--seed 3]
 
 Measures (f64, the identification's defaults: step 2e-5 s, 64 points per mesh, 8-revolution
 model windows, 10 Levenberg-Marquardt iterations, one start, DEFAULT_NUISANCE):
@@ -26,6 +27,9 @@ y_a + T_a (theta - theta_a) the fit uses, both in units of the record's TSA nois
 `--indicator-study`: the paper's indicators as inversion features (the README's table):
 `indicator_information` on one 1 s record (60 km/h, 10 mm, smooth, seed 52), each
 indicator's equivalent length error from the record's noise and from the nuisance priors.
+
+`--traction`: the varying-speed fit on a simulated traction run against a constant-speed record
+of the same length at its mean speed (benchmarks/_traction.py).
 
 `--drift-study`: how far the model's continued state moves the features by itself (the
 other drives' cross-talk beating against the spalled pinion; `identify(model_drift=True)`).
@@ -63,7 +67,16 @@ def main() -> None:
     ap.add_argument("--records", type=int, default=16, help="--many: records per set (default 16)")
     ap.add_argument("--workers", type=int, default=2, help="--many: Dask workers of the command (0: none, default 2)")
     ap.add_argument("--baseline", type=int, default=None, help="--many: records run as separate processes (default all)")
+    ap.add_argument("--traction", action="store_true", help="only a traction-run record vs a constant-speed one (_traction.py)")
+    ap.add_argument("--start-kmh", type=float, default=50.0, help="--traction: speed at the start of full traction")
+    ap.add_argument("--length-mm", type=float, default=10.0, help="--traction: the spall's length")
+    ap.add_argument("--track", default=None, help="--traction: track spectrum (default smooth)")
+    ap.add_argument("--seed", type=int, default=3, help="--traction: the record's seed")
     args = ap.parse_args()
+    if args.traction:
+        from _traction import traction
+
+        return traction(args.duration, args.start_kmh, args.length_mm, args.track, args.seed)
     if args.many:
         from _identify_many import many
 

@@ -66,7 +66,7 @@ def speed_varies(rec) -> bool:
 def _per_revolution(z, t, phase, zp):
     """Mean of z and of t over each whole pinion revolution of `phase` (mesh phase, rad)."""
     rev = np.floor((phase - phase[0]) / (2 * math.pi * zp)).astype(int)
-    n = int(rev[-1])  # the last, partial revolution is left out
+    n = rev[-1]  # the last, partial revolution is left out
     keep = rev < n
     cnt = np.bincount(rev[keep], minlength=n)
     zb = (np.bincount(rev[keep], z.real[keep], n) + 1j * np.bincount(rev[keep], z.imag[keep], n)) / cnt

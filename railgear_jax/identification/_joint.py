@@ -132,12 +132,21 @@ def is_varying(record, vehicle, wheelset) -> bool:
 def identify_varying(record, vehicle, build: dict, *, starts, profile_points, dtype="float64", model_drift=False, t0=None):
     """The `BandedIdentification` of one record at varying speed (`identify`'s options)."""
     from ._bands import band_problems
+
+    t0 = _time.perf_counter() if t0 is None else t0
+    problems, speeds, accelerations = band_problems(record, vehicle, build)
+    return fit_bands(problems, speeds, accelerations, vehicle, starts=starts, profile_points=profile_points, dtype=dtype,
+                     model_drift=model_drift, t0=t0)
+
+
+def fit_bands(problems, speeds, accelerations, vehicle, *, starts, profile_points, dtype="float64", model_drift=False, t0=None):
+    """The `BandedIdentification` of a record's band problems (`band_problems`: the problems, the
+    bands' vehicle speeds m/s and pinion accelerations rad/s^2)."""
     from ._identify import _summarise
     from ._problem import stack
     from ._profile import profile_grid
 
     t0 = _time.perf_counter() if t0 is None else t0
-    problems, speeds, accelerations = band_problems(record, vehicle, build)
     bands = stack(problems, dtype=dtype, model_drift=model_drift)
     vehicles = band_vehicles(vehicle, bands.shaft_rate, accelerations)
     th0 = problems[0].start_coordinates(starts)
