@@ -147,7 +147,7 @@ def main(args: argparse.Namespace) -> int:
         from ..vehicle._vehicle import Vehicle
 
         vehicle = Vehicle()
-        check_record(record, vehicle, args.wheelset)  # before anything compiles
+        check_record(record, vehicle, args.wheelset, varying=True)  # before anything compiles
     except (RecordError, ValueError) as e:
         print(f"railgear identify: {e}", file=sys.stderr)
         return 2

@@ -7,11 +7,14 @@ by Levenberg-Marquardt with forward-mode Jacobians and returns an `Identificatio
 a summary table, resumable, here or on Dask workers.
 """
 
+from ._bands import BAND_WIDTH as BAND_WIDTH
+from ._bands import MAX_BANDS as MAX_BANDS
 from ._baseline import indicator_information as indicator_information
 from ._baseline import tsa_information as tsa_information
 from ._csv import CSV_COLUMNS as CSV_COLUMNS
 from ._csv import read_record_csv as read_record_csv
 from ._identify import identify as identify
+from ._joint import BandedIdentification as BandedIdentification
 from ._many import identify_many as identify_many
 from ._many import ManyReport as ManyReport
 from ._landscape import loss_landscape as loss_landscape
@@ -35,6 +38,7 @@ from ._record import mesh_line as mesh_line
 from ._record import MIN_REVOLUTIONS as MIN_REVOLUTIONS
 from ._record import record_from_arrays as record_from_arrays
 from ._record import RecordError as RecordError
+from ._record import SPEED_TOLERANCE as SPEED_TOLERANCE
 from ._record import STANDARD_GRAVITY as STANDARD_GRAVITY
 from ._record import UNITS as UNITS
 from ._residuals import forward_model as forward_model

@@ -40,7 +40,7 @@ w^4). 3 % would leave no band under full traction below 44 km/h (`BAND_REVOLUTIO
 MAX_BANDS = 4
 """Most speed bands of one record: the joint fit runs one model window per band per
 iteration, so its cost grows with the bands; four spread over a 40-70 km/h run sample the
-housing's resonances at speeds 15 % apart."""
+housing's resonances at speeds 19 % apart."""
 
 BAND_REVOLUTIONS = MIN_REVOLUTIONS + 2
 """Fewest pinion revolutions a band must span: its TSA uses the whole revolutions but one
