@@ -7,8 +7,11 @@ by Levenberg-Marquardt with forward-mode Jacobians and returns an `Identificatio
 a summary table, resumable, here or on Dask workers.
 """
 
+from ._bands import BAND_REVOLUTIONS as BAND_REVOLUTIONS
 from ._bands import BAND_WIDTH as BAND_WIDTH
+from ._bands import cut_bands as cut_bands
 from ._bands import MAX_BANDS as MAX_BANDS
+from ._bands import track_angle as track_angle
 from ._baseline import indicator_information as indicator_information
 from ._baseline import tsa_information as tsa_information
 from ._csv import CSV_COLUMNS as CSV_COLUMNS

@@ -21,6 +21,7 @@ at the band's mean speed (`_joint`). Units SI; numpy, before anything is compile
 from __future__ import annotations
 
 import math
+from typing import NamedTuple
 
 import numpy as np
 
@@ -126,9 +127,20 @@ def cut_bands(time, angle, *, width: float = BAND_WIDTH, max_bands: int = MAX_BA
     return bands
 
 
-def band_problems(record, vehicle, build: dict):
-    """(one `Problem` per speed band, the bands' mean vehicle speeds m/s (K,), their pinions'
-    angular accelerations rad/s^2 (K,)) of a record at varying
+class Bands(NamedTuple):
+    """A record's speed bands: one `Problem` each (its features on the tracked angle, its mean
+    pinion speed); speeds (K,) their mean vehicle speeds, m/s; accelerations (K,) their pinions'
+    angular accelerations, rad/s^2; sweeps (K, 2) the pinion speed at each band's start and end
+    over its mean."""
+
+    problems: list
+    speeds: np.ndarray
+    accelerations: np.ndarray
+    sweeps: np.ndarray
+
+
+def band_problems(record, vehicle, build: dict) -> Bands:
+    """The `Bands` of a record at varying
     speed; `build`: `build_problem`'s keyword arguments. RecordError (before compiling) for a
     decelerating record, a speed above MAX_MODEL_SPEED, a record or band with fewer than
     BAND_REVOLUTIONS pinion revolutions."""
@@ -150,7 +162,7 @@ def band_problems(record, vehicle, build: dict):
             f"needs at least {BAND_REVOLUTIONS} in each speed band"
         )
     angle = track_angle(t, rec.acc[:, list(rec.wheelsets).index(wheelset)], v, vehicle)
-    problems, speeds, accelerations = [], [], []
+    problems, speeds, accelerations, sweeps = [], [], [], []
     for b in cut_bands(t, angle):
         span = float(angle[b.stop - 1] - angle[b.start]) / (2 * math.pi)
         vb = float(np.mean(v[b]))
@@ -164,5 +176,7 @@ def band_problems(record, vehicle, build: dict):
         tracking = (span / dur, angle[b] - angle[b.start])
         problems.append(build_problem(record.isel(time=b), vehicle, **build, tracking=tracking))
         speeds.append(vb)
-        accelerations.append(2.0 * np.polyfit(t[b] - t[b.start], angle[b], 2)[0])
-    return problems, np.array(speeds), np.array(accelerations)
+        c2, c1, _ = np.polyfit(t[b] - t[b.start], angle[b], 2)
+        accelerations.append(2.0 * c2)
+        sweeps.append((c1 / tracking[0] / (2 * math.pi), (c1 + 2.0 * c2 * dur) / tracking[0] / (2 * math.pi)))
+    return Bands(problems, np.array(speeds), np.array(accelerations), np.array(sweeps))

@@ -40,7 +40,7 @@ def _record(v0_kmh, v1_kmh, duration, **kw):
 
 
 def test_tracked_angle_follows_the_pinion_through_a_speed_ramp():
-    from railgear_jax.identification._bands import track_angle
+    from railgear_jax.identification import track_angle
 
     t, x, v, theta = _ramp(45.0, 60.0, 2.0)
     err = track_angle(t, x, v, VEHICLE) - theta
@@ -52,7 +52,7 @@ def test_tracked_angle_follows_the_pinion_through_a_speed_ramp():
 
 
 def test_bands_span_their_width_and_hold_their_revolutions():
-    from railgear_jax.identification._bands import BAND_REVOLUTIONS, BAND_WIDTH, MAX_BANDS, cut_bands, track_angle
+    from railgear_jax.identification import BAND_REVOLUTIONS, BAND_WIDTH, MAX_BANDS, cut_bands, track_angle
 
     # full traction (~1 m/s^2) over 33 % and 11 % of speed
     for v1, duration, n_expected in ((60.0, 4.0, MAX_BANDS), (50.0, 1.5, 2)):
@@ -70,7 +70,7 @@ def test_bands_span_their_width_and_hold_their_revolutions():
 def test_band_features_of_a_constant_speed_record_match_the_whole_record():
     """A constant-speed record cut in two halves, each fitted on its tracked angle, reads the
     whole record's TSA amplitudes (from its mesh line) within the halves' noise."""
-    from railgear_jax.identification._bands import track_angle
+    from railgear_jax.identification import track_angle
 
     t, x, v, _ = _ramp(55.0, 55.0, 1.0, creep=(0.004, 0.0), noise=2.0)
     rec = record_from_arrays(t, x, v)
@@ -102,7 +102,7 @@ PER_METRE = VEHICLE.ratio / (2 * math.pi * float(VEHICLE.wheel_radius))  # pinio
 
 def _band_revolutions(v_kmh, acc):
     """Revolutions of a BAND_WIDTH band at v (km/h) accelerating at acc (m/s^2), creep left out."""
-    from railgear_jax.identification._bands import BAND_WIDTH
+    from railgear_jax.identification import BAND_WIDTH
 
     return BAND_WIDTH * (v_kmh * KMH) ** 2 / acc * PER_METRE
 
@@ -183,7 +183,7 @@ def traction():
 def test_tracked_angle_is_the_simulated_pinion_angle(traction):
     """The simulator's pinion angle, read off its spalled drive's mesh stiffness (lowest once per
     revolution, where the spalled tooth meshes), against the angle tracked from the record."""
-    from railgear_jax.identification._bands import track_angle
+    from railgear_jax.identification import track_angle
 
     rec, _, ds = traction
     t = rec.time.values
