@@ -14,8 +14,8 @@ single model window at one speed matches it. The record is therefore
    record's speed range; each band must hold `BAND_REVOLUTIONS` pinion revolutions.
 
 Each band is then a constant-speed problem (`build_problem` with the band's tracked angle and
-mean pinion speed): its TSA features are taken on the tracked angle, and its model window runs
-at the band's mean speed (`_joint`). Units SI; numpy, before anything is compiled.
+mean pinion speed): its TSA features are taken on the tracked angle, and its model windows run
+over the band's sweep (`_sweep`, `_joint`). Units SI; numpy, before anything is compiled.
 """
 
 from __future__ import annotations
@@ -39,7 +39,7 @@ w^4). 3 % would leave no band under full traction below 44 km/h (`BAND_REVOLUTIO
 38 km/h (docs/identification.md, "Records at varying speed")."""
 
 MAX_BANDS = 4
-"""Most speed bands of one record: the joint fit runs one model window per band per
+"""Most speed bands of one record: the joint fit runs SWEEP_POINTS model windows per band per
 iteration, so its cost grows with the bands; four spread over a 40-70 km/h run sample the
 housing's resonances at speeds 19 % apart."""
 
