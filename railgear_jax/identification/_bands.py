@@ -179,4 +179,6 @@ def band_problems(record, vehicle, build: dict) -> Bands:
         c2, c1, _ = np.polyfit(t[b] - t[b.start], angle[b], 2)
         accelerations.append(2.0 * c2)
         sweeps.append((c1 / tracking[0] / (2 * math.pi), (c1 + 2.0 * c2 * dur) / tracking[0] / (2 * math.pi)))
+    # the bands' sample rates differ in rounding only: one model step serves them all (one program)
+    problems = [p.replace(dt=problems[0].settings.dt) for p in problems]
     return Bands(problems, np.array(speeds), np.array(accelerations), np.array(sweeps))

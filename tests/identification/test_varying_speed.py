@@ -87,6 +87,25 @@ def test_band_features_of_a_constant_speed_record_match_the_whole_record():
         assert len(tones) == len(ORDERS) and np.all(np.abs(z[tones]) < 3.0)  # not smeared by the tracking
 
 
+def test_band_problems_share_one_program_and_sweep_their_band():
+    from railgear_jax.identification import BAND_WIDTH, _bands, _problem
+
+    t, x, v, theta = _ramp(50.0, 57.0, 2.0)
+    bands = _bands.band_problems(record_from_arrays(t, x, v, acc_x=x[::-1].copy()), VEHICLE, {"wheelset": 1})
+    stacked = _problem.stack(bands.problems)  # refused unless the bands share one compiled program
+    assert stacked.measured.shape[0] == len(bands.problems) == 3  # 14 % of speed: three 4 % bands
+    assert np.all(np.diff(bands.speeds) > 0) and v.min() < bands.speeds.min() and bands.speeds.max() < v.max()
+    # each band sweeps at most its width, rising through its mean speed
+    assert np.all(bands.sweeps[:, 0] < 1.0) and np.all(bands.sweeps[:, 1] > 1.0)
+    assert np.all(bands.sweeps[:, 1] - bands.sweeps[:, 0] <= BAND_WIDTH * 1.02)
+    # the pinion's angular acceleration: d/dt of v (1 + 0.005 + 0.002 t) z_g / (z_p r_w) at each
+    # band's mean speed (the ramp, 7 km/h in 2 s, and the creep's growth)
+    tk = (bands.speeds / KMH - 50.0) / 7.0 * 2.0
+    dv = 7.0 * KMH / 2.0
+    expected = (dv * (1.005 + 0.002 * tk) + bands.speeds * 0.002) * VEHICLE.ratio / float(VEHICLE.wheel_radius)
+    np.testing.assert_allclose(bands.accelerations, expected, rtol=0.005)
+
+
 @pytest.fixture
 def no_compile(monkeypatch):
     from railgear_jax.identification import _joint
