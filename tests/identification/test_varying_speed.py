@@ -90,7 +90,7 @@ def test_band_features_of_a_constant_speed_record_match_the_whole_record():
 def test_band_problems_share_one_program_and_sweep_their_band():
     from railgear_jax.identification import BAND_WIDTH, _bands, _problem
 
-    t, x, v, theta = _ramp(50.0, 57.0, 2.0)
+    t, x, v, _ = _ramp(50.0, 57.0, 2.0)
     bands = _bands.band_problems(record_from_arrays(t, x, v, acc_x=x[::-1].copy()), VEHICLE, {"wheelset": 1})
     stacked = _problem.stack(bands.problems)  # refused unless the bands share one compiled program
     assert stacked.measured.shape[0] == len(bands.problems) == 3  # 14 % of speed: three 4 % bands
