@@ -152,7 +152,7 @@ def main(args: argparse.Namespace) -> int:
 
         vehicle = Vehicle()
         for k in drives_to_test(record, wheelset):  # before anything compiles
-            check_record(record, vehicle, k)
+            check_record(record, vehicle, k, varying=True)
     except (RecordError, ValueError) as e:
         print(f"railgear identify: {e}", file=sys.stderr)
         return 2

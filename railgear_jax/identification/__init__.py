@@ -8,6 +8,11 @@ likelihood, status, detection);
 a summary table, resumable, here or on Dask workers.
 """
 
+from ._bands import BAND_REVOLUTIONS as BAND_REVOLUTIONS
+from ._bands import BAND_WIDTH as BAND_WIDTH
+from ._bands import cut_bands as cut_bands
+from ._bands import MAX_BANDS as MAX_BANDS
+from ._bands import track_angle as track_angle
 from ._baseline import indicator_information as indicator_information
 from ._baseline import tsa_information as tsa_information
 from ._csv import CSV_COLUMNS as CSV_COLUMNS
@@ -17,6 +22,7 @@ from ._drives import detection_threshold as detection_threshold
 from ._drives import DriveTest as DriveTest
 from ._drives import FAMILY_LEVEL as FAMILY_LEVEL
 from ._identify import identify as identify
+from ._joint import BandedIdentification as BandedIdentification
 from ._many import identify_many as identify_many
 from ._many import ManyReport as ManyReport
 from ._landscape import loss_landscape as loss_landscape
@@ -40,6 +46,7 @@ from ._record import mesh_line as mesh_line
 from ._record import MIN_REVOLUTIONS as MIN_REVOLUTIONS
 from ._record import record_from_arrays as record_from_arrays
 from ._record import RecordError as RecordError
+from ._record import SPEED_TOLERANCE as SPEED_TOLERANCE
 from ._record import STANDARD_GRAVITY as STANDARD_GRAVITY
 from ._record import UNITS as UNITS
 from ._residuals import forward_model as forward_model

@@ -74,8 +74,13 @@ def identify(
             successive windows (the other drives' beating cross-talk, docs/identification.md):
             features the beat moves weigh less. Off by default (measured trade-off there).
 
+    A record whose speed changes by more than `SPEED_TOLERANCE` (a traction run) is fitted in
+    speed bands, one model window per band (`_joint`, docs/identification.md "Records at
+    varying speed"); it is identified alone, not in a batch.
+
     Returns:
-        An `Identification` (a list of them for a batch).
+        An `Identification` (a list of them for a batch); a `BandedIdentification` (with
+        `speed_bands`) for a record at varying speed.
 
     Raises:
         RecordError (a ValueError) for a record that cannot be identified, before compiling.
@@ -94,9 +99,31 @@ def identify(
 
         raise RecordError("record: an empty batch; give at least one record Dataset")
     t0 = _time.perf_counter()
+    from ._joint import is_varying
+
+    varying = [i for i, r in enumerate(records) if is_varying(r, vehicle, drives_to_test(r, build["wheelset"])[0])]
+    if varying and batch:
+        from ._record import RecordError
+
+        raise RecordError(f"record {varying[0]} of the batch changes speed: a record at varying speed is identified alone")
+    if varying:
+        return identify_varying_drives(records[0], vehicle, build, **run, t0=t0)
     sets = [build_problems(r, vehicle, build) for r in records]
     results = identify_drives(sets, vehicle, given=build["wheelset"] != AUTO, **run, t0=t0)
     return results if batch else results[0]
+
+
+def identify_varying_drives(record, vehicle, build: dict, *, t0=None, **run):
+    """A record at varying speed: each drive to test (`_drives.drives_to_test`) fitted in speed
+    bands in turn (`_joint.identify_varying`; the drive is Problem data, so the drives share the
+    compiled programs), combined as `identify_drives` combines a batch's drives."""
+    from ._joint import identify_varying
+
+    results = {}
+    for i, k in enumerate(drives_to_test(record, build["wheelset"])):
+        # each drive's wall time from its own start (the first's from `t0`): combine sums them
+        results[k] = identify_varying(record, vehicle, {**build, "wheelset": k}, **run, t0=t0 if i == 0 else None)
+    return combine(results, given=build["wheelset"] != AUTO)
 
 
 def build_problems(record, vehicle, build: dict) -> dict:
