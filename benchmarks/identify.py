@@ -6,6 +6,7 @@
     python benchmarks/identify.py --drift-study [--windows 16]
     python benchmarks/identify.py --many [--records 16] [--duration 1.0] [--workers 2] [--baseline 16]
     python benchmarks/identify.py --drives [--duration 1.0] [--healthy 0]
+    python benchmarks/identify.py --field [--kinds a,b] [--per-kind N] [--out DIR]   (_field_bench.py)
 
 Measures (f64, the identification's defaults: step 2e-5 s, 64 points per mesh, 8-revolution
 model windows, 10 Levenberg-Marquardt iterations, one start, DEFAULT_NUISANCE; the drive given,
@@ -72,7 +73,15 @@ def main() -> None:
     ap.add_argument("--baseline", type=int, default=None, help="--many: records run as separate processes (default all)")
     ap.add_argument("--drives", action="store_true", help="only the cost of the drive unknown vs given (see above)")
     ap.add_argument("--healthy", type=int, default=0, help="--drives: healthy records for the false-alarm count (default 0)")
+    ap.add_argument("--field", action="store_true", help="only the field-like records (_field_bench.py)")
+    ap.add_argument("--kinds", default=None, help="--field: kinds, comma-separated (default all)")
+    ap.add_argument("--per-kind", type=int, default=16, help="--field: records per kind (default 16)")
+    ap.add_argument("--out", default="field_results", help="--field: directory of the per-record CSV (resumed)")
     args = ap.parse_args()
+    if args.field:
+        from _field_bench import field
+
+        return field(args.kinds, args.per_kind, args.out)
     if args.many:
         from _identify_many import many
 
