@@ -34,8 +34,8 @@ def _one(spec, index: int) -> dict:
     from railgear_jax.identification import RecordError, identify, tsa_information
 
     truth = draw_truth(spec, index)
-    row = dict(kind=spec.kind, index=index, drive=truth["drive"], tooth=truth["tooth"],
-               speed_kmh=round(truth["speed_kmh"], 3), length_mm=round(1e3 * truth["length"], 4))
+    row = {"kind": spec.kind, "index": index, "drive": truth["drive"], "tooth": truth["tooth"],
+           "speed_kmh": round(truth["speed_kmh"], 3), "length_mm": round(1e3 * truth["length"], 4)}
     t = time.perf_counter()
     rec = simulate_truth(truth)
     row["sim_s"] = round(time.perf_counter() - t, 1)

@@ -102,7 +102,7 @@ def drawn_assumptions() -> dict:
 def draw_truth(spec: FieldRecordSpec, index: int) -> dict:
     """Record `index` of `spec`: every random choice, from (spec.seed, index) alone (SI)."""
     rng = np.random.default_rng([spec.seed, index])
-    truth = dict(kind=spec.kind, index=index, track=spec.track, duration=spec.duration, scenario=spec.scenario)
+    truth = {"kind": spec.kind, "index": index, "track": spec.track, "duration": spec.duration, "scenario": spec.scenario}
     truth["speed_kmh"] = float(rng.uniform(*spec.speed_kmh))
     truth["length"] = 0.0 if spec.healthy else 1e-3 * float(rng.uniform(*spec.length_mm))
     truth["drive"] = int(rng.choice(spec.drives))

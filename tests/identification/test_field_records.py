@@ -14,9 +14,9 @@ import numpy as np
 import pytest
 
 sys.path.insert(0, str(pathlib.Path(__file__).parents[2] / "benchmarks"))
-import _field_records as FR  # noqa: E402
+import _field_records as FR
 
-TINY = dict(settle_s=0.02)
+TINY = {"settle_s": 0.02}
 SPEC = FR.FieldRecordSpec("tiny", "fra6", 0.1, speed_kmh=(55.0, 65.0), length_mm=(12.0, 16.0), drives=(3,), seed=11)
 CHANNELS = ("gearbox_acc_z", "gearbox_acc_x")
 
