@@ -10,7 +10,7 @@ identification's amplitude features, the nuisance estimated with its priors; the
 phase left at its default, to which the amplitudes are nearly blind). A row per record goes to
 DIR/field_records.csv as soon as it is done; a record whose row is there is skipped (resume).
 Printed per kind: n, drives found (the drive named = the spalled one), RMS length error, RMS of
-the bounds and the ratio, 95 % coverage, false alarms (healthy records with a drive detected),
+the bounds and the ratio, the RMS error of the records whose drive was found, 95 % coverage, false alarms (healthy records with a drive detected),
 refused records, wall time per record (identification alone); and all kinds together.
 """
 
@@ -72,12 +72,14 @@ def _summary(name: str, rows: list) -> str:
     healthy = [r for r in ok if float(r["length_mm"]) == 0]
     err = [float(r["estimate_mm"]) - float(r["length_mm"]) for r in spalled]
     crb = [float(r["crb_mm"]) for r in spalled if r.get("crb_mm") not in (None, "")]
-    found = sum(str(r["drive_found"]) == str(r["drive"]) for r in spalled)
+    right = [str(r["drive_found"]) == str(r["drive"]) for r in spalled]
+    found = sum(right)
+    err_right = [e for e, ok_ in zip(err, right) if ok_]
     alarms = sum(str(r["drive_found"]) != "" for r in healthy)
     cover = sum(str(r["covered"]) == "True" for r in ok)
     wall = [float(r["wall_s"]) for r in ok]
     ratio = _rms(err) / _rms(crb) if crb and err else float("nan")
-    return (f"| {name} | {len(rows)} | {found}/{len(spalled)} | {_rms(err):.2f} | {_rms(crb):.2f} | {ratio:.2f} | "
+    return (f"| {name} | {len(rows)} | {found}/{len(spalled)} | {_rms(err):.2f} | {_rms(err_right):.2f} | {_rms(crb):.2f} | {ratio:.2f} | "
             f"{cover}/{len(ok)} | {alarms}/{len(healthy)} | {len(rows) - len(ok)} | "
             f"{(sum(wall) / len(wall)) if wall else float('nan'):.0f} |")
 
@@ -115,9 +117,9 @@ def field(kinds: str | None, per_kind: int, out: str) -> None:
                                       f"{row['status']}, bound {row.get('crb_mm', '-')} mm")
         print(f"[{n}/{len(todo)}] {k} #{i}: {what}; simulated {row['sim_s']} s, identified {row['wall_s']} s; "
               f"elapsed {time.perf_counter() - t0:.0f} s", file=sys.stderr, flush=True)
-    print("| kind | n | drive found | RMS error, mm | RMS bound, mm | error / bound | 95 % coverage | "
+    print("| kind | n | drive found | RMS error, mm | RMS error where the drive is found, mm | RMS bound, mm | error / bound | 95 % coverage | "
           "false alarms (healthy) | refused | s per record |")
-    print("|---|---|---|---|---|---|---|---|---|---|")
+    print("|---|---|---|---|---|---|---|---|---|---|---|")
     done = []
     for k in names:
         sel = [rows[(k, i)] for i in range(per_kind) if (k, i) in rows]
