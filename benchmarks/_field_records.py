@@ -87,7 +87,7 @@ FIELD_KINDS = {s.kind: s for s in (
     # the varying-speed fit's kind: made here, identified where `identify` accepts it
     FieldRecordSpec("fra6_traction_10s", "fra6", 10.0, speed_kmh=(40.0, 40.0), seed=2008, scenario="traction"),
 )}
-"""The benchmark's kinds by name (the issue's table)."""
+"""The benchmark's kinds by name (the accuracy targets' table in docs/identification.md)."""
 
 
 def drawn_assumptions() -> dict:

@@ -11,7 +11,7 @@ STORE.toml (beside the store), runs it with `run_sweep` exactly as `railgear swe
 with `analyse_global`.
 
 Reports: the CPU, load, wall time, the first chunk (which compiles) and the steady cost per
-case, the time the issue's target would take at that rate (the leading six in at most 3 h:
+case, the time the 3-hour target would take at that rate (the leading six in at most 3 h:
 the design points 3 h hold, and the time of a 256-point hypercube and of a Saltelli design
 for Sobol indices of N = 64, 64 (2k + 2) points), each as a ratio to the 3 h budget, and per
 finding the fraction of the design where the paper's claim holds, its range with the
