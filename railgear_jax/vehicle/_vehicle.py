@@ -294,7 +294,7 @@ class Vehicle(eqx.Module):
         """`Vehicle()` with the assumptions fitted to the paper's Fig. 8 / Fig. 10 sizes (a named
         alternative; the defaults stay the documented ones). The values, how they were obtained
         and the loss reached are in one table: `railgear_jax.study.findings.CALIBRATED`."""
-        from ..study.findings._calibrated import calibrated_vehicle
+        from .._calibrated import calibrated_vehicle
 
         return calibrated_vehicle(cls())
 

@@ -25,9 +25,9 @@ per finding the fraction of the design where the paper's claim holds, the range 
 the assumptions that decide it (`GlobalStudy`).
 """
 
-from ._calibrated import CALIBRATED as CALIBRATED
-from ._calibrated import CALIBRATION as CALIBRATION
-from ._calibrated import calibrated_vehicle as calibrated_vehicle
+from ..._calibrated import CALIBRATED as CALIBRATED
+from ..._calibrated import CALIBRATION as CALIBRATION
+from ..._calibrated import calibrated_vehicle as calibrated_vehicle
 from ._calibration import CALIBRATED_NAMES as CALIBRATED_NAMES
 from ._calibration import calibrate as calibrate
 from ._calibration import calibration_loss as calibration_loss

@@ -84,7 +84,7 @@ def range_ends(names, form: dict) -> np.ndarray:
 
 def compute_calibration(config: RobustnessConfig, progress: bool = False) -> dict:
     """The calibration: run again (`config.recalibrate`) or the stored table."""
-    from ..findings._calibrated import CALIBRATION
+    from ..._calibrated import CALIBRATION
     from ..findings._calibration import calibrate, range_record
 
     if config.recalibrate:

@@ -1,6 +1,6 @@
 """The assumptions calibrated to the paper: the one table behind `Vehicle.calibrated_to_paper()`.
 
-Obtained by `calibrate()` (`_calibration`: optax.adam on jax.value_and_grad of the loss on the
+Obtained by `railgear_jax.study.findings.calibrate()` (optax.adam on jax.value_and_grad of the loss on the
 paper-sized short form, each value kept in its plausible range by a sigmoid map), run once
 with the settings in `CALIBRATION`; `railgear robustness` (full form) runs it again. The
 defaults (`railgear_jax.ASSUMPTIONS`) stay the documented ones: this is a named alternative.
@@ -121,8 +121,8 @@ CALIBRATED: dict[str, float] = dict(zip(CALIBRATION["names"], CALIBRATION["value
 
 def calibrated_vehicle(vehicle=None):
     """`vehicle` (default `Vehicle()`) with every `CALIBRATED` assumption set to its value."""
-    from ..._assumption_model import with_assumption
-    from ...vehicle import Vehicle
+    from ._assumption_model import with_assumption
+    from .vehicle import Vehicle
 
     vehicle = Vehicle() if vehicle is None else vehicle
     for name, value in CALIBRATED.items():
