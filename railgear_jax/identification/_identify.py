@@ -115,14 +115,17 @@ def identify(
 
 def identify_varying_drives(record, vehicle, build: dict, *, t0=None, **run):
     """A record at varying speed: each drive to test (`_drives.drives_to_test`) fitted in speed
-    bands in turn (`_joint.identify_varying`; the drive is Problem data, so the drives share the
-    compiled programs), combined as `identify_drives` combines a batch's drives."""
-    from ._joint import identify_varying
+    bands in turn (`_bands.band_problems`, `_joint.fit_bands`; the drive is Problem data, so the drives share the
+    compiled programs), combined as `identify_drives` combines a batch's drives. Every drive's
+    bands are built (and a RecordError raised) before anything compiles."""
+    from ._bands import band_problems
+    from ._joint import fit_bands
 
+    bands = {k: band_problems(record, vehicle, {**build, "wheelset": k}) for k in drives_to_test(record, build["wheelset"])}
     results = {}
-    for i, k in enumerate(drives_to_test(record, build["wheelset"])):
+    for i, (k, b) in enumerate(bands.items()):
         # each drive's wall time from its own start (the first's from `t0`): combine sums them
-        results[k] = identify_varying(record, vehicle, {**build, "wheelset": k}, **run, t0=t0 if i == 0 else None)
+        results[k] = fit_bands(b, vehicle, **run, t0=t0 if i == 0 else None)
     return combine(results, given=build["wheelset"] != AUTO)
 
 

@@ -146,15 +146,6 @@ def is_varying(record, vehicle, wheelset) -> bool:
     return speed_varies(check_record(record, vehicle, wheelset, varying=True))
 
 
-def identify_varying(record, vehicle, build: dict, *, starts, profile_points, dtype="float64", model_drift=False, t0=None):
-    """The `BandedIdentification` of one record at varying speed (`identify`'s options)."""
-    from ._bands import band_problems
-
-    t0 = _time.perf_counter() if t0 is None else t0
-    return fit_bands(band_problems(record, vehicle, build), vehicle, starts=starts, profile_points=profile_points, dtype=dtype,
-                     model_drift=model_drift, t0=t0)
-
-
 def fit_bands(bands_in, vehicle, *, starts, profile_points, dtype="float64", model_drift=False, t0=None):
     """The `BandedIdentification` of a record's `Bands` (`band_problems`)."""
     from ._identify import _summarise
