@@ -1,11 +1,12 @@
 """The global study of the leading assumptions: a Latin hypercube through the sweep engine.
 
-    python benchmarks/global_study.py [--n 64] [--seed 0] [--store DIR] [--chunk-size 16]
-                                      [--duration S] [--window S] [--workers N]
+    python benchmarks/global_study.py [--form constant|span] [--n 64] [--seed 0] [--store DIR]
+                                      [--chunk-size 16] [--duration S] [--window S] [--workers N]
 
-Writes the design (`design_spec`: n points over `LEADING`, each at 0 and 20 mm, 70 km/h,
-`--duration` s from the steady state, indicators over the last `--window` s, by default
-`GLOBAL_DURATION_S` and `GLOBAL_WINDOW_S`) as
+Writes the design (`design_spec`: n points over `LEADING`, each at the cases of the form:
+`constant` (`CONSTANT_FORM`) 0 and 20 mm at 70 km/h from the steady state, `span`
+(`SPAN_FORM`) the span form's traction windows, the healthy pinion at 10-70 km/h and the
+paper's lengths at 70 km/h; `--duration` and `--window` replace the form's) as
 STORE.toml (beside the store), runs it with `run_sweep` exactly as `railgear sweep STORE.toml
 --out STORE` does, runs it again (the resume: it must compute 0 chunks), and reads the store
 with `analyse_global`.
@@ -40,29 +41,36 @@ def main() -> None:
 
     from railgear_jax import run_sweep
     from railgear_jax.study.findings import (
-        GLOBAL_DURATION_S,
-        GLOBAL_WINDOW_S,
+        CONSTANT_FORM,
         LEADING,
+        SPAN_FORM,
         analyse_global,
         design_spec,
     )
 
+    forms = {"constant": CONSTANT_FORM, "span": SPAN_FORM}
+
     p = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    p.add_argument("--form", choices=sorted(forms), default="constant")
     p.add_argument("--n", type=int, default=64)
     p.add_argument("--seed", type=int, default=0)
     p.add_argument("--store", type=pathlib.Path, default=None)
     p.add_argument("--chunk-size", type=int, default=16)
-    p.add_argument("--duration", type=float, default=GLOBAL_DURATION_S)
-    p.add_argument("--window", type=float, default=GLOBAL_WINDOW_S)
+    p.add_argument("--duration", type=float, default=None)
+    p.add_argument("--window", type=float, default=None)
     p.add_argument("--workers", type=int, default=None)
     a = p.parse_args()
     store = a.store or pathlib.Path(tempfile.mkdtemp(prefix="global_study_"))
     store.mkdir(parents=True, exist_ok=True)
     spec_path = store.parent / f"{store.name}.toml"
-    design_spec(LEADING, a.n, seed=a.seed, duration_s=a.duration, window_s=a.window, chunk_size=a.chunk_size, path=spec_path)
+    form = forms[a.form]
+    spec = design_spec(LEADING, a.n, seed=a.seed, form=form, duration_s=a.duration, window_s=a.window,
+                       chunk_size=a.chunk_size, path=spec_path)
+    per_point = len(form.cases)
     print(f"CPU: {cpu_name()} ({os.cpu_count()} cores), load average {os.getloadavg()[0]:.2f}")
-    print(f"design: {a.n} points x 2 lengths (0, 20 mm) at 70 km/h, {a.duration:g} s from the steady state, "
-          f"indicators over the last {a.window:g} s; spec {spec_path}, store {store}")
+    print(f"design: {a.n} points x {per_point} cases of the {form.name} form ((speed km/h, length mm): {list(form.cases)}), "
+          f"{spec['sweep']['duration_s']:g} s, indicators over the last {spec['sweep']['window_s']:g} s; "
+          f"spec {spec_path}, store {store}")
     t0, c0 = time.perf_counter(), time.process_time()
     rep = run_sweep(spec_path, store, workers=a.workers)
     wall, cpu = time.perf_counter() - t0, time.process_time() - c0
@@ -76,13 +84,13 @@ def main() -> None:
           f"then {steady:.3f} s per case; load average after {os.getloadavg()[0]:.2f}")
     print(f"resume: the same run again computed {len(again.computed)} chunks, skipped {len(again.skipped)}, {again.wall_s:.1f} s")
     k = len(LEADING)
-    fit = int((BUDGET_S - first["wall_s"]) / steady) // 2
-    print(f"target (the leading six in <= 3 h) at {steady:.3f} s per case: 3 h hold {fit} design points x 2 lengths")
+    fit = int((BUDGET_S - first["wall_s"]) / steady) // per_point
+    print(f"target (the leading six in <= 3 h) at {steady:.3f} s per case: 3 h hold {fit} design points x {per_point} cases")
     for label, pts in (("256-point hypercube", 256), (f"Saltelli N=64 (Sobol indices, {64 * (2 * k + 2)} points)", 64 * (2 * k + 2))):
-        t = first["wall_s"] + 2 * pts * steady
+        t = first["wall_s"] + per_point * pts * steady
         print(f"  {label}: {t / 3600:.2f} h = {t / BUDGET_S:.2f} x the 3 h budget")
     t1 = time.perf_counter()
-    g = analyse_global(store)
+    g = analyse_global(store, form=form)
     print(f"analysis from the store: {time.perf_counter() - t1:.2f} s\n")
     print(g.report())
 

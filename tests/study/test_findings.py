@@ -201,3 +201,66 @@ def test_forward_sensitivities_equal_central_differences(forward_sensitivities):
         e[i] = h = 1e-4 * a.value
         fd = (float(f(theta0 + e)) - float(f(theta0 - e))) / (2 * h) * (a.high - a.low)
         assert abs(scaled[i] - fd) <= 1e-4 * abs(fd), (name, scaled[i], fd)
+
+
+# ---- the span form: the statistics it shares with the analysis, its derivatives -----------------
+
+
+def test_the_traceable_statistics_equal_numpys_least_squares():
+    """The slope and R^2 in closed form (cov/var, corr^2) against np.polyfit's fit and residuals."""
+    from railgear_jax.study.reproduce import linearity_r2, loglog_slope, spread
+
+    rng = np.random.default_rng(4)
+    speeds, values = rng.uniform(10, 70, 7), rng.uniform(1, 3, 7)
+    assert float(loglog_slope(values, speeds)) == pytest.approx(np.polyfit(np.log(speeds), np.log(values), 1)[0], rel=1e-12)
+    lengths = np.array([0.0, 4.0, 8.0, 12.0, 16.0, 20.0])
+    y = rng.normal(size=6)
+    m = lengths > 0
+    res = y[m] - np.polyval(np.polyfit(lengths[m], y[m], 1), lengths[m])
+    assert float(linearity_r2(lengths, y)) == pytest.approx(1 - res @ res / np.sum((y[m] - y[m].mean()) ** 2), rel=1e-12)
+    assert float(spread(values)) == pytest.approx(np.ptp(values) / values.mean(), rel=1e-12)
+    # too few points, constant values: not measurable
+    assert np.isnan(loglog_slope(values[:2], speeds[:2])) and np.isnan(linearity_r2(lengths[:3], y[:3]))
+    assert np.isnan(linearity_r2(lengths, np.ones(6)))
+
+
+#: The span form is smooth in the coupling stiffness at the scale of a difference quotient;
+#: in the suspender lever and the wheel radius it is not (the quotient of #10 moves from
+#: -0.179 to -0.128 to -0.138 for steps of 1e-4, 3e-5, 1e-5 of the lever, the forward mode
+#: -0.129; docs/robustness.md), so its derivatives there are local slopes only.
+SPAN_NAMES = ("coupling_torsional_stiffness",)
+
+
+@pytest.mark.slow
+def test_span_form_sensitivities_equal_central_differences():
+    """(high - low) dF/dtheta of the span form's four findings (#2, #5, #8, #10: traction
+    windows at 10-70 km/h and the paper's lengths at 70 km/h, CF_64) by jax.jacfwd against
+    central differences, to 1e-4 relative (4 pairs). The step is 3e-5 of the value: the form wiggles on a scale near 1e-4 of the coupling stiffness, where #10's
+    difference quotient reads 1.322 against 1.334 at steps of 3e-5, 1e-5 and 3e-6 (and the
+    forward-mode 1.334); at 1e-5 round-off (1e-10 points) shows in #2's small difference."""
+    import jax
+
+    import railgear_jax as rg
+    from railgear_jax.study.findings import local_sensitivities, span_form
+
+    value, scaled = local_sensitivities(span_form, SPAN_NAMES)
+    scaled = np.asarray(scaled)
+
+    def at(theta):
+        v = rg.Vehicle()
+        for i, name in enumerate(SPAN_NAMES):
+            v = rg.with_assumption(v, name, theta[i])
+        return span_form(v)
+
+    f = jax.jit(at)
+    theta0 = np.array([rg.ASSUMPTIONS[n].value for n in SPAN_NAMES])
+    # the same values from another compiled program (the vmapped primal of jacfwd): round-off;
+    # #2's smallest rise (0.008 points) is a difference of eq. (30) values of 1-3 %, so its
+    # round-off is absolute, about 1e-10 points (measured 8e-11)
+    np.testing.assert_allclose(np.asarray(f(theta0)), np.asarray(value), rtol=1e-8, atol=1e-9)
+    for i, name in enumerate(SPAN_NAMES):
+        a = rg.ASSUMPTIONS[name]
+        e = np.zeros(len(SPAN_NAMES))
+        e[i] = h = 3e-5 * a.value
+        fd = (np.asarray(f(theta0 + e)) - np.asarray(f(theta0 - e))) / (2 * h) * (a.high - a.low)
+        np.testing.assert_allclose(scaled[:, i], fd, rtol=1e-4, err_msg=name)

@@ -23,6 +23,10 @@ from railgear_jax import (
 from railgear_jax.study.findings import (
     FINDINGS,
     LEADING,
+    SPAN_CASES,
+    SPAN_FORM,
+    SPAN_LENGTHS_MM,
+    SPAN_SPEEDS_KMH,
     analyse_global,
     case_keys,
     decisive,
@@ -183,8 +187,52 @@ def test_analysis_failed_case_not_measured_and_missing_case_refused():
     ds["status"][3] = 1
     g = analyse_global(ds)
     assert np.isnan(g.values["cf_change_20mm"]).sum() == 1 and g.fraction("cf_change_20mm")[1] == 9
-    with pytest.raises(ValueError, match=r"exactly one case at each of the spall lengths \[0.0, 20.0\] mm"):
+    with pytest.raises(ValueError, match=r"exactly one case at each of its \(speed km/h, spall length mm\) \[\(70.0, 0.0\), \(70.0, 20.0\)\]"):
         analyse_global(ds.isel(case=slice(1, None)))
+
+
+def _synthetic_span(n=24, seed=3):
+    """open_sweep's layout for a span-form design of n points: the healthy vertical CF is
+    2 v^b (v in km/h) with b = 0.4 s(lever), the longitudinal one 3 v^(2b); the vertical CF
+    change is 0.3 points per mm of spall, the other indicators rise 0.1 % per mm."""
+    x = design_points(LEADING, n, seed=seed)
+    b = 0.4 * _scaled(x[:, LEADING.index("gearbox_suspender_lever")], "gearbox_suspender_lever")
+    speed, length = (np.array(c) for c in zip(*SPAN_CASES))
+    cf_z = 2.0 * speed[None, :] ** b[:, None] * (1 + 0.003 * length[None, :])  # (point, case)
+    cf_x = 3.0 * speed[None, :] ** (2 * b[:, None]) * (1 + 0.001 * length[None, :])
+    other = np.broadcast_to(1 + 0.001 * length, cf_z.shape)
+    m = len(SPAN_CASES)
+    data = {"crest_factor": np.stack([cf_z, cf_x], axis=-1)}
+    data.update({k: np.stack([h * other, h * other], axis=-1) for k, h in (("rms", 3.0), ("kurtosis", 3.5), ("variance", 9.0))})
+    coords = {"case": np.arange(n * m), "channel": CHANNELS, "wheelset": [1],
+              "speed_kmh": ("case", np.tile(speed, n)), "spall_length_mm": ("case", np.tile(length, n))}
+    for j, name in enumerate(LEADING):
+        coords[case_keys(name)[0]] = ("case", np.repeat(x[:, j], m))
+    ds = xr.Dataset({k: (("case", "channel", "wheelset"), v.reshape(n * m, 2, 1)) for k, v in data.items()}, coords=coords)
+    ds["status"] = ("case", np.zeros(n * m, dtype=np.int64))
+    ds.attrs.update({"window_s": 0.25})
+    return ds, x, b
+
+
+def test_span_analysis_recovers_power_laws_and_a_line():
+    ds, x, b = _synthetic_span()
+    g = analyse_global(ds, form=SPAN_FORM)
+    rows = _rows(g.design, x)
+    np.testing.assert_allclose(g.values["cf_speed_slope"][rows], b, atol=1e-12)
+    assert g.speeds_kmh == SPAN_SPEEDS_KMH
+    # spread of c v^b over the speeds, longitudinal (2b) over vertical (b)
+    v = np.asarray(SPAN_SPEEDS_KMH)
+    def sp(e):
+        y = v[None, :] ** e[:, None]
+        return np.ptp(y, axis=1) / y.mean(axis=1)
+    np.testing.assert_allclose(g.values["longitudinal_cf_oscillates_more"][rows], sp(2 * b) / sp(b), rtol=1e-9)
+    np.testing.assert_allclose(g.values["cf_linear_in_length"], 1.0, atol=1e-12)
+    # the smallest rise: 0.1 % per mm of the other indicators over the 4 mm steps
+    np.testing.assert_allclose(g.values["indicators_monotonic"], 0.1 * np.diff(SPAN_LENGTHS_MM).min(), rtol=1e-9)
+    assert g.fraction("cf_speed_slope") == (pytest.approx(np.mean(b > 0)), 24)
+    assert g.ranking("cf_speed_slope")[0][0] == "gearbox_suspender_lever"
+    with pytest.raises(ValueError, match=r"span form needs exactly one case.*1 case\(s\) outside them"):
+        analyse_global(ds.assign_coords(speed_kmh=ds.speed_kmh.where(ds.case != 0, 15.0)), form=SPAN_FORM)
 
 
 def test_the_registry_predicate_decides():
@@ -210,4 +258,4 @@ def test_tiny_design_runs_through_the_sweep_engine_and_resumes(tmp_path):
     direct = 100.0 * (cf[:, 1] / cf[:, 0] - 1.0)
     rows = _rows(g.design, design_points(LEADING, 2, seed=0))
     np.testing.assert_allclose(g.values["cf_change_20mm"][rows], direct, rtol=1e-12)
-    assert g.speed_kmh == pytest.approx(70.0) and g.window_s == pytest.approx(0.04)
+    assert g.speeds_kmh == (70.0,) and g.window_s == pytest.approx(0.04)

@@ -19,6 +19,7 @@ from railgear_jax.study.findings import (
     CALIBRATED_NAMES,
     FINDINGS,
     PAPER_FORM_FINDINGS,
+    SPAN_FINDINGS,
     calibration_loss,
     carried_targets,
     loss_function,
@@ -118,8 +119,8 @@ def _rows(path):
 def test_the_study_writes_its_tables_with_their_columns(study):
     cols, sens = _rows(study / "sensitivities.csv")
     assert tuple(cols) == SENSITIVITY_COLUMNS
-    assert {r["finding"] for r in sens} == set(PAPER_FORM_FINDINGS)
-    for key in PAPER_FORM_FINDINGS:
+    assert {r["finding"] for r in sens} == set(PAPER_FORM_FINDINGS) | set(SPAN_FINDINGS)
+    for key in {r["finding"] for r in sens}:
         mine = [r for r in sens if r["finding"] == key]
         assert [int(r["rank"]) for r in mine] == [1, 2]
         assert abs(float(mine[0]["scaled_sensitivity"])) >= abs(float(mine[1]["scaled_sensitivity"]))
@@ -136,7 +137,7 @@ def test_the_study_writes_its_tables_with_their_columns(study):
     assert [r["finding"] for r in comp] == list(FINDINGS)
     across = {r["finding"]: r["holds across the plausible ranges? (first order)"] for r in comp}
     assert set(across.values()) <= {"yes", "no", "depends", "not measurable here", "not measured (no short form)"}
-    assert {k for k, v in across.items() if v != "not measured (no short form)"} <= set(PAPER_FORM_FINDINGS)
+    assert {k for k, v in across.items() if v != "not measured (no short form)"} <= set(PAPER_FORM_FINDINGS) | set(SPAN_FINDINGS)
 
 
 @pytest.mark.slow

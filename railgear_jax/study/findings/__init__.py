@@ -19,8 +19,13 @@ CF_64) of #3, #4 and #6's gap (`PAPER_FORM_FINDINGS`); `calibrate()` fits `CALIB
 to the paper's sizes through it with optax, and `CALIBRATION` / `CALIBRATED` hold the result
 behind `Vehicle.calibrated_to_paper()`.
 
+`span_form(vehicle)` is the short form of the findings that need several speeds or lengths
+(#2, #5, #8, #10: `SPAN_FINDINGS`), traction windows at `SPAN_SPEEDS_KMH` and the spall
+lengths `SPAN_LENGTHS_MM` at the top speed (`SPAN_CASES`), read by `span_measures`.
+
 `design_spec` writes a Latin hypercube over the leading assumptions (`LEADING`) as a sweep
-spec; `global_study` runs it through the sweep engine and `analyse_global` reads the store:
+spec, each point at the cases of a `GlobalForm` (`CONSTANT_FORM`: #3, #4, #6's size at
+70 km/h; `SPAN_FORM`: #2, #5, #8, #10 on the span form's windows); `global_study` runs it through the sweep engine and `analyse_global` reads the store:
 per finding the fraction of the design where the paper's claim holds, the range reached and
 the assumptions that decide it (`GlobalStudy`).
 """
@@ -36,12 +41,15 @@ from ._calibration import from_free as from_free
 from ._calibration import loss_function as loss_function
 from ._calibration import range_distance as range_distance
 from ._calibration import to_free as to_free
+from ._global import CONSTANT_FORM as CONSTANT_FORM
 from ._global import GLOBAL_DURATION_S as GLOBAL_DURATION_S
 from ._global import GLOBAL_FINDINGS as GLOBAL_FINDINGS
 from ._global import GLOBAL_LENGTHS_MM as GLOBAL_LENGTHS_MM
 from ._global import GLOBAL_SPEED_KMH as GLOBAL_SPEED_KMH
 from ._global import GLOBAL_WINDOW_S as GLOBAL_WINDOW_S
 from ._global import LEADING as LEADING
+from ._global import SPAN_FORM as SPAN_FORM
+from ._global import GlobalForm as GlobalForm
 from ._global import GlobalStudy as GlobalStudy
 from ._global import analyse_global as analyse_global
 from ._global import case_keys as case_keys
@@ -65,8 +73,16 @@ from ._registry import Finding as Finding
 from ._registry import Verdict as Verdict
 from ._registry import evaluate as evaluate
 from ._registry import findings_table as findings_table
+from ._registry import smallest_rise as smallest_rise
 from ._registry import to_json as to_json
 from ._sensitivity import SMOOTH_CF_ORDER as SMOOTH_CF_ORDER
 from ._sensitivity import local_sensitivities as local_sensitivities
 from ._sensitivity import short_cf_change as short_cf_change
 from ._sensitivity import smooth_crest_factor as smooth_crest_factor
+from ._span_form import SPAN_CASES as SPAN_CASES
+from ._span_form import SPAN_FINDINGS as SPAN_FINDINGS
+from ._span_form import SPAN_LENGTHS_MM as SPAN_LENGTHS_MM
+from ._span_form import SPAN_SPEEDS_KMH as SPAN_SPEEDS_KMH
+from ._span_form import span_form as span_form
+from ._span_form import span_indicators as span_indicators
+from ._span_form import span_measures as span_measures

@@ -3,16 +3,21 @@ run through the sweep engine, and the findings its indicators carry, design poin
 
 The design: n points of a Latin hypercube over the `[low, high]` of each named physical
 assumption (`LEADING` by default: the six that move #3's short form most, docs/robustness.md).
-Each point is run at the healthy pinion and the paper's 20 mm spall (width = depth = 4 mm) at
-one constant speed, as an explicit `[[case]]` list of a sweep spec (`design_spec`); an
-assumption's value goes onto the Vehicle leaves its `ASSUMPTIONS` entry's `paths` name
-("vehicle.<field>", every field of an entry that sets several).
+Each point runs the cases of a `GlobalForm` ((speed, spall length) pairs, width = depth =
+4 mm) as an explicit `[[case]]` list of a sweep spec (`design_spec`); an assumption's value
+goes onto the Vehicle leaves its `ASSUMPTIONS` entry's `paths` name ("vehicle.<field>",
+every field of an entry that sets several). Two forms:
 
-The analysis (`analyse_global`, from `open_sweep`'s dataset): per design point, eq. (30) of
-each indicator of the vertical and longitudinal housing accelerations at 20 mm over the
-healthy case, read by the findings registry's own measures and predicates (`FINDINGS`) for
-the findings those changes carry (`GLOBAL_FINDINGS`: #3, #4, #6's size). For each finding:
-the fraction of the design points where the paper's claim holds, the range reached with the
+- `CONSTANT_FORM`: the healthy pinion and the paper's 20 mm spall at 70 km/h, constant speed:
+  #3, #4 and #6's size (`GLOBAL_FINDINGS`), read by the registry's measures from eq. (30) of
+  each indicator;
+- `SPAN_FORM`: the span form's traction windows (`SPAN_CASES`: the healthy pinion at 10-70 km/h,
+  the paper's lengths at 70 km/h): #2, #5, #8 and #10 (`SPAN_FINDINGS`), read by
+  `span_measures` with the max-based crest factor.
+
+The analysis (`analyse_global`, from `open_sweep`'s dataset): per design point the form's
+findings, each judged by the registry's predicate (`FINDINGS`). For each finding: the
+fraction of the design points where the paper's claim holds, the range reached with the
 assumption values at its ends, and which assumptions decide it (Spearman rank correlation
 and standardized regression coefficients of the finding on the assumptions).
 """
@@ -23,7 +28,7 @@ import dataclasses
 import functools
 import os
 import pathlib
-from collections.abc import Mapping, Sequence
+from collections.abc import Callable, Mapping, Sequence
 
 import numpy as np
 
@@ -34,6 +39,14 @@ from ..reproduce._config import DIRECTIONS
 from ..sweep._schema import VEHICLE_PREFIX
 from ._registry import FINDINGS, PAPER_LARGEST_MM
 from ._sensitivity import SHORT_SPEED
+from ._span_form import (
+    SPAN_CASES,
+    SPAN_FINDINGS,
+    SPAN_STABLE_S,
+    SPAN_TRACTION_S,
+    SPAN_WINDOW_S,
+    span_measures,
+)
 
 #: The leading six physical assumptions of the local ranking of #3's short form
 #: (docs/robustness.md), each a single float leaf of the Vehicle.
@@ -55,6 +68,58 @@ GLOBAL_LENGTHS_MM = (0.0, PAPER_LARGEST_MM)
 GLOBAL_FINDINGS = ("cf_change_20mm", "others_below_1pct", "longitudinal_gap")
 #: The sweep channel of each direction of the study ("vertical" -> "gearbox_acc_z").
 CHANNELS = {d: "gearbox_" + v for d, v in DIRECTIONS.items()}
+
+
+def _point_summary(changes: Mapping[str, Mapping[str, np.ndarray]], lengths_mm) -> dict:
+    """The part of a study's summary the registry's measures of one design point read:
+    eq. (30) per indicator and direction over the spall lengths (healthy first)."""
+    return {
+        "spall_length_mm": [float(a) for a in lengths_mm],
+        "last_record": {d: {"smooth": {"relative_change_percent": {k: np.asarray(v) for k, v in c.items()}}} for d, c in changes.items()},
+    }
+
+
+def _constant_measures(table: Mapping[str, Mapping[str, np.ndarray]]) -> dict:
+    """`CONSTANT_FORM`'s findings from one point's indicators (healthy, 20 mm): the registry's measures."""
+    from ...signal import relative_change
+
+    changes = {d: {k: np.asarray(relative_change(np.asarray(v))) for k, v in t.items()} for d, t in table.items()}
+    summary = _point_summary(changes, GLOBAL_LENGTHS_MM)
+    return {k: FINDINGS[k].measure(summary) for k in GLOBAL_FINDINGS}
+
+
+def _span_measures(table) -> dict:
+    return {k: float(v) for k, v in span_measures(table).items()}
+
+
+@dataclasses.dataclass(frozen=True)
+class GlobalForm:
+    """What each design point of a global study runs, and the findings its indicators carry.
+
+    Attributes:
+        name: the form's name (the spec's description names it).
+        cases: (speed km/h, spall length mm) of each case of a point.
+        findings: the registry keys `measure` returns.
+        measure: {"vertical" | "longitudinal": {indicator: (len(cases),)}} -> {key: value}.
+        fixed: the spec's [fixed] parameters besides speed and spall (e.g. the scenario).
+        settings: the spec's [sweep] settings (duration_s, window_s, the traction periods).
+    """
+
+    name: str
+    cases: tuple[tuple[float, float], ...]
+    findings: tuple[str, ...]
+    measure: Callable[[Mapping], dict]
+    fixed: tuple[tuple[str, object], ...]
+    settings: tuple[tuple[str, float], ...]
+
+
+CONSTANT_FORM = GlobalForm(
+    "constant", tuple((GLOBAL_SPEED_KMH, a) for a in GLOBAL_LENGTHS_MM), GLOBAL_FINDINGS, _constant_measures, (),
+    (("duration_s", GLOBAL_DURATION_S), ("window_s", GLOBAL_WINDOW_S)))
+SPAN_FORM = GlobalForm(
+    "span", SPAN_CASES, SPAN_FINDINGS, _span_measures, (("scenario", "traction"),),
+    (("duration_s", SPAN_STABLE_S + SPAN_TRACTION_S), ("window_s", SPAN_WINDOW_S),
+     ("traction_stable_s", SPAN_STABLE_S), ("traction_time_s", SPAN_TRACTION_S)))
 
 
 def latin_hypercube(n: int, k: int, seed: int = 0) -> np.ndarray:
@@ -122,32 +187,36 @@ def design_spec(
     *,
     seed: int = 0,
     points: np.ndarray | None = None,
-    lengths_mm: Sequence[float] = GLOBAL_LENGTHS_MM,
-    speed_kmh: float = GLOBAL_SPEED_KMH,
-    duration_s: float = GLOBAL_DURATION_S,
-    window_s: float = GLOBAL_WINDOW_S,
+    form: GlobalForm = CONSTANT_FORM,
+    duration_s: float | None = None,
+    window_s: float | None = None,
     chunk_size: int = 16,
     path: str | os.PathLike | None = None,
 ) -> dict:
     """The sweep spec of a design: each point (a row of `points`, default
-    `design_points(names, n, seed)`, SI) at each spall length, a `[[case]]` per pair (the
-    lengths of a point next to each other), at constant `speed_kmh`; written as TOML to
-    `path` if given. Returns the spec dict (`run_sweep` and `load_sweep_spec` read it)."""
+    `design_points(names, n, seed)`, SI) at each of `form`'s cases, a `[[case]]` per pair (the
+    cases of a point next to each other); `duration_s` and `window_s` replace the form's;
+    written as TOML to `path` if given. Returns the spec dict (`run_sweep` and
+    `load_sweep_spec` read it)."""
     points = design_points(names, n, seed) if points is None else np.asarray(points, dtype=float)
     if points.ndim != 2 or points.shape[1] != len(names):
         raise ValueError(f"design_spec: points must be (n, {len(names)}) for {list(names)}, got shape {points.shape}")
+    if not isinstance(form, GlobalForm):
+        raise TypeError(f"design_spec: form must be a GlobalForm (CONSTANT_FORM or SPAN_FORM), got {type(form).__name__}")
     keys = [case_keys(m) for m in names]
     cases = [
-        {"spall_length_mm": float(a), **{k: float(x) for ks, x in zip(keys, p) for k in ks}}
-        for p in points for a in lengths_mm
+        {"speed_kmh": float(v), "spall_length_mm": float(a), **{k: float(x) for ks, x in zip(keys, p) for k in ks}}
+        for p in points for v, a in form.cases
     ]
+    settings = dict(form.settings)
+    settings.update({k: float(v) for k, v in (("duration_s", duration_s), ("window_s", window_s)) if v is not None})
     spec = {
         "sweep": {
             "name": "global_study",
-            "description": f"Latin hypercube of {len(points)} points (seed {seed}) over {', '.join(names)}",
-            "duration_s": float(duration_s), "window_s": float(window_s), "chunk_size": int(chunk_size),
+            "description": f"Latin hypercube of {len(points)} points (seed {seed}) over {', '.join(names)}, {form.name} form",
+            **settings, "chunk_size": int(chunk_size),
         },
-        "fixed": {"speed_kmh": float(speed_kmh), "spall_width_mm": DEFAULT_SPALL_SIZE / MM, "spall_depth_mm": DEFAULT_SPALL_SIZE / MM},
+        "fixed": {**dict(form.fixed), "spall_width_mm": DEFAULT_SPALL_SIZE / MM, "spall_depth_mm": DEFAULT_SPALL_SIZE / MM},
         "case": cases,
     }
     if path is not None:
@@ -188,15 +257,6 @@ def rank_significance(n: int) -> float:
     return 1.96 / np.sqrt(n - 1)
 
 
-def _point_summary(changes: Mapping[str, Mapping[str, np.ndarray]], lengths_mm: np.ndarray) -> dict:
-    """The part of a study's summary the registry's measures of one design point read:
-    eq. (30) per indicator and direction over the spall lengths (healthy first)."""
-    return {
-        "spall_length_mm": [float(a) for a in lengths_mm],
-        "last_record": {d: {"smooth": {"relative_change_percent": {k: np.asarray(v) for k, v in c.items()}}} for d, c in changes.items()},
-    }
-
-
 @dataclasses.dataclass(frozen=True)
 class GlobalStudy:
     """The findings over a design.
@@ -206,15 +266,20 @@ class GlobalStudy:
         design: their values at each design point, SI, (n, k).
         values: finding key -> its value at each point (n,) (nan: not measured, e.g. a failed case).
         holds: finding key -> the registry's predicate at each point (n,): 1.0, 0.0 or nan.
-        speed_kmh: the constant speed; window_s: the indicators' window, s.
+        form: the cases each point ran; window_s: the indicators' window, s.
     """
 
     names: tuple[str, ...]
     design: np.ndarray
     values: dict
     holds: dict
-    speed_kmh: float
+    form: GlobalForm
     window_s: float
+
+    @property
+    def speeds_kmh(self) -> tuple[float, ...]:
+        """The distinct speeds of the form's cases, km/h."""
+        return tuple(sorted({v for v, _ in self.form.cases}))
 
     def fraction(self, key: str) -> tuple[float, int]:
         """(fraction of the measured design points where the claim holds, points measured)."""
@@ -248,8 +313,9 @@ class GlobalStudy:
     def report(self) -> str:
         """Per finding: the claim, the fraction where it holds, the range with the assumption
         values at its ends, and the ranking (Markdown)."""
-        out = [(f"Design: {len(self.design)} points over {len(self.names)} assumptions, {self.speed_kmh:g} km/h, "
-                f"indicators over the last {self.window_s:g} s."), ""]
+        speeds = ", ".join(f"{v:g}" for v in self.speeds_kmh)
+        out = [(f"Design: {len(self.design)} points over {len(self.names)} assumptions, the {self.form.name} form "
+                f"({len(self.form.cases)} cases per point at {speeds} km/h), indicators over the last {self.window_s:g} s."), ""]
         for key in self.values:
             f = FINDINGS[key]
             frac, m = self.fraction(key)
@@ -283,17 +349,24 @@ def _names_in(keys: Sequence[str]) -> tuple[str, ...]:
     return tuple(sorted(found, key=found.get))
 
 
-def analyse_global(ds, names: Sequence[str] | None = None, findings: Sequence[str] = GLOBAL_FINDINGS) -> GlobalStudy:
+def _case_speeds(ds) -> np.ndarray:
+    """Each case's speed, km/h: its own coordinate, or the spec's [fixed] one."""
+    if "speed_kmh" in ds.coords:
+        return np.asarray(ds.coords["speed_kmh"].values, dtype=float)
+    return np.full(ds.sizes["case"], float(ds.attrs.get("fixed.speed_kmh", np.nan)))
+
+
+def analyse_global(ds, names: Sequence[str] | None = None, form: GlobalForm = CONSTANT_FORM) -> GlobalStudy:
     """The findings of a design's sweep: `ds` is `open_sweep`'s dataset (or a store path) of
-    a case list that runs each design point at the healthy pinion and at the lengths of
-    `design_spec`; a case that did not run OK (status != 0) counts as not measured.
+    a case list that runs each design point at each of `form`'s cases (`design_spec`); a
+    case that did not run OK (status != 0) counts as not measured.
 
     `names` defaults to the physical assumptions whose Vehicle keys the cases carry.
 
     Raises:
-        ValueError: not a case list; a design point without exactly one case per spall length.
+        ValueError: not a case list; a design point without exactly one case per (speed,
+            spall length) of the form, or with a case the form does not hold.
     """
-    from ...signal import relative_change
     from ..sweep import open_sweep
 
     if not hasattr(ds, "data_vars"):
@@ -306,40 +379,37 @@ def analyse_global(ds, names: Sequence[str] | None = None, findings: Sequence[st
     design, point = np.unique(cols, axis=0, return_inverse=True)
     point = point.reshape(-1)
     lengths = np.asarray(ds.coords["spall_length_mm"].values, dtype=float)
-    grid = np.unique(lengths)
-    counts = np.zeros((len(design), len(grid)), dtype=int)
-    np.add.at(counts, (point, np.searchsorted(grid, lengths)), 1)
-    if grid[0] != 0.0 or np.any(counts != 1):
-        raise ValueError(f"analyse_global: each design point needs exactly one case at each of the spall lengths "
-                         f"{grid.tolist()} mm, a healthy one (0 mm) among them; the cases give {counts.min()}..{counts.max()}")
+    where = {(float(v), float(a)): j for j, (v, a) in enumerate(form.cases)}
+    slot = np.array([where.get((float(v), float(a)), -1) for v, a in zip(_case_speeds(ds), lengths)])
+    counts = np.zeros((len(design), len(form.cases)), dtype=int)
+    np.add.at(counts, (point[slot >= 0], slot[slot >= 0]), 1)
+    if np.any(slot < 0) or np.any(counts != 1):
+        raise ValueError(f"analyse_global: each design point of the {form.name} form needs exactly one case at each of its "
+                         f"(speed km/h, spall length mm) {[tuple(c) for c in form.cases]}; the cases give "
+                         f"{counts.min()}..{counts.max()} per pair and {int(np.sum(slot < 0))} case(s) outside them")
     ok = np.asarray(ds["status"].values) == 0
-    order = np.lexsort((lengths, point)).reshape(len(design), len(grid))  # (points, lengths)
+    order = np.empty((len(design), len(form.cases)), dtype=int)  # (points, the form's cases) -> case index
+    order[point, slot] = np.arange(len(point))
     indicators = [k for k in ds.data_vars if "channel" in ds[k].dims]
-    changes = {}
-    for d, ch in CHANNELS.items():
-        changes[d] = {}
-        for k in indicators:
-            v = np.asarray(ds[k].sel(channel=ch).isel(wheelset=0).values, dtype=float)
-            v = np.where(ok, v, np.nan)[order]
-            changes[d][k] = np.asarray(relative_change(v, axis=1))
-    values = {k: np.empty(len(design)) for k in findings}
-    holds = {k: np.empty(len(design)) for k in findings}
-    for i in range(len(design)):  # the registry's measures read one summary at a time
-        summary = _point_summary({d: {k: c[i] for k, c in cd.items()} for d, cd in changes.items()}, grid)
-        for k in findings:
-            v = FINDINGS[k].verdict(summary)
-            values[k][i] = float(v.value)
-            holds[k][i] = np.nan if v.holds is None else float(v.holds)
-    return GlobalStudy(names, design, values, holds, float(ds.attrs.get("fixed.speed_kmh", np.nan)),
-                       float(ds.attrs.get("window_s", np.nan)))
+    table = {d: {k: np.where(ok, np.asarray(ds[k].sel(channel=ch).isel(wheelset=0).values, dtype=float), np.nan)[order]
+                 for k in indicators} for d, ch in CHANNELS.items()}
+    values = {k: np.empty(len(design)) for k in form.findings}
+    holds = {k: np.empty(len(design)) for k in form.findings}
+    for i in range(len(design)):  # the measures read one design point at a time
+        measured = form.measure({d: {k: v[i] for k, v in t.items()} for d, t in table.items()})
+        for k in form.findings:
+            h = FINDINGS[k].holds(measured[k])
+            values[k][i] = float(measured[k])
+            holds[k][i] = np.nan if h is None else float(h)
+    return GlobalStudy(names, design, values, holds, form, float(ds.attrs.get("window_s", np.nan)))
 
 
-def global_study(spec, out: str | os.PathLike, *, workers: int | None = None, progress: bool = True,
-                 max_chunks: int | None = None) -> GlobalStudy:
-    """Run (or resume) a design's sweep (`spec`: `design_spec`'s dict, a SweepSpec or a TOML
-    path) into the store `out` with the package's sweep engine (`run_sweep`: resumable,
-    `workers` Dask processes), then `analyse_global` of the store."""
+def global_study(spec, out: str | os.PathLike, *, form: GlobalForm = CONSTANT_FORM, workers: int | None = None,
+                 progress: bool = True, max_chunks: int | None = None) -> GlobalStudy:
+    """Run (or resume) a design's sweep (`spec`: `design_spec`'s dict for `form`, a SweepSpec
+    or a TOML path) into the store `out` with the package's sweep engine (`run_sweep`:
+    resumable, `workers` Dask processes), then `analyse_global` of the store."""
     from ..sweep import run_sweep
 
     run_sweep(spec, out, progress=progress, workers=workers, max_chunks=max_chunks)
-    return analyse_global(out)
+    return analyse_global(out, form=form)

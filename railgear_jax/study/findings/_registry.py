@@ -17,6 +17,7 @@ import math
 from collections.abc import Callable
 from typing import NamedTuple
 
+import jax.numpy as jnp
 import numpy as np
 
 from ...signal._registry import PAPER_INDICATORS
@@ -117,9 +118,14 @@ def _about(target: float) -> Callable[[np.ndarray], bool]:
     return lambda v: bool(abs(float(v) - target) <= ABOUT * abs(target))
 
 
+def smallest_rise(changes) -> jnp.ndarray:
+    """The smallest rise of eq. (30) between neighbouring spall lengths over the paper's four
+    indicators, points: `changes` {indicator: (lengths,) eq. (30), healthy first}. Traceable."""
+    return jnp.min(jnp.stack([jnp.min(jnp.diff(jnp.asarray(changes[k]))) for k in PAPER_INDICATORS]))
+
+
 def _smallest_step(summary: dict, direction: str) -> float:
-    """The smallest rise of eq. (30) between neighbouring spall lengths over the four indicators, points."""
-    return float(min(np.diff(_change(summary, k, direction)).min() for k in PAPER_INDICATORS))
+    return float(smallest_rise({k: _change(summary, k, direction) for k in PAPER_INDICATORS}))
 
 
 def _tvms(summary: dict, study: str, column: str) -> np.ndarray:

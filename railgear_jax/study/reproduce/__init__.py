@@ -60,5 +60,8 @@ from ._runs import study_spalls as study_spalls
 from ._runs import study_tracks as study_tracks
 from ._spectral import pinion_angle as pinion_angle
 from ._spectral import sideband_summary as sideband_summary
+from ._statistics import linearity_r2 as linearity_r2
+from ._statistics import loglog_slope as loglog_slope
+from ._statistics import spread as spread
 from ._study import headline as headline
 from ._study import reproduce as reproduce

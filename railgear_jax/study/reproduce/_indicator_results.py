@@ -15,7 +15,15 @@ from ..._units import KMH
 from ...signal._registry import INDICATORS, PAPER_INDICATORS
 from ...vehicle import mesh_frequency
 from ._config import DIRECTIONS, TRACKS, StudyConfig
-from ._statistics import change_percent, indicators, linearity_r2, loglog_slope, monotonic, ordering_fraction, spread
+from ._statistics import (
+    change_percent,
+    indicators,
+    linearity_r2,
+    loglog_slope,
+    monotonic,
+    ordering_fraction,
+    spread,
+)
 
 #: Windows count as "mesh above the cut-off" when their mean mesh frequency is at least this
 #: multiple of the high-pass cut-off (`ASSUMPTIONS['highpass_cutoff']`): there the filter keeps the
@@ -39,7 +47,7 @@ class RecordIndicators:
     change_percent: dict[str, np.ndarray]
 
     @classmethod
-    def of(cls, x: np.ndarray, lengths_mm: np.ndarray) -> "RecordIndicators":
+    def of(cls, x: np.ndarray, lengths_mm: np.ndarray) -> RecordIndicators:
         """x: (lengths, n) records."""
         v = indicators(x)
         return cls(np.asarray(lengths_mm), v, {k: change_percent(a) for k, a in v.items()})
@@ -53,7 +61,7 @@ class RecordIndicators:
             "values": {k: v.tolist() for k, v in self.values.items()},
             "relative_change_percent": {k: v.tolist() for k, v in self.change_percent.items()},
             "monotonic": {k: monotonic(v) for k, v in self.values.items()},
-            "linearity_r2": {k: linearity_r2(self.lengths_mm, v) for k, v in self.change_percent.items()},
+            "linearity_r2": {k: float(linearity_r2(self.lengths_mm, v)) for k, v in self.change_percent.items()},
             "max_length_change_percent": {k: self.largest_change(k) for k in self.values},
         }
 
@@ -100,7 +108,7 @@ class WindowIndicators:
     above_cutoff: np.ndarray
     values: dict[str, dict[str, dict[str, np.ndarray]]]
 
-    def stats(self, kind: str, direction: str, track: str, name: str) -> "WindowStats":
+    def stats(self, kind: str, direction: str, track: str, name: str) -> WindowStats:
         ti = TRACKS.index(track)
         return WindowStats.of(self.values[kind][direction][name][ti], self.mean_speed[ti, 0], self.above_cutoff[ti])
 
@@ -134,18 +142,18 @@ class WindowStats(NamedTuple):
     ordered_fraction_mesh_above_cutoff: float
 
     @classmethod
-    def of(cls, v: np.ndarray, speed: np.ndarray, above: np.ndarray) -> "WindowStats":
+    def of(cls, v: np.ndarray, speed: np.ndarray, above: np.ndarray) -> WindowStats:
         """v (lengths, W); speed (W,) the healthy case's mean window speed; above (W,) bool."""
         h = v[0]
         return cls(
             v,
             change_percent(v),
             ordering_fraction(v),
-            loglog_slope(h, speed),
+            float(loglog_slope(h, speed)),
             float(h.max() / h.min()),
-            spread(h),
-            loglog_slope(h[above], speed[above]),
-            spread(h[above]),
+            float(spread(h)),
+            float(loglog_slope(h[above], speed[above])),
+            float(spread(h[above])),
             ordering_fraction(v[:, above]),
         )
 

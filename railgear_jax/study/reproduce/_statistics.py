@@ -7,6 +7,7 @@ changes are eq. (30) against spall length 0 on the same track.
 
 from __future__ import annotations
 
+import jax.numpy as jnp
 import numpy as np
 
 from ...signal._indicators import paper_indicators, relative_change
@@ -22,16 +23,25 @@ def change_percent(values: np.ndarray) -> np.ndarray:
     return np.asarray(relative_change(values))
 
 
-def loglog_slope(values: np.ndarray, speeds: np.ndarray) -> float:
-    """Least-squares slope of ln(values) against ln(speeds) (the exponent of a power law); nan for < 3 points."""
-    if values.size < 3:
-        return float("nan")
-    return float(np.polyfit(np.log(speeds), np.log(values), 1)[0])
+def _line_slope(x, y):
+    """Least-squares slope of y against x (1-D): cov(x, y) / var(x), as np.polyfit's degree 1."""
+    dx, dy = x - jnp.mean(x), y - jnp.mean(y)
+    return jnp.sum(dx * dy) / jnp.sum(dx * dx)
 
 
-def spread(values: np.ndarray) -> float:
-    """How much a quantity moves over the windows: (max - min) / mean; nan for none."""
-    return float((values.max() - values.min()) / values.mean()) if values.size else float("nan")
+def loglog_slope(values, speeds):
+    """Least-squares slope of ln(values) against ln(speeds) (the exponent of a power law); nan
+    for < 3 points. Traceable (jnp): a 0-d array."""
+    if jnp.size(values) < 3:
+        return jnp.asarray(jnp.nan)
+    return _line_slope(jnp.log(jnp.asarray(speeds)), jnp.log(jnp.asarray(values)))
+
+
+def spread(values):
+    """How much a quantity moves over the windows: (max - min) / mean; nan for none.
+    Traceable (jnp): a 0-d array."""
+    v = jnp.asarray(values)
+    return (jnp.max(v) - jnp.min(v)) / jnp.mean(v) if v.size else jnp.asarray(jnp.nan)
 
 
 def monotonic(values: np.ndarray) -> bool:
@@ -39,15 +49,18 @@ def monotonic(values: np.ndarray) -> bool:
     return bool(np.all(np.diff(values) > 0))
 
 
-def linearity_r2(lengths: np.ndarray, values: np.ndarray) -> float:
-    """R^2 of a straight line fitted to values(lengths) over the spalled cases (length > 0); nan for < 3."""
-    m = lengths > 0
+def linearity_r2(lengths, values):
+    """R^2 of a straight line fitted to values(lengths) over the spalled cases (length > 0),
+    1 - SS_res / SS_tot = corr(lengths, values)^2; nan for < 3 spalled cases or constant
+    values. Traceable in `values` (jnp; `lengths` concrete): a 0-d array."""
+    m = np.asarray(lengths) > 0
     if m.sum() < 3:
-        return float("nan")
-    p = np.polyfit(lengths[m], values[m], 1)
-    res = values[m] - np.polyval(p, lengths[m])
-    tot = values[m] - values[m].mean()
-    return float(1.0 - (res @ res) / (tot @ tot)) if tot @ tot > 0 else float("nan")
+        return jnp.asarray(jnp.nan)
+    x, y = jnp.asarray(np.asarray(lengths)[m], dtype=float), jnp.asarray(values)[m]
+    dx, dy = x - jnp.mean(x), y - jnp.mean(y)
+    tot = jnp.sum(dy * dy)
+    r2 = jnp.sum(dx * dy) ** 2 / (jnp.sum(dx * dx) * jnp.where(tot > 0, tot, 1.0))
+    return jnp.where(tot > 0, r2, jnp.nan)
 
 
 def ordering_fraction(ind: np.ndarray) -> float:

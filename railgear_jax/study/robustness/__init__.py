@@ -2,10 +2,11 @@
 
 `robustness(out, config)` writes into folder `out`, in three resumable stages:
 
-1. **sensitivities** — `sensitivities.csv` and `tornado_<finding>.png`: for each finding the
-   paper-sized short form measures (`railgear_jax.study.findings.PAPER_FORM_FINDINGS`: #3,
-   #4, #6's gap), (high - low) dF/dtheta of each assumption by forward mode, ranked, and the
-   finding with that assumption at its low and at its high end, one at a time.
+1. **sensitivities** — `sensitivities.csv` and `tornado_<finding>.png`: for each finding a
+   short form measures (the paper-sized form, `railgear_jax.study.findings.PAPER_FORM_FINDINGS`:
+   #3, #4, #6's gap; the span form, `SPAN_FINDINGS`: #2, #5, #8, #10), (high - low)
+   dF/dtheta of each assumption by forward mode, ranked, and the finding with that
+   assumption at its low and at its high end, one at a time.
 2. **calibration** — `calibration.json`, `calibration.csv`: the assumptions fitted to the
    paper's sizes (`calibrate`; the quick form reports the stored table `CALIBRATION`), each
    value's distance from its default in units of its range, the loss.

@@ -27,8 +27,9 @@ from ._config import (
     RobustnessConfig,
 )
 
-#: The unit of each paper-form finding's value.
-_UNITS = {"cf_change_20mm": "%", "others_below_1pct": "%", "longitudinal_gap": "points"}
+#: The unit of each short-form finding's value (the paper form's, then the span form's).
+_UNITS = {"cf_change_20mm": "%", "others_below_1pct": "%", "longitudinal_gap": "points", "indicators_monotonic": "points",
+          "cf_linear_in_length": "R^2", "cf_speed_slope": "log-log slope", "longitudinal_cf_oscillates_more": "ratio"}
 
 
 def _log(msg: str, progress: bool) -> None:
@@ -36,48 +37,63 @@ def _log(msg: str, progress: bool) -> None:
         print(f"railgear robustness: {msg}", file=sys.stderr, flush=True)
 
 
-def compute_sensitivities(config: RobustnessConfig, progress: bool = False) -> list[dict]:
-    """The paper-form findings' values at the defaults and (high - low) dF/dtheta for each of
-    `config.assumption_names`, by forward mode; rows ranked by |scaled| per finding."""
+def short_forms(config: RobustnessConfig) -> tuple:
+    """((vehicle -> (m,) findings, their m registry keys), ...): the paper form (#3, #4, #6's
+    gap; `config.form` its window) and the span form (#2, #5, #8, #10), both on the scan
+    integrator so that forward mode applies."""
     import jax.numpy as jnp
 
-    from ..._assumption_model import assumption
     from ..findings._paper_form import PAPER_FORM_FINDINGS, paper_form
-    from ..findings._sensitivity import local_sensitivities
+    from ..findings._span_form import SPAN_FINDINGS, span_form
 
-    names = config.assumption_names
     form = dict(config.form)
 
-    def f(v):
+    def paper(v):
         y = paper_form(v, solver="scan", **form)
         return jnp.stack([g(y) for g in PAPER_FORM_FINDINGS.values()])
 
-    value, scaled = local_sensitivities(f, names)
-    value, scaled = np.asarray(value), np.asarray(scaled)
-    ends = range_ends(names, form)
+    return ((paper, tuple(PAPER_FORM_FINDINGS)), (span_form, SPAN_FINDINGS))
+
+
+def sensitivity_findings() -> tuple[str, ...]:
+    """The registry keys the local sensitivities cover, in the order of `short_forms`."""
+    return tuple(k for _, keys in short_forms(RobustnessConfig()) for k in keys)
+
+
+def compute_sensitivities(config: RobustnessConfig, progress: bool = False) -> list[dict]:
+    """Each short-form finding's value at the defaults and (high - low) dF/dtheta for each of
+    `config.assumption_names`, by forward mode, with the finding at each end of each range
+    (one at a time); rows ranked by |scaled| per finding."""
+    from ..._assumption_model import assumption
+    from ..findings._sensitivity import local_sensitivities
+
+    names = config.assumption_names
     rows = []
-    for i, key in enumerate(PAPER_FORM_FINDINGS):
-        order = np.argsort(-np.abs(scaled[i]))
-        for rank, j in enumerate(order, 1):
-            a = assumption(names[j])
-            rows.append({"finding": key, "rank": rank, "assumption": names[j], "unit": a.unit, "low": a.low,
-                         "high": a.high, "default": a.value, "short_form_value": float(value[i]),
-                         "scaled_sensitivity": float(scaled[i, j]), "value_at_low": float(ends[j, 0, i]),
-                         "value_at_high": float(ends[j, 1, i])})
+    for f, keys in short_forms(config):
+        _log(f"sensitivities: {', '.join(keys)} ...", progress)
+        value, scaled = local_sensitivities(f, names)
+        value, scaled = np.asarray(value), np.asarray(scaled)
+        ends = range_ends(f, names)
+        for i, key in enumerate(keys):
+            order = np.argsort(-np.abs(scaled[i]))
+            for rank, j in enumerate(order, 1):
+                a = assumption(names[j])
+                rows.append({"finding": key, "rank": rank, "assumption": names[j], "unit": a.unit, "low": a.low,
+                             "high": a.high, "default": a.value, "short_form_value": float(value[i]),
+                             "scaled_sensitivity": float(scaled[i, j]), "value_at_low": float(ends[j, 0, i]),
+                             "value_at_high": float(ends[j, 1, i])})
     return rows
 
 
-def range_ends(names, form: dict) -> np.ndarray:
-    """The paper-form findings with one assumption at a time at its low and at its high end,
-    the others at their defaults: (k, 2, n_findings)."""
+def range_ends(f, names) -> np.ndarray:
+    """The short form `f` (vehicle -> (m,)) with one assumption at a time at its low and at its
+    high end, the others at their defaults: (k, 2, m)."""
     import jax
-    import jax.numpy as jnp
 
     from ..._assumption_model import assumption, with_assumption
     from ...vehicle import Vehicle
-    from ..findings._paper_form import PAPER_FORM_FINDINGS, paper_form
 
-    f = jax.jit(lambda v: jnp.stack([g(paper_form(v, **form)) for g in PAPER_FORM_FINDINGS.values()]))
+    f = jax.jit(f)
     return np.array([[np.asarray(f(with_assumption(Vehicle(), n, x))) for x in (assumption(n).low, assumption(n).high)]
                      for n in names])
 
@@ -159,8 +175,6 @@ def robustness(out, config: RobustnessConfig = QUICK, *, force: bool = False, pr
     folders of the comparison."""
     from ..._io import output_dir
     from ..._precision import require_x64
-    from ..findings._paper_form import PAPER_FORM_FINDINGS
-
     require_x64("robustness")
     if not isinstance(config, RobustnessConfig):
         raise TypeError(f"config must be a RobustnessConfig, got {type(config).__name__}")
@@ -169,17 +183,18 @@ def robustness(out, config: RobustnessConfig = QUICK, *, force: bool = False, pr
     timings = {}
 
     t0 = time.perf_counter()
-    files = SENSITIVITY_FILES + tuple(_outputs.tornado_name(k) for k in PAPER_FORM_FINDINGS)
-    fp = config.fingerprint("names", "form")
+    covered = sensitivity_findings()
+    files = SENSITIVITY_FILES + tuple(_outputs.tornado_name(k) for k in covered)
+    fp = config.fingerprint("names", "form") + "-" + str(len(covered))
     names = config.assumption_names
     if _stage_done(out, stages, "sensitivities", fp, files):
         _log("stage 1/3 sensitivities: already done, loading sensitivities.csv", progress)
         sens = _read_csv(out.requested / "sensitivities.csv")
     else:
-        _log(f"stage 1/3 sensitivities: {len(PAPER_FORM_FINDINGS)} findings x {len(names)} assumptions by forward mode ...", progress)
+        _log(f"stage 1/3 sensitivities: {len(covered)} findings x {len(names)} assumptions by forward mode ...", progress)
         sens = compute_sensitivities(config, progress)
         _outputs.write_csv(out, "sensitivities.csv", _outputs.SENSITIVITY_COLUMNS, sens)
-        for k in PAPER_FORM_FINDINGS:
+        for k in covered:
             _outputs.write_tornado(out, k, [r for r in sens if r["finding"] == k], _UNITS[k])
         stages["sensitivities"] = {"fingerprint": fp, "wall_s": time.perf_counter() - t0}
         _write_stages(out, stages)
