@@ -143,12 +143,22 @@ class AbstractScenario(eqx.Module):
         return {**cls.settings_defaults, **settings}
 
 
+def _lanes(vehicle) -> list:
+    """The single-case vehicles of a batch (each leaf with a leading case axis taken lane by
+    lane, as NumPy), or [vehicle] when nothing is batched: the derived quantities (the masses'
+    vectors, the rolling rates) are written for one case."""
+    n = max((np.shape(a)[0] for a in jax.tree.leaves(vehicle) if np.ndim(a) > 0), default=0)
+    if n == 0:
+        return [vehicle]
+    return [jax.tree.map(lambda a: np.asarray(a)[i] if np.ndim(a) > 0 else a, vehicle) for i in range(n)]
+
+
 def traction_speed_bound(vehicle, v0: float, duration: float) -> float:
     """Upper bound of the speed after `duration` s of full traction from v0, m/s; over a batch
     of vehicles, the fastest combination (`full_traction_speed_bound`)."""
     return full_traction_speed_bound(
         float(v0), float(duration), ratio_per_radius=vehicle.ratio / float(np.min(vehicle.wheel_radius)),
-        equivalent_mass=float(np.min(vehicle.total_mass + vehicle.rotating_equivalent_mass)),
+        equivalent_mass=min(float(v.total_mass + v.rotating_equivalent_mass) for v in _lanes(vehicle)),
         max_torque=float(np.max(vehicle.motor_max_torque)),
         max_power=float(np.max(vehicle.motor_max_power)),
     )

@@ -57,6 +57,21 @@ def test_traction_speed_bound_exceeds_a_hand_estimate():
     assert sc.max_speed_bound(VEH) == pytest.approx(DEFAULT_START_SPEED + a * 1.0, rel=1e-6)
 
 
+def test_traction_speed_bound_of_a_batch_is_its_fastest_lane():
+    """A batch of vehicles (the wheel radius and the car body's mass per case, as a sweep or a
+    global study gives them) is bounded by the fastest of its cases, each bound computed alone,
+    and passes the checks before compilation."""
+    sc = TractionRun(start_speed=20 / 3.6, stable_time=0.0, traction_time=1.0)
+    radii, masses = np.array([0.40, 0.46]), np.array([1.0, 1.15]) * float(VEH.car_mass)
+    batch = VEH.replace({"wheel_radius": jnp.asarray(radii), "car_mass": jnp.asarray(masses)})
+    alone = [sc.max_speed_bound(VEH.replace({"wheel_radius": r, "car_mass": m})) for r, m in zip(radii, masses)]
+    # the bound combines the batch's extremes (smallest radius, lightest car): at least the fastest lane's
+    assert sc.max_speed_bound(batch) >= max(alone) - 1e-12
+    assert sc.max_speed_bound(batch) == pytest.approx(
+        sc.max_speed_bound(VEH.replace({"wheel_radius": radii.min(), "car_mass": masses.min()})), rel=1e-12)
+    assert validate_inputs(batch, sc, **OK) == pytest.approx(sc.max_speed_bound(batch))
+
+
 def test_mesh_frequency_formula():
     v = 60 / 3.6
     assert float(mesh_frequency(VEH, v)) == pytest.approx(133 * v / (2 * math.pi * float(VEH.wheel_radius)))
