@@ -1,4 +1,4 @@
-"""`railgear robustness`: which findings survive the assumptions (sensitivities, calibration, comparison)."""
+"""`railgear robustness`: which findings survive the assumptions (sensitivities, calibration, global study, comparison)."""
 
 from __future__ import annotations
 
@@ -13,18 +13,19 @@ def register(subparsers) -> None:
         "robustness",
         help="local sensitivities of the findings, the calibration against the paper, the comparison at both",
         description="How the paper's findings depend on the assumptions the paper does not give: the local "
-        "sensitivities of the findings the paper-sized short form measures (sensitivities.csv, tornado_<finding>.png), "
-        "the calibration of the leading assumptions to the paper's sizes (calibration.json, calibration.csv) and every "
+        "sensitivities of the findings the short forms measure (sensitivities.csv, tornado_<finding>.png), "
+        "the calibration of the leading assumptions to the paper's sizes (calibration.json, calibration.csv), a global "
+        "study of the leading six through the sweep engine (global.csv, global_indices.png) and every "
         "finding's verdict at the defaults and at the calibrated values with whether it holds across the plausible "
-        "ranges to first order (comparison.csv). Finished stages found in --out are reused, so an interrupted run "
-        "resumes. Progress goes to stderr.",
+        "ranges to first order, one at a time and globally (comparison.csv). Finished stages found in --out are reused, "
+        "so an interrupted run resumes. Progress goes to stderr.",
     )
     p.add_argument("--out", type=pathlib.Path, default=None,
                    help="output folder (default: results/robustness, or results/robustness-quick with --quick)")
     p.add_argument("--quick", action="store_true",
-                   help="short form: the six leading assumptions, the stored calibration and reproduce's quick form "
-                   "at the defaults and at the calibrated values (the full form: every physical Vehicle assumption, "
-                   "the calibration run again and the paper's full run at both)")
+                   help="short form: the six leading assumptions, the stored calibration, 8 global design points and "
+                   "reproduce's quick form at the defaults and at the calibrated values (the full form: every physical "
+                   "Vehicle assumption, the calibration run again, 64 global design points and the paper's full run at both)")
     p.add_argument("--force", action="store_true", help="recompute every stage even if its files are in --out")
     p.set_defaults(func=main, check=check_arguments)
 
@@ -47,6 +48,7 @@ def main(args: argparse.Namespace) -> int:
     for r in result["comparison"]:
         print(f"#{r['row']} {r['finding']}: defaults {r['verdict_defaults']}, calibrated {r['verdict_calibrated']}; "
               f"across the ranges (first order): {r['holds across the plausible ranges? (first order)']}; "
-              f"at every range end (one at a time): {r['holds at every range end? (one at a time)']}")
-    print(f"wrote sensitivities, tornado plots, calibration and comparison to {out.where()}")
+              f"at every range end (one at a time): {r['holds at every range end? (one at a time)']}; "
+              f"global: {r['holds across the plausible ranges? (global)']}")
+    print(f"wrote sensitivities, tornado plots, calibration, global study and comparison to {out.where()}")
     return 0

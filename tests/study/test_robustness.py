@@ -5,6 +5,7 @@ study's files, resume and refusals on a small configuration."""
 from __future__ import annotations
 
 import csv
+import dataclasses
 import json
 
 import jax
@@ -17,7 +18,9 @@ from railgear_jax import ASSUMPTIONS, Vehicle, cli
 from railgear_jax.study.findings import (
     CALIBRATED,
     CALIBRATED_NAMES,
+    CONSTANT_FORM,
     FINDINGS,
+    GLOBAL_FINDINGS,
     PAPER_FORM_FINDINGS,
     SPAN_FINDINGS,
     calibration_loss,
@@ -30,6 +33,7 @@ from railgear_jax.study.reproduce import StudyConfig
 from railgear_jax.study.robustness import (
     CALIBRATION_COLUMNS,
     COMPARISON_COLUMNS,
+    GLOBAL_COLUMNS,
     SENSITIVITY_COLUMNS,
     RobustnessConfig,
 )
@@ -93,9 +97,13 @@ def test_the_calibrated_vehicle_is_closer_to_the_papers_sizes_than_the_defaults(
 # ---- the study's files on a small configuration ----------------------------------------------
 # (slow: compiling the forward-mode pass and two reproduce runs took 2.6-8 minutes on 2 shared cores)
 
+#: The constant-speed global form on the sweep tests' smallest window (0.05 s at 70 km/h).
+TINY_GLOBAL = dataclasses.replace(CONSTANT_FORM, settings=(("duration_s", 0.05), ("window_s", 0.04)))
 TINY = RobustnessConfig(
     names=("coupling_torsional_stiffness", "face_width"),
     form=tuple(TINY_FORM.items()),
+    global_points=2,
+    global_forms=(TINY_GLOBAL,),
     study=StudyConfig(lengths_mm=(0.0, 20.0), start_speed_kmh=68.0, stable_time=0.1, traction_time=0.3,
                       last_s=0.2, window_s=0.1, skip_s=0.1, fig13_length_mm=20.0),
 )
@@ -132,12 +140,21 @@ def test_the_study_writes_its_tables_with_their_columns(study):
         assert float(r["range_distance"]) == pytest.approx(d, rel=1e-12)
         assert float(r["calibrated"]) == CALIBRATED[r["assumption"]]
     assert json.loads((study / "calibration.json").read_text())["names"] == list(CALIBRATED_NAMES)
+    cols, glob = _rows(study / "global.csv")
+    assert tuple(cols) == GLOBAL_COLUMNS
+    assert {r["finding"] for r in glob} == set(GLOBAL_FINDINGS) and {int(r["points"]) for r in glob} == {2}
+    assert (study / "global_indices.png").read_bytes()[:8] == PNG_MAGIC
     cols, comp = _rows(study / "comparison.csv")
     assert tuple(cols) == COMPARISON_COLUMNS
     assert [r["finding"] for r in comp] == list(FINDINGS)
     across = {r["finding"]: r["holds across the plausible ranges? (first order)"] for r in comp}
     assert set(across.values()) <= {"yes", "no", "depends", "not measurable here", "not measured (no short form)"}
     assert {k for k, v in across.items() if v != "not measured (no short form)"} <= set(PAPER_FORM_FINDINGS) | set(SPAN_FINDINGS)
+    globally = {r["finding"]: r["holds across the plausible ranges? (global)"] for r in comp}
+    for key in GLOBAL_FINDINGS:  # the fraction the global study's rows give
+        mine = [r for r in glob if r["finding"] == key][0]
+        assert globally[key] == f"{round(float(mine['holds_fraction']) * 2)} of 2 points"
+    assert {globally[k] for k in FINDINGS if k not in GLOBAL_FINDINGS} == {"not measured (no global form)"}
 
 
 @pytest.mark.slow
@@ -150,7 +167,7 @@ def test_a_finished_stage_is_not_recomputed(study, monkeypatch):
             raise AssertionError(f"{name} recomputed")
         return f
 
-    for name in ("compute_sensitivities", "compute_calibration", "compute_comparison"):
+    for name in ("compute_sensitivities", "compute_calibration", "compute_global", "compute_comparison"):
         monkeypatch.setattr(f"railgear_jax.study.robustness._study.{name}", counted(name))
     before = {p.name: p.stat().st_mtime_ns for p in study.glob("*.csv")}
     rg.robustness(study, TINY, progress=False)
@@ -178,3 +195,21 @@ def test_help_and_a_refused_out_import_no_jax(tmp_path):
     out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, timeout=120, check=False)
     assert out.stdout.strip().splitlines()[-1] == "[0, 2] False", (out.stdout, out.stderr)
     assert "--out" in out.stderr
+
+
+def test_the_global_settings_are_checked_and_fingerprinted_by_value():
+    import subprocess
+    import sys
+
+    with pytest.raises(ValueError, match=r"global_points must be an int >= 2 \(a Latin hypercube\), got 1"):
+        RobustnessConfig(global_points=1)
+    with pytest.raises(TypeError, match=r"global_forms must be a non-empty tuple of GlobalForm"):
+        RobustnessConfig(global_forms=("span",))
+    fp = RobustnessConfig().fingerprint("global_points", "global_seed", "global_forms")
+    # a form's measure is a function: the fingerprint must not carry its address
+    code = ("from railgear_jax.study.robustness import RobustnessConfig\n"
+            "print(RobustnessConfig().fingerprint('global_points', 'global_seed', 'global_forms'))")
+    out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, timeout=120, check=True)
+    assert out.stdout.strip() == fp
+    assert TINY.fingerprint("global_points", "global_seed", "global_forms") != fp
+    assert dataclasses.replace(TINY, global_forms=(CONSTANT_FORM,)).fingerprint("global_forms") != TINY.fingerprint("global_forms")

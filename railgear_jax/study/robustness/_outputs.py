@@ -17,9 +17,12 @@ SENSITIVITY_COLUMNS = ("finding", "rank", "assumption", "unit", "low", "high", "
                        "short_form_value", "scaled_sensitivity", "value_at_low", "value_at_high")
 CALIBRATION_COLUMNS = ("assumption", "unit", "low", "high", "default", "calibrated", "range_distance",
                        "loss_at_defaults", "loss")
+GLOBAL_COLUMNS = ("form", "finding", "points", "holds_fraction", "min", "max", "r2", "significance", "rank",
+                  "assumption", "rank_correlation", "src")
 COMPARISON_COLUMNS = ("finding", "row", "figure", "claim", "criterion", "value_defaults", "verdict_defaults",
                       "value_calibrated", "verdict_calibrated", "changed", "first_order_low", "first_order_high",
-                      "holds across the plausible ranges? (first order)", "holds at every range end? (one at a time)")
+                      "holds across the plausible ranges? (first order)", "holds at every range end? (one at a time)",
+                      "holds across the plausible ranges? (global)")
 
 
 def _csv_text(columns, rows) -> str:
@@ -92,3 +95,41 @@ def holds_at_ends(finding, value: float, rows) -> str:
         return "not measurable here"
     held = [finding.holds(value * r[end] / r["short_form_value"]) for r in rows for end in ("value_at_low", "value_at_high")]
     return "yes" if all(held) else "no" if not any(held) else "depends"
+
+
+def write_global_indices(out, rows) -> None:
+    """One panel per global finding: the Spearman rank correlation of the finding with each
+    assumption over the design, the 5 % significance band dashed, the fraction of the design
+    where the claim holds in the title (`global_indices.png`)."""
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    keys = list(dict.fromkeys((r["form"], r["finding"]) for r in rows))
+    fig, axes = plt.subplots(len(keys), 1, figsize=(7.0, 1.2 + 1.6 * len(keys)), squeeze=False, sharex=True)
+    for ax, (form, key) in zip(axes[:, 0], keys):
+        mine = sorted((r for r in rows if r["form"] == form and r["finding"] == key), key=lambda r: r["assumption"])
+        y = np.arange(len(mine))
+        ax.barh(y, [r["rank_correlation"] for r in mine], color="tab:blue")
+        ax.set_yticks(y, [r["assumption"] for r in mine], fontsize=7)
+        sig = mine[0]["significance"]
+        for x in (-sig, sig):
+            ax.axvline(x, color="grey", ls="--", lw=0.8)
+        ax.axvline(0.0, color="k", lw=0.8)
+        ax.set_xlim(-1, 1)
+        ax.set_title(f"{key} ({form} form): claim holds at {mine[0]['holds_fraction']:.0%} of {mine[0]['points']} points", fontsize=8)
+    axes[-1, 0].set_xlabel("Spearman rank correlation over the design (dashed: 5 % level)")
+    fig.tight_layout()
+    out.write("global_indices.png", lambda p: fig.savefig(p, dpi=100))
+    plt.close(fig)
+
+
+def holds_globally(rows, key: str) -> str:
+    """The global study's reading of one finding: "k of n points", or that it has no global form."""
+    mine = [r for r in rows if r["finding"] == key]
+    if not mine:
+        return "not measured (no global form)"
+    n = int(mine[0]["points"])
+    return f"{round(float(mine[0]['holds_fraction']) * n)} of {n} points" if n else "not measurable here"
+

@@ -1,11 +1,13 @@
-"""`robustness(out, config)`: the local sensitivities, the calibration and the comparison of
-the findings at the defaults and at the calibrated values, as resumable stages.
+"""`robustness(out, config)`: the local sensitivities, the calibration, the global study and
+the comparison of the findings at the defaults and at the calibrated values, as resumable
+stages.
 
 Each stage is recorded in `stages.json` with a fingerprint of what it ran with, through the
 mechanism of `reproduce` (`reproduce._study`); a stage whose files are present with the same
-fingerprint is loaded, not recomputed (`force=True` redoes all). The comparison's two
-`reproduce` runs go to `reproduce-defaults/` and `reproduce-calibrated/` in `out`, and
-resume there by `reproduce`'s own stages.
+fingerprint is loaded, not recomputed (`force=True` redoes all). The global study's sweeps go
+to `global-<form>-n<points>-s<seed>/` in `out` and resume there by the sweep store's own
+record; the comparison's two `reproduce` runs go to `reproduce-defaults/` and
+`reproduce-calibrated/`, and resume there by `reproduce`'s own stages.
 """
 
 from __future__ import annotations
@@ -22,6 +24,7 @@ from . import _outputs
 from ._config import (
     CALIBRATION_FILES,
     COMPARISON_FILES,
+    GLOBAL_FILES,
     QUICK,
     SENSITIVITY_FILES,
     RobustnessConfig,
@@ -117,9 +120,33 @@ def _calibration_rows(cal: dict) -> list[dict]:
             for n, lo, hi, d, x, r in zip(cal["names"], cal["low"], cal["high"], cal["defaults"], cal["values"], cal["range_distance"])]
 
 
-def compute_comparison(out, config: RobustnessConfig, cal: dict, sensitivities: list[dict], progress: bool = False) -> list[dict]:
+def compute_global(out, config: RobustnessConfig, progress: bool = False) -> list[dict]:
+    """The global study: `config.global_points` points of a Latin hypercube over `LEADING` at
+    each of `config.global_forms`, each run (or resumed) through the sweep engine into its
+    store in `out`; per form, finding and assumption a row of `GLOBAL_COLUMNS`."""
+    from ..findings._global import LEADING, design_spec, global_study, rank_significance
+
+    rows = []
+    for form in config.global_forms:
+        _log(f"global: {config.global_points} points x {len(form.cases)} cases of the {form.name} form ...", progress)
+        spec = design_spec(LEADING, config.global_points, seed=config.global_seed, form=form)
+        store = out.requested / f"global-{form.name}-n{config.global_points}-s{config.global_seed}"
+        g = global_study(spec, store, form=form, progress=progress)
+        for key in form.findings:
+            frac, m = g.fraction(key)
+            lo, hi = (g.extremes(key)["min"][0], g.extremes(key)["max"][0]) if m else (float("nan"), float("nan"))
+            for rank, (name, rho, src) in enumerate(g.ranking(key), 1):
+                rows.append({"form": form.name, "finding": key, "points": m, "holds_fraction": frac, "min": lo, "max": hi,
+                             "r2": g.r2(key), "significance": float(rank_significance(max(m, 2))), "rank": rank,
+                             "assumption": name, "rank_correlation": rho, "src": src})
+    return rows
+
+
+def compute_comparison(out, config: RobustnessConfig, cal: dict, sensitivities: list[dict], global_rows: list[dict] = (),
+                       progress: bool = False) -> list[dict]:
     """The registry's verdicts on `reproduce` at the defaults and at the calibrated values, with
-    the first-order interval of each paper-form finding over the plausible ranges."""
+    the first-order interval of each short-form finding over the plausible ranges, the one at
+    a time reading and the global study's."""
     from ..._assumption_model import with_assumption
     from ..._io import output_dir
     from ...vehicle import Vehicle
@@ -148,7 +175,8 @@ def compute_comparison(out, config: RobustnessConfig, cal: dict, sensitivities: 
                      "value_calibrated": _outputs_value(c.value), "verdict_calibrated": c.word,
                      "changed": d.holds != c.holds, "first_order_low": low, "first_order_high": high,
                      "holds across the plausible ranges? (first order)": across,
-                     "holds at every range end? (one at a time)": ends})
+                     "holds at every range end? (one at a time)": ends,
+                     "holds across the plausible ranges? (global)": _outputs.holds_globally(global_rows, key)})
     return rows
 
 
@@ -168,10 +196,22 @@ def _read_csv(path) -> list[dict]:
     return rows
 
 
+def _read_global(path) -> list[dict]:
+    with open(path, newline="") as fh:
+        rows = list(csv.DictReader(fh))
+    for r in rows:
+        for k in ("points", "rank"):
+            r[k] = int(r[k])
+        for k in ("holds_fraction", "min", "max", "r2", "significance", "rank_correlation", "src"):
+            r[k] = float(r[k])
+    return rows
+
+
 def robustness(out, config: RobustnessConfig = QUICK, *, force: bool = False, progress: bool = True) -> dict:
     """Run the robustness study into folder `out` (a path or an `OutputDir`); returns a summary
     dict (the stages' results and timings). Files: sensitivities.csv, tornado_<finding>.png,
-    calibration.json, calibration.csv, comparison.csv, stages.json, and the two `reproduce`
+    calibration.json, calibration.csv, global.csv, global_indices.png, comparison.csv,
+    stages.json, the global study's sweep stores (global-<form>/) and the two `reproduce`
     folders of the comparison."""
     from ..._io import output_dir
     from ..._precision import require_x64
@@ -188,10 +228,10 @@ def robustness(out, config: RobustnessConfig = QUICK, *, force: bool = False, pr
     fp = config.fingerprint("names", "form") + "-" + str(len(covered))
     names = config.assumption_names
     if _stage_done(out, stages, "sensitivities", fp, files):
-        _log("stage 1/3 sensitivities: already done, loading sensitivities.csv", progress)
+        _log("stage 1/4 sensitivities: already done, loading sensitivities.csv", progress)
         sens = _read_csv(out.requested / "sensitivities.csv")
     else:
-        _log(f"stage 1/3 sensitivities: {len(covered)} findings x {len(names)} assumptions by forward mode ...", progress)
+        _log(f"stage 1/4 sensitivities: {len(covered)} findings x {len(names)} assumptions by forward mode ...", progress)
         sens = compute_sensitivities(config, progress)
         _outputs.write_csv(out, "sensitivities.csv", _outputs.SENSITIVITY_COLUMNS, sens)
         for k in covered:
@@ -203,11 +243,11 @@ def robustness(out, config: RobustnessConfig = QUICK, *, force: bool = False, pr
     t0 = time.perf_counter()
     fp = config.fingerprint("recalibrate", "iterations", "form")
     if _stage_done(out, stages, "calibration", fp, CALIBRATION_FILES):
-        _log("stage 2/3 calibration: already done, loading calibration.json", progress)
+        _log("stage 2/4 calibration: already done, loading calibration.json", progress)
         cal = json.loads((out.requested / "calibration.json").read_text())
     else:
         what = f"{config.iterations} optax iterations" if config.recalibrate else "the stored table"
-        _log(f"stage 2/3 calibration: {what} ...", progress)
+        _log(f"stage 2/4 calibration: {what} ...", progress)
         cal = compute_calibration(config, progress)
         _outputs.write_json(out, "calibration.json", cal)
         _outputs.write_csv(out, "calibration.csv", _outputs.CALIBRATION_COLUMNS, _calibration_rows(cal))
@@ -216,17 +256,32 @@ def robustness(out, config: RobustnessConfig = QUICK, *, force: bool = False, pr
     timings["calibration_s"] = time.perf_counter() - t0
 
     t0 = time.perf_counter()
-    fp = config.fingerprint("names", "form", "study") + "-" + json.dumps(cal["values"])
+    fp_global = config.fingerprint("global_points", "global_seed", "global_forms")
+    if _stage_done(out, stages, "global", fp_global, GLOBAL_FILES):
+        _log("stage 3/4 global: already done, loading global.csv", progress)
+        global_rows = _read_global(out.requested / "global.csv")
+    else:
+        _log(f"stage 3/4 global: a Latin hypercube of {config.global_points} points over the leading six ...", progress)
+        global_rows = compute_global(out, config, progress)
+        _outputs.write_csv(out, "global.csv", _outputs.GLOBAL_COLUMNS, global_rows)
+        _outputs.write_global_indices(out, global_rows)
+        stages["global"] = {"fingerprint": fp_global, "wall_s": time.perf_counter() - t0}
+        _write_stages(out, stages)
+    timings["global_s"] = time.perf_counter() - t0
+
+    t0 = time.perf_counter()
+    fp = config.fingerprint("names", "form", "study") + "-" + json.dumps(cal["values"]) + "-" + fp_global
     if _stage_done(out, stages, "comparison", fp, COMPARISON_FILES):
-        _log("stage 3/3 comparison: already done, loading comparison.csv", progress)
+        _log("stage 4/4 comparison: already done, loading comparison.csv", progress)
         with open(out.requested / "comparison.csv", newline="") as fh:
             comparison = list(csv.DictReader(fh))
     else:
-        _log("stage 3/3 comparison: the findings registry at the defaults and at the calibrated values ...", progress)
-        comparison = compute_comparison(out, config, cal, sens, progress)
+        _log("stage 4/4 comparison: the findings registry at the defaults and at the calibrated values ...", progress)
+        comparison = compute_comparison(out, config, cal, sens, global_rows, progress)
         _outputs.write_csv(out, "comparison.csv", _outputs.COMPARISON_COLUMNS, comparison)
         stages["comparison"] = {"fingerprint": fp, "wall_s": time.perf_counter() - t0}
         _write_stages(out, stages)
     timings["comparison_s"] = time.perf_counter() - t0
     _log(f"done in {sum(timings.values()):.1f} s -> {out.where()}", progress)
-    return {"sensitivities": sens, "calibration": cal, "comparison": comparison, "timings_s": timings, "out": str(out.path)}
+    return {"sensitivities": sens, "calibration": cal, "global": global_rows, "comparison": comparison, "timings_s": timings,
+            "out": str(out.path)}
