@@ -1,9 +1,12 @@
 """The global study of the leading assumptions: a Latin hypercube through the sweep engine.
 
-    python benchmarks/global_study.py [--form constant|span] [--n 64] [--seed 0] [--store DIR]
-                                      [--chunk-size 16] [--duration S] [--window S] [--workers N]
+    python benchmarks/global_study.py [--form constant|span] [--names leading|form] [--n 64]
+                                      [--seed 0] [--store DIR] [--chunk-size 16] [--duration S]
+                                      [--window S] [--workers N]
 
-Writes the design (`design_spec`: n points over `LEADING`, each at the cases of the form:
+Writes the design (`design_spec`: n points over `LEADING`, or with `--names form` over the
+form's own leading six (`GlobalForm.leading`: `LEADING` for the constant form,
+`SPAN_LEADING` for the span form), each at the cases of the form:
 `constant` (`CONSTANT_FORM`) 0 and 20 mm at 70 km/h from the steady state, `span`
 (`SPAN_FORM`) the span form's traction windows, the healthy pinion at 10-70 km/h and the
 paper's lengths at 70 km/h; `--duration` and `--window` replace the form's) as
@@ -52,6 +55,7 @@ def main() -> None:
 
     p = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     p.add_argument("--form", choices=sorted(forms), default="constant")
+    p.add_argument("--names", choices=("leading", "form"), default="leading")
     p.add_argument("--n", type=int, default=64)
     p.add_argument("--seed", type=int, default=0)
     p.add_argument("--store", type=pathlib.Path, default=None)
@@ -64,11 +68,12 @@ def main() -> None:
     store.mkdir(parents=True, exist_ok=True)
     spec_path = store.parent / f"{store.name}.toml"
     form = forms[a.form]
-    spec = design_spec(LEADING, a.n, seed=a.seed, form=form, duration_s=a.duration, window_s=a.window,
+    names = LEADING if a.names == "leading" else form.leading
+    spec = design_spec(names, a.n, seed=a.seed, form=form, duration_s=a.duration, window_s=a.window,
                        chunk_size=a.chunk_size, path=spec_path)
     per_point = len(form.cases)
     print(f"CPU: {cpu_name()} ({os.cpu_count()} cores), load average {os.getloadavg()[0]:.2f}")
-    print(f"design: {a.n} points x {per_point} cases of the {form.name} form ((speed km/h, length mm): {list(form.cases)}), "
+    print(f"design: {a.n} points over {', '.join(names)} x {per_point} cases of the {form.name} form ((speed km/h, length mm): {list(form.cases)}), "
           f"{spec['sweep']['duration_s']:g} s, indicators over the last {spec['sweep']['window_s']:g} s; "
           f"spec {spec_path}, store {store}")
     t0, c0 = time.perf_counter(), time.process_time()
@@ -83,7 +88,7 @@ def main() -> None:
           f"{rep.n_failed} failed; first chunk {first['wall_s']:.1f} s for {first['n']} cases (compiles), "
           f"then {steady:.3f} s per case; load average after {os.getloadavg()[0]:.2f}")
     print(f"resume: the same run again computed {len(again.computed)} chunks, skipped {len(again.skipped)}, {again.wall_s:.1f} s")
-    k = len(LEADING)
+    k = len(names)
     fit = int((BUDGET_S - first["wall_s"]) / steady) // per_point
     print(f"target (the leading six in <= 3 h) at {steady:.3f} s per case: 3 h hold {fit} design points x {per_point} cases")
     for label, pts in (("256-point hypercube", 256), (f"Saltelli N=64 (Sobol indices, {64 * (2 * k + 2)} points)", 64 * (2 * k + 2))):

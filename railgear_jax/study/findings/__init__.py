@@ -49,6 +49,7 @@ from ._global import GLOBAL_SPEED_KMH as GLOBAL_SPEED_KMH
 from ._global import GLOBAL_WINDOW_S as GLOBAL_WINDOW_S
 from ._global import LEADING as LEADING
 from ._global import SPAN_FORM as SPAN_FORM
+from ._global import SPAN_LEADING as SPAN_LEADING
 from ._global import GlobalForm as GlobalForm
 from ._global import GlobalStudy as GlobalStudy
 from ._global import analyse_global as analyse_global

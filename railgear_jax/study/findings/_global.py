@@ -58,6 +58,17 @@ LEADING = (
     "coupling_torsional_stiffness",
     "wheel_radius",
 )
+#: The leading six of the span form's findings (#2, #5, #8, #10) by the local study's one at a
+#: time ends over all 39 Vehicle assumptions (docs/robustness.md), each a float leaf of the
+#: Vehicle or of its gear.
+SPAN_LEADING = (
+    "coupling_torsional_stiffness",
+    "coupling_radial_stiffness",
+    "hertz_constant",
+    "face_width",
+    "manufacturing_error",
+    "wheel_radius",
+)
 #: The global study's short form: constant speed (km/h), simulated time from the steady state
 #: and the window at its end over which the indicators are taken (s), and the spall lengths (mm).
 GLOBAL_SPEED_KMH = SHORT_SPEED / KMH
@@ -100,6 +111,7 @@ class GlobalForm:
         name: the form's name (the spec's description names it).
         cases: (speed km/h, spall length mm) of each case of a point.
         findings: the registry keys `measure` returns.
+        leading: the assumptions a design over this form varies by default (`design_spec`).
         measure: {"vertical" | "longitudinal": {indicator: (len(cases),)}} -> {key: value}.
         fixed: the spec's [fixed] parameters besides speed and spall (e.g. the scenario).
         settings: the spec's [sweep] settings (duration_s, window_s, the traction periods).
@@ -108,16 +120,17 @@ class GlobalForm:
     name: str
     cases: tuple[tuple[float, float], ...]
     findings: tuple[str, ...]
+    leading: tuple[str, ...]
     measure: Callable[[Mapping], dict]
     fixed: tuple[tuple[str, object], ...]
     settings: tuple[tuple[str, float], ...]
 
 
 CONSTANT_FORM = GlobalForm(
-    "constant", tuple((GLOBAL_SPEED_KMH, a) for a in GLOBAL_LENGTHS_MM), GLOBAL_FINDINGS, _constant_measures, (),
+    "constant", tuple((GLOBAL_SPEED_KMH, a) for a in GLOBAL_LENGTHS_MM), GLOBAL_FINDINGS, LEADING, _constant_measures, (),
     (("duration_s", GLOBAL_DURATION_S), ("window_s", GLOBAL_WINDOW_S)))
 SPAN_FORM = GlobalForm(
-    "span", SPAN_CASES, SPAN_FINDINGS, _span_measures, (("scenario", "traction"),),
+    "span", SPAN_CASES, SPAN_FINDINGS, SPAN_LEADING, _span_measures, (("scenario", "traction"),),
     (("duration_s", SPAN_STABLE_S + SPAN_TRACTION_S), ("window_s", SPAN_WINDOW_S),
      ("traction_stable_s", SPAN_STABLE_S), ("traction_time_s", SPAN_TRACTION_S)))
 
@@ -182,7 +195,7 @@ def spec_toml(spec: Mapping) -> str:
 
 
 def design_spec(
-    names: Sequence[str] = LEADING,
+    names: Sequence[str] | None = None,
     n: int = 32,
     *,
     seed: int = 0,
@@ -194,15 +207,17 @@ def design_spec(
     path: str | os.PathLike | None = None,
 ) -> dict:
     """The sweep spec of a design: each point (a row of `points`, default
-    `design_points(names, n, seed)`, SI) at each of `form`'s cases, a `[[case]]` per pair (the
+    `design_points(names, n, seed)`, SI; `names` by default the form's `leading`) at each of
+    `form`'s cases, a `[[case]]` per pair (the
     cases of a point next to each other); `duration_s` and `window_s` replace the form's;
     written as TOML to `path` if given. Returns the spec dict (`run_sweep` and
     `load_sweep_spec` read it)."""
+    if not isinstance(form, GlobalForm):
+        raise TypeError(f"design_spec: form must be a GlobalForm (CONSTANT_FORM or SPAN_FORM), got {type(form).__name__}")
+    names = form.leading if names is None else tuple(names)
     points = design_points(names, n, seed) if points is None else np.asarray(points, dtype=float)
     if points.ndim != 2 or points.shape[1] != len(names):
         raise ValueError(f"design_spec: points must be (n, {len(names)}) for {list(names)}, got shape {points.shape}")
-    if not isinstance(form, GlobalForm):
-        raise TypeError(f"design_spec: form must be a GlobalForm (CONSTANT_FORM or SPAN_FORM), got {type(form).__name__}")
     keys = [case_keys(m) for m in names]
     cases = [
         {"speed_kmh": float(v), "spall_length_mm": float(a), **{k: float(x) for ks, x in zip(keys, p) for k in ks}}

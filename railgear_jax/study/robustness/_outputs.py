@@ -65,7 +65,7 @@ def write_tornado(out, finding: str, rows, unit: str) -> None:
     ax.set_yticks(y, [r["assumption"] for r in rows])
     ax.axvline(0.0, color="k", lw=0.8)
     ax.legend(fontsize=8, loc="upper center", bbox_to_anchor=(0.5, -0.25), ncol=2)  # below: not over the top bar
-    ax.set_xlabel(f"change across the range, {unit} (paper-sized short form)")
+    ax.set_xlabel(f"change across the range, {unit} (short form)")
     ax.set_title(f"{finding}: value {rows[0]['short_form_value']:+.4g} {unit} at the defaults")
     fig.tight_layout()
     out.write(tornado_name(finding), lambda p: fig.savefig(p, dpi=100))

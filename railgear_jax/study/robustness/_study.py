@@ -5,7 +5,7 @@ stages.
 Each stage is recorded in `stages.json` with a fingerprint of what it ran with, through the
 mechanism of `reproduce` (`reproduce._study`); a stage whose files are present with the same
 fingerprint is loaded, not recomputed (`force=True` redoes all). The global study's sweeps go
-to `global-<form>-n<points>-s<seed>/` in `out` and resume there by the sweep store's own
+to `global-<form>-<fingerprint>/` in `out` and resume there by the sweep store's own
 record; the comparison's two `reproduce` runs go to `reproduce-defaults/` and
 `reproduce-calibrated/`, and resume there by `reproduce`'s own stages.
 """
@@ -13,6 +13,7 @@ record; the comparison's two `reproduce` runs go to `reproduce-defaults/` and
 from __future__ import annotations
 
 import csv
+import dataclasses
 import json
 import sys
 import time
@@ -121,16 +122,18 @@ def _calibration_rows(cal: dict) -> list[dict]:
 
 
 def compute_global(out, config: RobustnessConfig, progress: bool = False) -> list[dict]:
-    """The global study: `config.global_points` points of a Latin hypercube over `LEADING` at
-    each of `config.global_forms`, each run (or resumed) through the sweep engine into its
+    """The global study: `config.global_points` points of a Latin hypercube over each of
+    `config.global_forms`' leading assumptions, each run (or resumed) through the sweep engine into its
     store in `out`; per form, finding and assumption a row of `GLOBAL_COLUMNS`."""
-    from ..findings._global import LEADING, design_spec, global_study, rank_significance
+    from ..findings._global import design_spec, global_study, rank_significance
 
     rows = []
     for form in config.global_forms:
         _log(f"global: {config.global_points} points x {len(form.cases)} cases of the {form.name} form ...", progress)
-        spec = design_spec(LEADING, config.global_points, seed=config.global_seed, form=form)
-        store = out.requested / f"global-{form.name}-n{config.global_points}-s{config.global_seed}"
+        spec = design_spec(form.leading, config.global_points, seed=config.global_seed, form=form)
+        # the store is named by what it holds: a changed design goes to a store of its own
+        fp = dataclasses.replace(config, global_forms=(form,)).fingerprint("global_points", "global_seed", "global_forms")
+        store = out.requested / f"global-{form.name}-{fp[:8]}"
         g = global_study(spec, store, form=form, progress=progress)
         for key in form.findings:
             frac, m = g.fraction(key)
