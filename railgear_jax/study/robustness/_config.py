@@ -7,7 +7,7 @@ import hashlib
 import json
 
 from ..findings._calibration import CALIBRATED_NAMES, ITERATIONS
-from ..findings._global import CONSTANT_FORM, SPAN_FORM, GlobalForm
+from ..findings._global_forms import CONSTANT_FORM, SPAN_FORM, GlobalForm
 from ..reproduce._config import FULL as FULL_STUDY
 from ..reproduce._config import QUICK as QUICK_STUDY
 from ..reproduce._config import StudyConfig
