@@ -267,15 +267,26 @@ def spall_bounds(pair: GearPair, spall: Spall) -> dict[str, tuple[Array, Array]]
     }
 
 
-def checked_spalls(pair: GearPair, spalls: Sequence[Spall]) -> tuple[Spall, ...]:
+ON_INVALID = ("raise", "nan")
+"""What `checked_spalls` does at run time with a traced spall outside its bounds: "raise" an
+error (through a host callback), or make its sizes "nan" (no callback: the compiled program
+can be kept in the persistent compilation cache, which does not store programs holding
+host callbacks, and exported with `jax.export`)."""
+
+
+def checked_spalls(pair: GearPair, spalls: Sequence[Spall], on_invalid: str = "raise") -> tuple[Spall, ...]:
     """The spalls, their sizes guarded by run-time checks (`equinox.error_if`).
 
     `validate_spalls` checks concrete values before anything is compiled; under `jit`,
     `grad` or `vmap` the sizes are tracers and only these checks see them: a spall outside
     `spall_bounds` (or with a NaN size, or on a tooth that does not exist) raises an
-    error when the compiled function runs. Under `vmap` the error is raised if any member
-    of the batch is invalid. The sizes pass through unchanged, so gradients are unaffected.
+    error when the compiled function runs (`on_invalid="raise"`), or has its length, width
+    and depth replaced by NaN (`on_invalid="nan"`; `ON_INVALID`). Under `vmap` the error is
+    raised (or the NaN given to every member) if any member of the batch is invalid. Valid
+    sizes pass through unchanged, so values and gradients are unaffected.
     """
+    if on_invalid not in ON_INVALID:
+        raise ValueError(f"on_invalid must be one of {', '.join(map(repr, ON_INVALID))}, got {on_invalid!r}")
     out = []
     for i, sp in enumerate(spalls):
         g = getattr(pair, sp.on)
@@ -301,7 +312,8 @@ def checked_spalls(pair: GearPair, spalls: Sequence[Spall]) -> tuple[Spall, ...]
         ]
         flags = jnp.stack([jnp.any(f) for f in bad])
         checked = eqx.branched_error_if(
-            (length, width, depth), jnp.any(flags), jnp.argmax(flags), [m + " (see railgear_jax.gear.spall_bounds)" for m in msgs]
+            (length, width, depth), jnp.any(flags), jnp.argmax(flags), [m + " (see railgear_jax.gear.spall_bounds)" for m in msgs],
+            on_error=on_invalid,
         )
         out.append(eqx.tree_at(lambda s: (s.length, s.width, s.depth), sp, checked))
     return tuple(out)

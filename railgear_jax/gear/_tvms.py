@@ -247,6 +247,7 @@ def stiffness_table(
     spalls: Spall | Sequence[Spall] | None = None,
     points_per_mesh: int = DEFAULT_POINTS_PER_MESH,
     quadrature: PEMQuadrature = PEMQuadrature(),
+    on_invalid: str = "raise",
 ) -> MeshStiffnessTable:
     """The mesh stiffness tabulated over one period of pinion angle, for the vehicle ODE.
 
@@ -258,7 +259,7 @@ def stiffness_table(
     a fraction of the cost).
 
     Spalls are checked as in `mesh_stiffness` (eagerly when concrete, at run time when
-    traced).
+    traced; `on_invalid`: what a traced invalid spall does, `checked_spalls`).
 
     Returns:
         A `MeshStiffnessTable` (values differentiable with respect to the spalls).
@@ -278,7 +279,7 @@ def stiffness_table(
         require_x64("stiffness_table")
     validate_spalls(pair, spalls)
     _check_pairs(pair, quadrature)
-    return _stiffness_table(pair, spalls, int(points_per_mesh), quadrature)
+    return _stiffness_table(pair, spalls, int(points_per_mesh), quadrature, on_invalid)
 
 
 def _healthy_mesh_period(pair: GearPair, angles, quadrature: PEMQuadrature):
@@ -308,8 +309,8 @@ def healthy_stiffness_peak(
 
 
 @eqx.filter_jit
-def _stiffness_table(pair, spalls, points_per_mesh, quadrature):
-    spalls = checked_spalls(pair, spalls)
+def _stiffness_table(pair, spalls, points_per_mesh, quadrature, on_invalid):
+    spalls = checked_spalls(pair, spalls, on_invalid)
     cycles = table_period_cycles(pair, spalls)
     period = 2.0 * math.pi * cycles / pair.pinion_teeth
     frac = np.arange(points_per_mesh) / points_per_mesh

@@ -89,7 +89,11 @@ class ForwardModel(eqx.Module):
         spall = Spall(p[0], p[1], p[2])
         scenario = constant_speed(speed, float((self.n_settle + self.n_window) * self.n_sub * self.dt))
         # build_case numbers the drives 1..4 as the API does; this module keeps array indices
-        case = build_case(veh, scenario, spall, None, spall_wheelset=self.drive + 1, points_per_mesh=self.points_per_mesh)
+        # the fit's spall sizes come from bounded coordinates; an invalid one gives NaN (a
+        # non-finite cost, which the fit rejects) rather than a host callback, so that the
+        # fit's programs can be kept in the persistent compilation cache and exported
+        case = build_case(veh, scenario, spall, None, spall_wheelset=self.drive + 1, points_per_mesh=self.points_per_mesh,
+                          on_invalid="nan")
         # float32 parameters: the whole case in float32 (some geometry constants are float64)
         return cast_floats(case, jnp.result_type(p))
 

@@ -54,10 +54,11 @@ from ._validate import check_dtype, check_seed, check_solver, effective_step, ma
 
 
 # ---- tables and cases ----------------------------------------------------------------------
-def case_tables(pair, spalls=None, spall_wheelset: int = 1, points_per_mesh: int = DEFAULT_POINTS_PER_MESH) -> MeshStiffnessTable:
+def case_tables(pair, spalls=None, spall_wheelset: int = 1, points_per_mesh: int = DEFAULT_POINTS_PER_MESH,
+                on_invalid: str = "raise") -> MeshStiffnessTable:
     """The four mesh stiffness tables, values (4, n): `spalls` on wheelset `spall_wheelset` (1..4;
     an int, or a traced integer array: the drive is then data, and cases of different drives
-    vmap into one program).
+    vmap into one program); `on_invalid`: what a traced invalid spall does (`gear.checked_spalls`).
 
     The healthy table is mesh-periodic, so it is tiled onto the spalled table's period.
     """
@@ -66,7 +67,7 @@ def case_tables(pair, spalls=None, spall_wheelset: int = 1, points_per_mesh: int
     healthy = stiffness_table(pair, None, points_per_mesh=points_per_mesh)
     if spalls is None:
         return MeshStiffnessTable(values=jnp.broadcast_to(healthy.values, (N_WHEELSETS,) + healthy.values.shape), period=healthy.period)
-    bad = stiffness_table(pair, spalls, points_per_mesh=points_per_mesh)
+    bad = stiffness_table(pair, spalls, points_per_mesh=points_per_mesh, on_invalid=on_invalid)
     cycles = bad.values.shape[-1] // points_per_mesh
     h = jnp.tile(healthy.values[:points_per_mesh], cycles)
     spalled = jnp.arange(N_WHEELSETS) == jnp.asarray(spall_wheelset) - 1
@@ -83,13 +84,15 @@ def build_case(
     spall_wheelset: int = 1,
     points_per_mesh: int = DEFAULT_POINTS_PER_MESH,
     dtype=None,
+    on_invalid: str = "raise",
 ) -> Case:
     """One Case from its inputs: pure and traceable (no validation; jit, vmap, grad apply).
 
     `profile` is a TrackProfile or None (smooth); `spall_wheelset` is 1..4 (an int or a traced integer);
-    `dtype` (jnp.float32 or jnp.float64; None: as computed) rounds the case's arrays.
+    `dtype` (jnp.float32 or jnp.float64; None: as computed) rounds the case's arrays;
+    `on_invalid`: what a traced spall outside its bounds does (`gear.checked_spalls`).
     """
-    tables = case_tables(vehicle.gear, spalls, spall_wheelset, points_per_mesh)
+    tables = case_tables(vehicle.gear, spalls, spall_wheelset, points_per_mesh, on_invalid)
     return cast_floats(make_case(vehicle, tables, scenario, profile), dtype)
 
 

@@ -154,6 +154,26 @@ def test_traced_invalid_sizes_raise_at_run_time(sizes, match):
         jax.block_until_ready(_table_mean(*(jnp.asarray(v) for v in sizes)))
 
 
+@eqx.filter_jit
+def _table_mean_nan(a, b, c):
+    return jnp.mean(rg.stiffness_table(PAIR, rg.Spall(a, b, c), points_per_mesh=PPM, on_invalid="nan").values)
+
+
+def _lowered_text(f, *sizes):
+    return jax.jit(f).lower(*(jnp.asarray(v) for v in sizes)).as_text()
+
+
+def test_on_invalid_nan_gives_nan_without_a_host_callback_and_valid_sizes_unchanged():
+    valid = [jnp.asarray(v) for v in mm(10, 4, 4)]
+    assert float(_table_mean_nan(*valid)) == float(_table_mean(*valid))
+    assert np.isnan(float(_table_mean_nan(*(jnp.asarray(v) for v in (-0.5e-3, 4e-3, 4e-3)))))
+    # the persistent compilation cache does not store a program that holds a host callback
+    assert "callback" in _lowered_text(_table_mean, *mm(10, 4, 4))
+    assert "callback" not in _lowered_text(_table_mean_nan, *mm(10, 4, 4))
+    with pytest.raises(ValueError, match="on_invalid must be one of 'raise', 'nan', got 'off'"):
+        rg.stiffness_table(PAIR, rg.Spall(*mm(10, 4, 4)), points_per_mesh=PPM, on_invalid="off")
+
+
 def test_traced_negative_length_no_longer_stiffer_than_healthy_and_valid_sizes_run():
     k = np.asarray(_k_of_sizes(*(jnp.asarray(v) for v in mm(10, 4, 4))))
     healthy = np.asarray(rg.mesh_stiffness(PAIR, THETA))
