@@ -11,6 +11,7 @@ import numpy as np
 
 from ._lm import LevenbergMarquardt, LMState, best_start
 from ._problem import Settings
+from ._programs import stored_program
 from ._residuals import Anchor, in_model_dtype, model_drift, residual_fn, speed_and_cold_state
 
 
@@ -57,5 +58,6 @@ def _fit_one(settings: Settings, vehicle, problem, starts) -> Fit:
 
 @functools.lru_cache(maxsize=None)
 def fit_program(settings: Settings):
-    """A jitted (vehicle, batch Problem, starts (B, S, n)) -> batch Fit."""
-    return eqx.filter_jit(jax.vmap(functools.partial(_fit_one, settings), in_axes=(None, 0, 0)))
+    """A jitted (vehicle, batch Problem, starts (B, S, n)) -> batch Fit, kept on disk beside
+    the compilation cache when it is on (`_programs.stored_program`)."""
+    return stored_program("fit", jax.vmap(functools.partial(_fit_one, settings), in_axes=(None, 0, 0)), settings)

@@ -12,13 +12,13 @@ from __future__ import annotations
 import functools
 import math
 
-import equinox as eqx
 import jax
 import numpy as np
 
 from ._lm import LMState
 from ._priors import slope, to_coordinate, to_physical
 from ._problem import Settings
+from ._programs import stored_program
 from ._residuals import residual_fn
 
 INTERVAL_THRESHOLD = 3.84
@@ -58,8 +58,9 @@ def _profile_one(settings: Settings, vehicle, problem, best: LMState, speed, dri
 
 @functools.lru_cache(maxsize=None)
 def profile_program(settings: Settings):
-    """A jitted (vehicle, batch Problem, best LMStates, speeds, drifts, grids (B, G)) -> residual vectors (B, G, R)."""
-    return eqx.filter_jit(jax.vmap(functools.partial(_profile_one, settings), in_axes=(None, 0, 0, 0, 0, 0)))
+    """A jitted (vehicle, batch Problem, best LMStates, speeds, drifts, grids (B, G)) -> residual vectors (B, G, R),
+    kept on disk beside the compilation cache when it is on (`_programs.stored_program`)."""
+    return stored_program("profile", jax.vmap(functools.partial(_profile_one, settings), in_axes=(None, 0, 0, 0, 0, 0)), settings)
 
 
 def deviance(best: LMState, residuals, grid):
