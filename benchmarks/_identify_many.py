@@ -3,6 +3,7 @@ against separate `railgear identify` processes, and a second run over new record
 shape with the compilation cache warm.
 
     python benchmarks/identify.py --many [--records 16] [--duration 1.0] [--workers 2] [--baseline 16]
+    python benchmarks/identify.py --many --records 16 --duration 10 --baseline 0   (the cold run alone)
 
 Records: `--records` synthetic records (the test suite's `simulate_records`: 61-70 km/h, one speed band, lengths
 4-20 mm, 10 % noise), twice (set A and set B, other seeds), written as .nc; their simulation is
@@ -69,21 +70,23 @@ def many(n: int, duration: float, workers: int, n_baseline: int) -> None:
     rng = np.random.default_rng(23)
     t = time.perf_counter()
     sets = []
-    for seed in (231, 232):
+    for seed in (231, 232)[: 2 if n_baseline else 1]:
         speeds, lengths = rng.uniform(61.0, 70.0, n), rng.uniform(4.0, 20.0, n)
         sets.append(simulate_records(speeds, lengths, seed=seed, duration=duration))
-    print(f"{2 * n} records of {duration:g} s simulated in {time.perf_counter() - t:.1f} s (not counted)")
+    print(f"{len(sets) * n} records of {duration:g} s simulated in {time.perf_counter() - t:.1f} s (not counted)")
     env = {k: v for k, v in os.environ.items() if not k.startswith("JAX_")}
     root = pathlib.Path(__file__).resolve().parents[1]
     env["PYTHONPATH"] = os.pathsep.join([str(root), env.get("PYTHONPATH", "")])
     with tempfile.TemporaryDirectory(prefix="railgear-many-") as tmp:
         tmp = pathlib.Path(tmp)
         a = _write(sets[0], tmp / "A")
-        _write(sets[1], tmp / "B")
+        if n_baseline:
+            _write(sets[1], tmp / "B")
         base = [_railgear([str(p), "--out", str(tmp / f"single{k}.json")], env) for k, p in enumerate(a[:n_baseline])]
-        per_base = sum(base) / len(base)
-        print(f"separate processes: {len(base)} records, {per_base:.1f} s per record ({', '.join(f'{x:.1f}' for x in base)}); "
-              f"load average {os.getloadavg()[0]:.2f}")
+        per_base = sum(base) / len(base) if base else float("nan")
+        if base:
+            print(f"separate processes: {len(base)} records, {per_base:.1f} s per record ({', '.join(f'{x:.1f}' for x in base)}); "
+                  f"load average {os.getloadavg()[0]:.2f}")
         flags = ["--workers", str(workers)] if workers else []
         cache = tmp / "cache"
         cold = _railgear([str(tmp / "A"), "--out", str(tmp / "OA"), *flags, "--jax-cache", str(cache), "--plot"], env, show=True)
@@ -93,8 +96,10 @@ def many(n: int, duration: float, workers: int, n_baseline: int) -> None:
 
             shutil.copy(tmp / "OA" / "summary.png", os.environ["RAILGEAR_MANY_FIGURE"])
         print(f"one command, {n} records{f', --workers {workers}' if workers else ''}, cold cache: {cold:.1f} s, "
-              f"{cold / n:.1f} s per record ({per_base / (cold / n):.2f}x faster per record than separate processes); "
+              f"{cold / n:.1f} s per record{f' ({per_base / (cold / n):.2f}x faster per record than separate processes)' if base else ''}; "
               f"{_errors(tmp / 'OA', [t for _, t in sets[0]])}; load average {os.getloadavg()[0]:.2f}")
+        if not base:
+            return  # --baseline 0: the cold run alone
         warm = _railgear([str(tmp / "B"), "--out", str(tmp / "OB"), *flags, "--jax-cache", str(cache), "--quiet"], env)
         print(f"the same command over {n} new records, warm cache: {warm:.1f} s, {warm / n:.1f} s per record "
               f"({cold / warm:.2f}x faster than cold, {per_base / (warm / n):.2f}x faster per record than separate processes); "

@@ -73,7 +73,8 @@ def main() -> None:
     ap.add_argument("--many", action="store_true", help="only many records in one command vs one process each (_identify_many.py)")
     ap.add_argument("--records", type=int, default=16, help="--many: records per set (default 16)")
     ap.add_argument("--workers", type=int, default=2, help="--many: Dask workers of the command (0: none, default 2)")
-    ap.add_argument("--baseline", type=int, default=None, help="--many: records run as separate processes (default all)")
+    ap.add_argument("--baseline", type=int, default=None,
+                    help="--many: records run as separate processes (default all; 0: only the command's cold run)")
     ap.add_argument("--drives", action="store_true", help="only the cost of the drive unknown vs given (see above)")
     ap.add_argument("--healthy", type=int, default=0, help="--drives: healthy records for the false-alarm count (default 0)")
     ap.add_argument("--traction", action="store_true", help="only a traction-run record vs a constant-speed one (_traction.py)")
@@ -97,7 +98,7 @@ def main() -> None:
     if args.many:
         from _identify_many import many
 
-        return many(args.records, args.duration, args.workers, args.baseline or args.records)
+        return many(args.records, args.duration, args.workers, args.records if args.baseline is None else args.baseline)
     if args.drift_study:
         return drift_study(args.windows)
     if args.phase_study:

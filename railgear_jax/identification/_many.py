@@ -9,7 +9,8 @@
 Records that share sample rate, the number of housings and of drives tested, the options and a
 speed band (`_problem.speed_band`, of the record's slowest drive) form a group; a group runs the model windows of its band's slowest speed, and its last batch is
 padded with copies of its last record, so that every batch of a group is one compiled program
-(also in a later run, through the persistent compilation cache), and a record's result depends
+(also in a later run, through the persistent compilation cache and the
+programs stored beside it, `_programs`), and a record's result depends
 neither on the other records, nor on its batch, nor on the number of workers. A killed run keeps
 every record written; the same call again skips each record whose stored result is complete and
 made from the same file (SHA-256) and options (docs/identification.md, "Many records").
