@@ -42,7 +42,7 @@ def test_a_stored_program_equals_the_function_and_is_read_back_from_its_file(tmp
     files = list(tmp_path.glob(f"t-*{_programs.SUFFIX}"))
     assert len(files) == 1
     _programs._LOADED.clear()
-    stored, how, _ = _programs.load_or_export("t", f, args, tmp_path, "settings")
+    _, how, _ = _programs.load_or_export("t", f, args, tmp_path, "settings")
     again = prog(*args)
     assert how == "disk"
     for out in (got, again):
