@@ -20,12 +20,13 @@ from __future__ import annotations
 
 import functools
 import hashlib
-import os
 import pathlib
 import pickle
 
 import equinox as eqx
 import jax
+
+from .._io import atomic_write
 
 STORE = "railgear-programs"
 """The folder of exported programs inside the compilation cache's folder."""
@@ -95,12 +96,6 @@ def _export(fn, leaves, structure):
     return exported, jax.tree.unflatten(out_tree[0], list(range(out_tree[0].num_leaves)))
 
 
-def _write_atomic(path: pathlib.Path, data: bytes) -> None:
-    tmp = path.with_name(f"{path.name}.{os.getpid()}.tmp")
-    tmp.write_bytes(data)
-    os.replace(tmp, path)
-
-
 def load_or_export(name: str, fn, args, folder: pathlib.Path, settings=None):
     """(program, how, the array leaves of `args`): the stored program of `fn(*args)`, from this
     process (how "memory"), from `folder` ("disk"), or traced, exported and written there ("traced")."""
@@ -120,7 +115,8 @@ def load_or_export(name: str, fn, args, folder: pathlib.Path, settings=None):
         stored = _Stored(exported, template)
         try:
             folder.mkdir(parents=True, exist_ok=True)
-            _write_atomic(path, pickle.dumps((bytes(exported.serialize()), template)))
+            data = pickle.dumps((bytes(exported.serialize()), template))
+            atomic_write(path, lambda p: p.write_bytes(data))
         except OSError:
             pass  # a read-only cache: the program still serves this process
     _LOADED[key] = stored
