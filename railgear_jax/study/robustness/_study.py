@@ -188,26 +188,41 @@ def _outputs_value(v) -> str:
     return " ".join("nan" if np.isnan(x) else f"{x:.6g}" for x in a)
 
 
-def _read_csv(path) -> list[dict]:
+def _read_rows(path, ints=(), floats=()) -> list[dict]:
+    """A stage's CSV as rows, the named columns read back as int and float (others: str)."""
     with open(path, newline="") as fh:
         rows = list(csv.DictReader(fh))
     for r in rows:
-        for k in ("rank",):
-            r[k] = int(r[k])
-        for k in ("low", "high", "default", "short_form_value", "scaled_sensitivity", "value_at_low", "value_at_high"):
-            r[k] = float(r[k])
+        r.update({k: int(r[k]) for k in ints})
+        r.update({k: float(r[k]) for k in floats})
     return rows
+
+
+def _read_sensitivities(path) -> list[dict]:
+    return _read_rows(path, ("rank",), ("low", "high", "default", "short_form_value", "scaled_sensitivity",
+                                         "value_at_low", "value_at_high"))
 
 
 def _read_global(path) -> list[dict]:
-    with open(path, newline="") as fh:
-        rows = list(csv.DictReader(fh))
-    for r in rows:
-        for k in ("points", "rank"):
-            r[k] = int(r[k])
-        for k in ("holds_fraction", "min", "max", "r2", "significance", "rank_correlation", "src"):
-            r[k] = float(r[k])
-    return rows
+    return _read_rows(path, ("points", "rank"), ("holds_fraction", "min", "max", "r2", "significance",
+                                                  "rank_correlation", "src"))
+
+
+def _stage(out, stages: dict, timings: dict, name: str, number: int, fingerprint: str, files, load, compute,
+           what: str, progress: bool):
+    """One resumable stage: `load()` when its `files` of an earlier run with this `fingerprint`
+    are in `out`, else `compute()` (which writes them) and the stage recorded in stages.json."""
+    t0 = time.perf_counter()
+    if _stage_done(out, stages, name, fingerprint, files):
+        _log(f"stage {number}/4 {name}: already done, loading {files[0]}", progress)
+        result = load()
+    else:
+        _log(f"stage {number}/4 {name}: {what} ...", progress)
+        result = compute()
+        stages[name] = {"fingerprint": fingerprint, "wall_s": time.perf_counter() - t0}
+        _write_stages(out, stages)
+    timings[f"{name}_s"] = time.perf_counter() - t0
+    return result
 
 
 def robustness(out, config: RobustnessConfig = QUICK, *, force: bool = False, progress: bool = True) -> dict:
@@ -225,66 +240,51 @@ def robustness(out, config: RobustnessConfig = QUICK, *, force: bool = False, pr
     stages = {} if force else _read_stages(out)
     timings = {}
 
-    t0 = time.perf_counter()
     covered = sensitivity_findings()
-    files = SENSITIVITY_FILES + tuple(_outputs.tornado_name(k) for k in covered)
-    fp = config.fingerprint("names", "form") + "-" + str(len(covered))
     names = config.assumption_names
-    if _stage_done(out, stages, "sensitivities", fp, files):
-        _log("stage 1/4 sensitivities: already done, loading sensitivities.csv", progress)
-        sens = _read_csv(out.requested / "sensitivities.csv")
-    else:
-        _log(f"stage 1/4 sensitivities: {len(covered)} findings x {len(names)} assumptions by forward mode ...", progress)
-        sens = compute_sensitivities(config, progress)
-        _outputs.write_csv(out, "sensitivities.csv", _outputs.SENSITIVITY_COLUMNS, sens)
+
+    def sensitivities():
+        rows = compute_sensitivities(config, progress)
+        _outputs.write_csv(out, "sensitivities.csv", _outputs.SENSITIVITY_COLUMNS, rows)
         for k in covered:
-            _outputs.write_tornado(out, k, [r for r in sens if r["finding"] == k], _UNITS[k])
-        stages["sensitivities"] = {"fingerprint": fp, "wall_s": time.perf_counter() - t0}
-        _write_stages(out, stages)
-    timings["sensitivities_s"] = time.perf_counter() - t0
+            _outputs.write_tornado(out, k, [r for r in rows if r["finding"] == k], _UNITS[k])
+        return rows
 
-    t0 = time.perf_counter()
-    fp = config.fingerprint("recalibrate", "iterations", "form")
-    if _stage_done(out, stages, "calibration", fp, CALIBRATION_FILES):
-        _log("stage 2/4 calibration: already done, loading calibration.json", progress)
-        cal = json.loads((out.requested / "calibration.json").read_text())
-    else:
-        what = f"{config.iterations} optax iterations" if config.recalibrate else "the stored table"
-        _log(f"stage 2/4 calibration: {what} ...", progress)
-        cal = compute_calibration(config, progress)
-        _outputs.write_json(out, "calibration.json", cal)
-        _outputs.write_csv(out, "calibration.csv", _outputs.CALIBRATION_COLUMNS, _calibration_rows(cal))
-        stages["calibration"] = {"fingerprint": fp, "wall_s": time.perf_counter() - t0}
-        _write_stages(out, stages)
-    timings["calibration_s"] = time.perf_counter() - t0
+    sens = _stage(out, stages, timings, "sensitivities", 1, config.fingerprint("names", "form") + "-" + str(len(covered)),
+                  SENSITIVITY_FILES + tuple(_outputs.tornado_name(k) for k in covered),
+                  lambda: _read_sensitivities(out.requested / "sensitivities.csv"), sensitivities,
+                  f"{len(covered)} findings x {len(names)} assumptions by forward mode", progress)
 
-    t0 = time.perf_counter()
+    def calibration():
+        result = compute_calibration(config, progress)
+        _outputs.write_json(out, "calibration.json", result)
+        _outputs.write_csv(out, "calibration.csv", _outputs.CALIBRATION_COLUMNS, _calibration_rows(result))
+        return result
+
+    cal = _stage(out, stages, timings, "calibration", 2, config.fingerprint("recalibrate", "iterations", "form"),
+                 CALIBRATION_FILES, lambda: json.loads((out.requested / "calibration.json").read_text()), calibration,
+                 f"{config.iterations} optax iterations" if config.recalibrate else "the stored table", progress)
+
+    def global_stage():
+        rows = compute_global(out, config, progress)
+        _outputs.write_csv(out, "global.csv", _outputs.GLOBAL_COLUMNS, rows)
+        _outputs.write_global_indices(out, rows)
+        return rows
+
     fp_global = config.fingerprint("global_points", "global_seed", "global_forms")
-    if _stage_done(out, stages, "global", fp_global, GLOBAL_FILES):
-        _log("stage 3/4 global: already done, loading global.csv", progress)
-        global_rows = _read_global(out.requested / "global.csv")
-    else:
-        _log(f"stage 3/4 global: a Latin hypercube of {config.global_points} points over the leading six ...", progress)
-        global_rows = compute_global(out, config, progress)
-        _outputs.write_csv(out, "global.csv", _outputs.GLOBAL_COLUMNS, global_rows)
-        _outputs.write_global_indices(out, global_rows)
-        stages["global"] = {"fingerprint": fp_global, "wall_s": time.perf_counter() - t0}
-        _write_stages(out, stages)
-    timings["global_s"] = time.perf_counter() - t0
+    global_rows = _stage(out, stages, timings, "global", 3, fp_global, GLOBAL_FILES,
+                         lambda: _read_global(out.requested / "global.csv"), global_stage,
+                         f"a Latin hypercube of {config.global_points} points over the leading six", progress)
 
-    t0 = time.perf_counter()
-    fp = config.fingerprint("names", "form", "study") + "-" + json.dumps(cal["values"]) + "-" + fp_global
-    if _stage_done(out, stages, "comparison", fp, COMPARISON_FILES):
-        _log("stage 4/4 comparison: already done, loading comparison.csv", progress)
-        with open(out.requested / "comparison.csv", newline="") as fh:
-            comparison = list(csv.DictReader(fh))
-    else:
-        _log("stage 4/4 comparison: the findings registry at the defaults and at the calibrated values ...", progress)
-        comparison = compute_comparison(out, config, cal, sens, global_rows, progress)
-        _outputs.write_csv(out, "comparison.csv", _outputs.COMPARISON_COLUMNS, comparison)
-        stages["comparison"] = {"fingerprint": fp, "wall_s": time.perf_counter() - t0}
-        _write_stages(out, stages)
-    timings["comparison_s"] = time.perf_counter() - t0
+    def comparison_stage():
+        rows = compute_comparison(out, config, cal, sens, global_rows, progress)
+        _outputs.write_csv(out, "comparison.csv", _outputs.COMPARISON_COLUMNS, rows)
+        return rows
+
+    comparison = _stage(out, stages, timings, "comparison", 4,
+                        config.fingerprint("names", "form", "study") + "-" + json.dumps(cal["values"]) + "-" + fp_global,
+                        COMPARISON_FILES, lambda: _read_rows(out.requested / "comparison.csv"), comparison_stage,
+                        "the findings registry at the defaults and at the calibrated values", progress)
     _log(f"done in {sum(timings.values()):.1f} s -> {out.where()}", progress)
     return {"sensitivities": sens, "calibration": cal, "global": global_rows, "comparison": comparison, "timings_s": timings,
             "out": str(out.path)}
