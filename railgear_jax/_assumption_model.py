@@ -23,6 +23,17 @@ def assumption_fields(name: str, model) -> tuple[str, ...]:
     return tuple(p.split(".", 1)[1] for p in assumption(name).paths if p.split(".", 1)[0] == cls)
 
 
+def assumption_value(model, name: str) -> float:
+    """The value `model` holds for assumption `name` (its first field, SI)."""
+    fields = assumption_fields(name, model)
+    if not fields:
+        raise ValueError(f"assumption {name!r} sets no field of a {type(model).__name__}")
+    v = model
+    for part in fields[0].split("."):
+        v = getattr(v, part)
+    return float(v)
+
+
 def with_assumption(model, name: str, value):
     """A copy of `model` with assumption `name` set to `value` (SI, the entry's unit).
 

@@ -27,6 +27,7 @@ import equinox as eqx
 import jax
 import jax.numpy as jnp
 
+from .._assumption_model import with_assumption
 from ..gear._spall import Spall
 from ..simulation import build_case
 from ..simulation._solvers import advance, cast_floats
@@ -36,9 +37,10 @@ from ..vehicle._scenario import ConstantSpeed
 from ..vehicle._vehicle import Vehicle
 
 PARAMETERS = ("length", "width", "depth", "damping_ratio", "eccentricity", "manufacturing", "eccentricity_phase")
-"""Order of the physical parameter vector p (7,): spall length, width, depth (m), mesh
+"""Order of the physical parameter vector p (7 + V,): spall length, width, depth (m), mesh
 damping ratio (-), eccentricity and manufacturing transmission-error amplitudes (m), and
-the eccentricity's phase relative to the spalled tooth (rad; the spall sits on tooth 0)."""
+the eccentricity's phase relative to the spalled tooth (rad; the spall sits on tooth 0);
+then the V vehicle parameters estimated as nuisance (`ForwardModel.vehicle_nuisance`, SI)."""
 
 
 def in_precision(tree, dtype):
@@ -63,6 +65,7 @@ class ForwardModel(eqx.Module):
         n_settle, n_window: output samples run before / returned in the window.
         n_sub: RK4 steps per output sample; dt: step, s.
         points_per_mesh: stiffness-table resolution.
+        vehicle_nuisance: ASSUMPTIONS entries of the Vehicle set from p[7:] (`with_assumption`).
     """
 
     vehicle: Vehicle
@@ -74,18 +77,21 @@ class ForwardModel(eqx.Module):
     n_sub: int = eqx.field(static=True)
     dt: float = eqx.field(static=True)
     points_per_mesh: int = eqx.field(static=True, default=64)
+    vehicle_nuisance: tuple = eqx.field(static=True, default=())
 
     @property
     def sample_rate(self) -> float:
         return 1.0 / (self.n_sub * self.dt)
 
     def case(self, p, speed):
-        """The simulator's Case for parameters p (7,) at vehicle speed `speed` (m/s); pure."""
+        """The simulator's Case for parameters p (7 + V,) at vehicle speed `speed` (m/s); pure."""
         veh = eqx.tree_at(
             lambda v: (v.mesh_damping_ratio, v.eccentricity_error, v.manufacturing_error, v.eccentricity_phase),
             self.vehicle,
             (p[3], p[4], p[5], p[6]),
         )
+        for i, name in enumerate(self.vehicle_nuisance):
+            veh = with_assumption(veh, name, p[len(PARAMETERS) + i])
         spall = Spall(p[0], p[1], p[2])
         scenario = constant_speed(speed, float((self.n_settle + self.n_window) * self.n_sub * self.dt))
         # build_case numbers the drives 1..4 as the API does; this module keeps array indices

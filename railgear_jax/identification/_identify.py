@@ -56,7 +56,9 @@ def identify(
         unknowns: subset of ("length", "width", "depth"), "length" required; the others
             are held at `fixed` (default 4 mm).
         nuisance: subset of NUISANCE estimated jointly (weak priors PRIORS), default
-            DEFAULT_NUISANCE; the rest held at the vehicle's values.
+            DEFAULT_NUISANCE; the rest held at the vehicle's values. It may also name physical
+            ASSUMPTIONS entries of the Vehicle (e.g. "coupling_torsional_stiffness"): each is
+            estimated within its plausible range under a weak prior (`_priors.VEHICLE_PRIOR_SPAN_SD`).
         housings: housings whose features enter (default: the spalled drive's, for each drive
             tested); "all" or a list: the same housings for every drive tested.
         channels: signals used (default gearbox_acc_z, and gearbox_acc_x when recorded).

@@ -18,15 +18,15 @@ to the spalled tooth is held at the vehicle's value: the TSA amplitudes are near
 it, while each step of it moves the model's continued start state off its steady state
 (docs/identification.md, "Unknowns and nuisance", for the measured figures)."""
 
+NUISANCE_ASSUMPTIONS = {"damping_ratio": "mesh_damping_ratio", "eccentricity": "eccentricity_error",
+                        "manufacturing": "manufacturing_error"}
+"""The ASSUMPTIONS entry of each nuisance parameter that has one."""
+
 PRIORS = {
     # name: (mean, standard deviation), SI: the vehicle's defaults and the spreads of
     # ASSUMPTIONS (weak priors; docs/design.md sec. 8).
     name: (ASSUMPTIONS[key].value, ASSUMPTIONS["prior_sd_" + key].value)
-    for name, key in (
-        ("damping_ratio", "mesh_damping_ratio"),
-        ("eccentricity", "eccentricity_error"),
-        ("manufacturing", "manufacturing_error"),
-    )
+    for name, key in NUISANCE_ASSUMPTIONS.items()
 }
 NUISANCE_BOUNDS = {
     "damping_ratio": (0.005, 0.3),
@@ -36,6 +36,46 @@ NUISANCE_BOUNDS = {
     # exceeds one turn so that the bijection never pins a start at a bound
     "eccentricity_phase": (-2.0 * math.pi, 2.0 * math.pi),
 }
+VEHICLE_PRIOR_SPAN_SD = 4.0
+"""A vehicle parameter estimated as nuisance (`vehicle_nuisance`) has a Gaussian prior whose mean
+is the vehicle's value and whose standard deviation is its plausible range (ASSUMPTIONS low to
+high) over this: the range read as +-2 sd, a weak prior that keeps the fit inside it."""
+
+
+def is_vehicle_nuisance(name: str) -> bool:
+    """A nuisance name that is an ASSUMPTIONS entry of the Vehicle, not one of NUISANCE."""
+    return name not in NUISANCE
+
+
+def check_nuisance(names, vehicle) -> tuple:
+    """`names`, each one of NUISANCE or a physical ASSUMPTIONS entry that sets a field of the
+    Vehicle (`with_assumption`); ValueError naming the one that is neither."""
+    from .._assumption_model import assumption_fields
+
+    for n in names:
+        if n in NUISANCE:
+            continue
+        own = [k for k, v in NUISANCE_ASSUMPTIONS.items() if v == n]
+        if own:
+            raise ValueError(f"nuisance: {n!r} is the nuisance parameter {own[0]!r}; name it so")
+        a = ASSUMPTIONS.get(n)
+        if a is None or not a.is_physical or a.low is None or not assumption_fields(n, vehicle):
+            raise ValueError(f"nuisance: {n!r} is not one of {', '.join(NUISANCE)} nor a physical assumption of the "
+                             "Vehicle with a range (railgear_jax.ASSUMPTIONS, e.g. 'coupling_torsional_stiffness')")
+    if len(set(names)) != len(names):
+        raise ValueError(f"nuisance has repeated names: {tuple(names)}")
+    return tuple(names)
+
+
+def vehicle_nuisance_prior(name: str, vehicle) -> tuple[float, float, float, float]:
+    """(value, low, high, prior sd) of vehicle nuisance `name` (SI): the vehicle's value, the
+    entry's plausible range and `VEHICLE_PRIOR_SPAN_SD`'s prior."""
+    from .._assumption_model import assumption_value
+
+    a = ASSUMPTIONS[name]
+    return assumption_value(vehicle, name), float(a.low), float(a.high), (float(a.high) - float(a.low)) / VEHICLE_PRIOR_SPAN_SD
+
+
 PHASE_STARTS = (0.0, math.pi)
 """Start phases (rad) of the eccentricity phase, when it is estimated: each start length runs
 from each of them."""

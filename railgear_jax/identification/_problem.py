@@ -13,7 +13,17 @@ import numpy as np
 from .._defaults import DEFAULT_POINTS_PER_MESH, DEFAULT_SPALL_SIZE, DEFAULT_STEP
 from . import _features as F
 from ._forward import PARAMETERS
-from ._priors import NUISANCE, PHASE_STARTS, PRIORS, UNKNOWNS, parameter_bounds, to_coordinate, to_physical
+from ._priors import (
+    PHASE_STARTS,
+    PRIORS,
+    UNKNOWNS,
+    check_nuisance,
+    is_vehicle_nuisance,
+    parameter_bounds,
+    to_coordinate,
+    to_physical,
+    vehicle_nuisance_prior,
+)
 from ._record import MIN_REVOLUTIONS, RecordError, acceleration, check_record, mesh_line, select_housings
 
 MODEL_REVS = 8  # revolutions in each model window's TSA (docs/identification.md, "Optimiser")
@@ -37,7 +47,8 @@ class Settings:
     n_window, n_profile_settle, n_cold: output samples settled before a window, in a window,
     before a profile point's window, from the quiet start; iterations: Levenberg-Marquardt
     iterations; dtype: the model's precision (the fit's algebra is float64); model_drift:
-    the model's drift as a variance term (`_residuals.model_drift`).
+    the model's drift as a variance term (`_residuals.model_drift`); vehicle_nuisance: the
+    ASSUMPTIONS entries of the Vehicle estimated as nuisance, after PARAMETERS in `names`.
     """
 
     free: tuple
@@ -53,11 +64,17 @@ class Settings:
     iterations: int
     dtype: str = "float64"
     model_drift: bool = False
+    vehicle_nuisance: tuple = ()
+
+    @property
+    def names(self) -> tuple:
+        """The physical parameter vector's names: PARAMETERS, then `vehicle_nuisance`."""
+        return PARAMETERS + self.vehicle_nuisance
 
     @property
     def index(self) -> tuple:
-        """Positions of `free` in PARAMETERS."""
-        return tuple(PARAMETERS.index(n) for n in self.free)
+        """Positions of `free` in `names`."""
+        return tuple(self.names.index(n) for n in self.free)
 
     @property
     def n_unknowns(self) -> int:
@@ -69,7 +86,7 @@ class Settings:
 
 
 class Problem(eqx.Module):
-    """One record's problem: settings (static) and arrays over PARAMETERS (7,) and features (F,).
+    """One record's problem: settings (static) and arrays over `Settings.names` (7 + V,) and features (F,).
 
     drive: the spalled drive, 0-based (() int); housings: the housing of each model output
     column, 0-based ((C,) int): data, so that problems of different drives form one batch.
@@ -102,7 +119,7 @@ class Problem(eqx.Module):
         return dataclasses.replace(self, settings=dataclasses.replace(self.settings, **settings))
 
     def physical(self, theta):
-        """p (7,) from the free coordinates theta (n,) and the fixed values (traced)."""
+        """p (7 + V,) from the free coordinates theta (n,) and the fixed values (traced)."""
         idx = jnp.asarray(self.settings.index)
         return jnp.asarray(self.fixed).at[idx].set(to_physical(theta, jnp.asarray(self.lo)[idx], jnp.asarray(self.hi)[idx]))
 
@@ -115,7 +132,7 @@ class Problem(eqx.Module):
         for L, ph in ((L, ph) for L in starts for ph in phases):
             th = []
             for n in free:
-                i = PARAMETERS.index(n)
+                i = self.settings.names.index(n)
                 val = L if n == "length" else ph if n == "eccentricity_phase" else (PRIORS[n][0] if n in PRIORS else self.fixed[i])
                 th.append(float(to_coordinate(np.float64(val), self.lo[i], self.hi[i])))
             rows.append(th)
@@ -223,9 +240,8 @@ def build_problem(
         raise ValueError(f"unknowns must include 'length', got {tuple(unknowns)}")
     if len(set(unknowns)) != len(unknowns):
         raise ValueError(f"unknowns has repeated names: {tuple(unknowns)}")
-    for n in nuisance:
-        if n not in NUISANCE:
-            raise ValueError(f"nuisance: {n!r} is not one of {', '.join(NUISANCE)}")
+    nuisance = check_nuisance(nuisance, vehicle)
+    vehicle_nuisance = tuple(n for n in nuisance if is_vehicle_nuisance(n))
     if not (isinstance(iterations, int) and iterations >= 1):
         raise ValueError(f"iterations must be an integer >= 1, got {iterations!r}")
     rec = check_record(record, vehicle, wheelset)
@@ -263,13 +279,16 @@ def build_problem(
     settings = Settings(
         free=unknowns + nuisance, channels=signal_names, n_sub=n_sub,
         dt=float(1.0 / (fs * n_sub)), points_per_mesh=points_per_mesh, orders=tuple(int(k) for k in orders),
-        **model_windows(fs, shaft), iterations=iterations,
+        **model_windows(fs, shaft), iterations=iterations, vehicle_nuisance=vehicle_nuisance,
     )
+    veh = {n: vehicle_nuisance_prior(n, vehicle) for n in vehicle_nuisance}
     return Problem(
         settings=settings, feature_names=tuple(names), drive=np.asarray(int(wheelset) - 1), housings=np.array(housing_index),
         measured=np.concatenate(meas), sigma=np.concatenate(sig),
-        shaft=np.asarray(shaft, dtype=np.float64), fixed=np.array([base[n] for n in PARAMETERS]),
-        lo=np.array([b[n][0] for n in PARAMETERS]), hi=np.array([b[n][1] for n in PARAMETERS]),
-        prior_mean=np.array([PRIORS.get(n, (0.0, np.inf))[0] for n in PARAMETERS]),
-        prior_sd=np.array([PRIORS.get(n, (0.0, np.inf))[1] for n in PARAMETERS]),
+        shaft=np.asarray(shaft, dtype=np.float64),
+        fixed=np.array([base[n] for n in PARAMETERS] + [veh[n][0] for n in vehicle_nuisance]),
+        lo=np.array([b[n][0] for n in PARAMETERS] + [veh[n][1] for n in vehicle_nuisance]),
+        hi=np.array([b[n][1] for n in PARAMETERS] + [veh[n][2] for n in vehicle_nuisance]),
+        prior_mean=np.array([PRIORS.get(n, (0.0, np.inf))[0] for n in PARAMETERS] + [veh[n][0] for n in vehicle_nuisance]),
+        prior_sd=np.array([PRIORS.get(n, (0.0, np.inf))[1] for n in PARAMETERS] + [veh[n][3] for n in vehicle_nuisance]),
     )

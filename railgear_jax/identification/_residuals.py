@@ -42,7 +42,7 @@ def forward_model(problem: Problem, vehicle, n_settle=None) -> ForwardModel:
     s = problem.settings
     return ForwardModel(
         vehicle, s.channels, problem.housings, problem.drive, n_settle=s.n_settle if n_settle is None else n_settle,
-        n_window=s.n_window, n_sub=s.n_sub, dt=s.dt, points_per_mesh=s.points_per_mesh,
+        n_window=s.n_window, n_sub=s.n_sub, dt=s.dt, points_per_mesh=s.points_per_mesh, vehicle_nuisance=s.vehicle_nuisance,
     )
 
 

@@ -6,8 +6,16 @@ import dataclasses
 
 import numpy as np
 
+from .._assumptions import ASSUMPTIONS
 from .._units import MM
-from ._priors import UNKNOWNS
+from ._priors import UNKNOWNS, is_vehicle_nuisance
+
+
+def _nuisance_unit(name: str) -> str:
+    """The JSON unit of a nuisance estimate: mm for the TE amplitudes, a vehicle parameter's SI unit."""
+    if is_vehicle_nuisance(name):
+        return ASSUMPTIONS[name].unit
+    return "-" if name == "damping_ratio" else "mm"
 
 
 @dataclasses.dataclass(frozen=True)
@@ -102,7 +110,7 @@ class Identification:
             **sizes(self.estimate, self.interval_95),
             "nuisance": {
                 n: {"estimate": mm(n, self.estimate[n]), "interval_95": [mm(n, v) for v in self.interval_95[n]],
-                    "unit": "-" if n == "damping_ratio" else "mm"}
+                    "unit": _nuisance_unit(n)}
                 for n in self.nuisance
             },
             "status": self.status,
