@@ -51,4 +51,6 @@ from ._record import STANDARD_GRAVITY as STANDARD_GRAVITY
 from ._record import UNITS as UNITS
 from ._residuals import forward_model as forward_model
 from ._result import Identification as Identification
+from ._sensitivity import VehicleSensitivity as VehicleSensitivity
+from ._sensitivity import vehicle_sensitivity as vehicle_sensitivity
 from ._summary import SUMMARY_COLUMNS as SUMMARY_COLUMNS
