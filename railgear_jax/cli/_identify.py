@@ -38,6 +38,9 @@ def register(subparsers) -> None:
     p.add_argument("--housings", default=None, help="'all' to use every housing in the record (default: each tested drive's own)")
     p.add_argument("--track-class", default=None, help="track class of the line (informative: the track's response is "
                    "estimated from the record's own revolution-to-revolution scatter)")
+    p.add_argument("--vehicle-nuisance", default="", metavar="NAMES",
+                   help="comma-separated ASSUMPTIONS entries of the Vehicle to estimate with the spall, each within its "
+                   "plausible range (e.g. coupling_torsional_stiffness; `vehicle_sensitivity` ranks them for a record)")
     p.add_argument("--iterations", type=int, default=10, help="Levenberg-Marquardt iterations (default 10)")
     p.add_argument("--model-drift", action="store_true", help="also weigh each feature by the model's own drift "
                    "(the other drives' beating cross-talk; see docs/identification.md)")
@@ -80,6 +83,17 @@ def _parse(args):
         raise CliError("--iterations", f"must be >= 1, got {args.iterations}")
     if args.track_class is not None:
         check_track_name(args.track_class, "--track-class")
+    from ..identification._priors import DEFAULT_NUISANCE, check_nuisance
+
+    extra = tuple(n.strip() for n in args.vehicle_nuisance.split(",") if n.strip())
+    args.nuisance = DEFAULT_NUISANCE + extra
+    if extra:
+        from ..vehicle._vehicle import Vehicle
+
+        try:
+            check_nuisance(args.nuisance, Vehicle())
+        except ValueError as e:
+            raise CliError("--vehicle-nuisance", str(e)) from None
     return unknowns, wheelset
 
 
@@ -159,7 +173,7 @@ def main(args: argparse.Namespace) -> int:
     from ..identification._identify import identify
 
     try:
-        res = identify(record, vehicle, wheelset=wheelset, unknowns=unknowns, housings=args.housings,
+        res = identify(record, vehicle, wheelset=wheelset, unknowns=unknowns, nuisance=args.nuisance, housings=args.housings,
                        iterations=args.iterations, model_drift=args.model_drift)
     except (RecordError, ValueError) as e:
         print(f"railgear identify: {e}", file=sys.stderr)
@@ -199,7 +213,8 @@ def _many(args, unknowns, wheelset, records) -> int:
     try:
         rep = identify_many(records, args.out, workers=args.workers, scheduler=args.scheduler, jax_cache=args.jax_cache,
                             batch=args.batch, progress=not args.quiet, plot=args.plot or False, track_class=args.track_class,
-                            wheelset=wheelset, unknowns=unknowns, housings=args.housings, iterations=args.iterations,
+                            wheelset=wheelset, unknowns=unknowns, nuisance=args.nuisance, housings=args.housings,
+                            iterations=args.iterations,
                             model_drift=args.model_drift)
     except SweepClusterError as e:
         print(f"railgear identify: cluster error: {e}", file=sys.stderr)
