@@ -192,16 +192,15 @@ def main(args: argparse.Namespace) -> int:
 
 
 def _many(args, unknowns, wheelset, records) -> int:
+    from .._cluster import ClusterError
     from ..identification._many import identify_many
-
-    from ..study.sweep import SweepClusterError
 
     try:
         rep = identify_many(records, args.out, workers=args.workers, scheduler=args.scheduler, jax_cache=args.jax_cache,
                             batch=args.batch, progress=not args.quiet, plot=args.plot or False, track_class=args.track_class,
                             wheelset=wheelset, unknowns=unknowns, housings=args.housings, iterations=args.iterations,
                             model_drift=args.model_drift)
-    except SweepClusterError as e:
+    except ClusterError as e:
         print(f"railgear identify: cluster error: {e}", file=sys.stderr)
         return 2
     st = [r["status"] for r in rep.rows]

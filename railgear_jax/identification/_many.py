@@ -150,7 +150,7 @@ def identify_many(paths, out, *, workers: int | None = None, scheduler: str | No
             `railgear identify`, plus the record's SHA-256, the options, the record's length and
             the model windows), OUT/summary.csv (`SUMMARY_COLUMNS`).
         workers: identify on a local Dask cluster of this many single-threaded processes
-            (`study.sweep` layer); scheduler: on the cluster of this scheduler (address or
+            (`railgear_jax._cluster`); scheduler: on the cluster of this scheduler (address or
             scheduler file); neither: here.
         jax_cache: the persistent XLA compilation cache (default $JAX_COMPILATION_CACHE_DIR,
             else OUT/.jax_cache), shared by this process and the workers.
@@ -195,13 +195,11 @@ def identify_many(paths, out, *, workers: int | None = None, scheduler: str | No
                 check_output_file(plot_path, "plot", PLOT_SUFFIXES)
             except PathError as e:
                 raise ValueError(str(e)) from None
-    from ..study.sweep._dask import default_cache_dir
+    from .._cluster import default_cache_dir, use_compilation_cache
 
     cache_dir = default_cache_dir(out, jax_cache)
     _checked_dir(cache_dir, "jax_cache", create=False)
     out.mkdir(parents=True, exist_ok=True)
-    from ..study.sweep._dask import use_compilation_cache
-
     use_compilation_cache(cache_dir)
     settings = _settings_record(options, vehicle, track_class)
     run = _Many(records, out, settings, vehicle, build_kw, run_kw, _Progress(progress, len(records)), track_class)

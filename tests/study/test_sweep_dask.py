@@ -20,7 +20,7 @@ import numpy as np
 import pytest
 
 from railgear_jax import open_sweep, run_sweep
-from railgear_jax.study.sweep import _dask
+from railgear_jax import _cluster
 
 SPEC = {
     "sweep": {"duration_s": 0.05, "chunk_size": 2, "signals": ["gearbox_acc_z"], "signal_rate_hz": 5000},
@@ -93,7 +93,7 @@ def test_worker_killed_mid_chunk_is_recomputed_elsewhere_and_written_once(refere
     from distributed import Client
 
     store = tmp_path / "store"
-    with _dask.local_cluster(2) as cluster, Client(cluster) as client:
+    with _cluster.local_cluster(2) as cluster, Client(cluster) as client:
         result: dict = {}
 
         def sweep():

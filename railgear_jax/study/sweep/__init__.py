@@ -7,6 +7,7 @@ The user's guide, with the spec format, the settings, the store's layout and the
 codes, is docs/sweeps.md (clusters: docs/sweeps_cluster.md).
 """
 
+from ..._cluster import ClusterError as SweepClusterError  # noqa: F401 - the sweeps' name of the cluster layer's error
 from ._compute import ChunkContext as ChunkContext
 from ._compute import compute_chunk as compute_chunk
 from ._interrupts import SweepInterrupted as SweepInterrupted
@@ -22,5 +23,4 @@ from ._sources import merge_spec as merge_spec
 from ._sources import spec_from_flags as spec_from_flags
 from ._spec import SweepSpec as SweepSpec
 from ._store import Store as Store
-from ._store import SweepClusterError as SweepClusterError
 from ._store import SweepStoreError as SweepStoreError

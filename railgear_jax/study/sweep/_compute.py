@@ -10,6 +10,9 @@ from __future__ import annotations
 import functools
 import json
 import math
+import os
+import socket
+import time
 from collections.abc import Mapping
 
 import equinox as eqx
@@ -262,6 +265,21 @@ def compute_chunk(ctx: ChunkContext, chunk_id: int):
                 for c in s.signals:
                     res.sigs[c][j] = stored[c][j]
     return _chunk_dataset(s, chunk_id, cases, res, window, stride, n_sig)
+
+
+_CONTEXTS: dict = {}
+
+
+def chunk_task(spec: SweepSpec, chunk_id: int):
+    """Compute one chunk as a Dask task: (chunk_id, dataset, compute wall time s, "host:pid").
+    One context per sweep per worker process, so its track extents serve later chunks."""
+    ctx = _CONTEXTS.get(spec.hash)
+    if ctx is None:
+        _CONTEXTS.clear()
+        ctx = _CONTEXTS[spec.hash] = ChunkContext(spec)
+    t0 = time.perf_counter()
+    ds = compute_chunk(ctx, chunk_id)
+    return chunk_id, ds, time.perf_counter() - t0, f"{socket.gethostname()}:{os.getpid()}"
 
 
 def _chunk_dataset(s, chunk_id, cases, res: _ChunkResult, window, stride, n_sig):

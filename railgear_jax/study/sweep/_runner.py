@@ -1,12 +1,13 @@
 """Running a sweep into a store: resume and repair from the chunk files, interrupts, progress, the report.
 
-Chunks are computed here or on a Dask cluster (`_dask`); this process alone, under the
+Chunks are computed here or on a Dask cluster (`railgear_jax._cluster`); this process alone, under the
 store's lock, writes them. A chunk is done when its file proves it (`Store.check_chunk`).
 """
 
 from __future__ import annotations
 
 import dataclasses
+import itertools
 import os
 import pathlib
 import sys
@@ -15,7 +16,7 @@ from collections.abc import Mapping
 
 from ..._progress import format_duration
 from ..._status import Status
-from ._compute import ChunkContext, compute_chunk
+from ._compute import ChunkContext, chunk_task, compute_chunk
 from ._interrupts import SweepInterrupted, _Interrupts
 from ._sources import load_sweep_spec
 from ._spec import SweepSpec
@@ -146,18 +147,27 @@ class _Run:
         self._t_loop, self._t_first, self._told_invalid = time.perf_counter(), None, False
         if n_done == spec.n_chunks or max_chunks == 0:
             return
+        pending = itertools.islice(pending, max_chunks)
         if cluster is not None:
-            from ._dask import run_on_cluster
-
-            run_on_cluster(self, pending, max_chunks, on_result=self.take_result, **cluster)
+            self.compute_on_cluster(pending, **cluster)
             return
         ctx = ChunkContext(spec)
         for cid in pending:
-            if max_chunks is not None and len(self.computed) >= max_chunks:
-                break
             t0 = time.perf_counter()
             ds = compute_chunk(ctx, cid)
             self.take_result(cid, ds, time.perf_counter() - t0, None)
+
+    def compute_on_cluster(self, pending, *, workers, scheduler, client, cache_dir) -> None:
+        """The `pending` chunks as tasks on `client`'s cluster, else on a LocalCluster of `workers`."""
+        from ..._cluster import cluster_client, n_threads, run_tasks
+
+        with cluster_client(workers, client=client) as c:
+            spec_f = c.scatter(self.spec, broadcast=True)
+            where = (f"LocalCluster of {workers} worker processes" if scheduler is None
+                     else f"the cluster at {scheduler} ({n_threads(c)} worker threads now)")
+            self.say(f"computing chunks on {where}; compilation cache {cache_dir}")
+            run_tasks(c, chunk_task, ((cid, (spec_f, cid)) for cid in pending), lambda cid, out: self.take_result(*out),
+                      cache_dir=cache_dir, key=lambda cid: f"railgear-chunk-{self.spec.hash[:12]}-{cid}")
 
     def take_result(self, cid: int, ds, wall: float, where: str | None) -> None:
         """Write one computed chunk and log it, in one critical section (`where`: the worker
@@ -291,7 +301,7 @@ def run_sweep(
     check_run_options(max_chunks, workers, scheduler)
     client = None
     if scheduler is not None:  # before anything is written: an unreachable one leaves no store behind
-        from ._dask import connect
+        from ..._cluster import connect
 
         client = connect(scheduler)
     try:
@@ -335,7 +345,7 @@ def _run(spec, st, progress, max_chunks, workers, scheduler, client, compilation
             run.scan()
             cluster = None
             if workers is not None or scheduler is not None:
-                from ._dask import default_cache_dir
+                from ..._cluster import default_cache_dir
 
                 cluster = {"workers": workers, "scheduler": scheduler, "client": client, "cache_dir": default_cache_dir(st.root, compilation_cache)}
             try:

@@ -23,11 +23,6 @@ from ._spec import FORMAT, SweepSpec
 NO_LIMIT = 2**62
 
 
-class SweepClusterError(RuntimeError):
-    """The cluster cannot compute the sweep: its scheduler is unreachable, or a chunk's task
-    was lost with its worker too many times. The chunks done so far are stored."""
-
-
 def is_disk_full(e: OSError) -> bool:
     return e.errno in (errno.ENOSPC, errno.EDQUOT)
 
