@@ -22,7 +22,9 @@ from ._store import (
     SweepStoreError,
     _text,
     check_record,
-    read_variable,
+    ll_attr,
+    ll_read,
+    variable_digest,
 )
 
 
@@ -84,13 +86,24 @@ def _layout(path: pathlib.Path):
 
 
 def _read_variable(path: str, name: str, dtype) -> np.ndarray:
-    """One variable of one chunk file, read with h5py and checked against its digest (the netCDF
-    file is HDF5; no decoding is needed: floats keep their NaN, integers have no fill value,
-    strings are variable-length UTF-8)."""
-    a = read_variable(path, name)
+    """One variable of one chunk file, read with h5py's low-level API and checked against its
+    digest (the netCDF file is HDF5; no decoding is needed: floats keep their NaN, integers
+    have no fill value, strings are variable-length UTF-8)."""
+    import h5py
+
+    fid = h5py.h5f.open(os.fsencode(path), h5py.h5f.ACC_RDONLY)
+    try:
+        a, digest = ll_read(fid, name, h5py.h5d), ll_attr(h5py.h5d.open(fid, name.encode()), DIGEST_ATTR)
+    finally:
+        fid.close()
+    if digest != variable_digest(name, a):
+        raise SweepStoreError(
+            f"{path}: variable {name} does not match its checksum (the file changed after it was written); "
+            "run the same `railgear sweep` again to repair it"
+        )
     if dtype == object:
-        a = np.array(_text(a), dtype=object).reshape(a.shape)
-    elif a.dtype != dtype:
+        return np.array(_text(a), dtype=object).reshape(a.shape)
+    if a.dtype != dtype:
         raise TypeError(f"{path}: variable {name} is {a.dtype}, the store's first chunk has {dtype}")
     return a
 

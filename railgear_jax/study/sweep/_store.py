@@ -77,7 +77,7 @@ def write_netcdf(path: pathlib.Path, ds, **attrs) -> None:
     atomic_write(path, write)
 
 
-def _ll_read(obj, name: str, kind=None):
+def ll_read(obj, name: str, kind=None):
     """Attribute (`kind` h5a) or dataset (h5d) `name` of a low-level h5py object, as an array
     (h5py's low-level API: opening a store of thousands of chunk files reads one record each)."""
     import h5py
@@ -89,9 +89,9 @@ def _ll_read(obj, name: str, kind=None):
     return out
 
 
-def _ll_attr(obj, name: str):
+def ll_attr(obj, name: str):
     try:
-        return _attr(_ll_read(obj, name))
+        return _attr(ll_read(obj, name))
     except KeyError:
         return None
 
@@ -106,11 +106,11 @@ def check_record(path, spec_hash: str, chunk: int | None = None, cases=None) -> 
     except Exception as e:  # noqa: BLE001 - any unreadable file is damaged
         return f"unreadable: {type(e).__name__}"
     try:
-        if (got := _ll_attr(fid, "spec_hash")) != spec_hash:
-            return f"made by another spec (hash {str(got)[:12]}..., format {_ll_attr(fid, 'format')})"
-        if chunk is not None and (held := _ll_attr(fid, "chunk")) != chunk:
+        if (got := ll_attr(fid, "spec_hash")) != spec_hash:
+            return f"made by another spec (hash {str(got)[:12]}..., format {ll_attr(fid, 'format')})"
+        if chunk is not None and (held := ll_attr(fid, "chunk")) != chunk:
             return f"it holds chunk {held}, not {chunk}"
-        if cases is not None and not np.array_equal(_ll_read(fid, "case", h5py.h5d), cases):
+        if cases is not None and not np.array_equal(ll_read(fid, "case", h5py.h5d), cases):
             return "its cases are not this chunk's"
     except Exception as e:  # noqa: BLE001
         return f"unreadable: {type(e).__name__}"
@@ -138,24 +138,6 @@ def check_data(path) -> tuple[str | None, dict]:
     except Exception as e:  # noqa: BLE001
         return f"unreadable: {type(e).__name__}", {}
     return None, data
-
-
-def read_variable(path, name: str) -> np.ndarray:
-    """One variable of a chunk file, checked against its digest (SweepStoreError if it does not match)."""
-    import h5py
-
-    fid = h5py.h5f.open(os.fsencode(path), h5py.h5f.ACC_RDONLY)
-    try:
-        d = h5py.h5d.open(fid, name.encode())
-        a, digest = _ll_read(fid, name, h5py.h5d), _ll_attr(d, DIGEST_ATTR)
-    finally:
-        fid.close()
-    if digest != variable_digest(name, a):
-        raise SweepStoreError(
-            f"{path}: variable {name} does not match its checksum (the file changed after it was written); "
-            "run the same `railgear sweep` again to repair it"
-        )
-    return a
 
 
 @dataclasses.dataclass
