@@ -200,9 +200,10 @@ class Store(StoreLock):
             raise SweepStoreError(f"--out {self.root} cannot be written ({e.strerror or e}); choose a writable directory") from None
 
     def is_store(self) -> bool:
-        """Its manifest or chunk directory exists, or only the manifest's temporary file (a
-        first run killed while writing it)."""
-        return self.manifest_path.exists() or self.chunk_dir.is_dir() or any(self.root.glob(f".{self.manifest_path.name}.*.tmp"))
+        """Its manifest, chunk directory or log exists, or only the manifest's temporary file
+        (a first run killed before or while writing the manifest)."""
+        return (self.manifest_path.exists() or self.chunk_dir.is_dir() or self.log_path.exists()
+                or any(self.root.glob(f".{self.manifest_path.name}.*.tmp")))
 
     # -- the description --------------------------------------------------------------------------
     def read_manifest(self) -> dict | None:
