@@ -1,10 +1,6 @@
-"""What a sweep spec may say: the settings of ``[sweep]`` (`SweepSettings`) and the
-parameters of ``[fixed]``, ``[grid]`` and ``[[case]]`` with their units.
-
-Every value is checked by the library's own validators (`simulation._validate`, the
-registries, `Spall`, the scenario classes, `Vehicle.replace`), so a spec refuses a bad value
-with the words the API uses for it, prefixed by where it sits in the spec.
-"""
+"""What a sweep spec may say: the settings of ``[sweep]`` (`SweepSettings`) and the sweepable
+parameters (`PARAMS`), each value checked by the library's own validator, whose refusal is
+said at its place in the spec."""
 
 from __future__ import annotations
 
@@ -13,7 +9,7 @@ import difflib
 import functools
 import math
 import numbers
-from collections.abc import Callable, Mapping
+from collections.abc import Callable, Collection, Mapping
 from typing import Any
 
 import numpy as np
@@ -52,8 +48,16 @@ def refuse(where: str, e: Exception) -> SweepSpecError:
 
 
 # ---- settings ([sweep]) -------------------------------------------------------------------------
-def _names(where: str, v, allowed, kind=str) -> tuple:
-    """A list of distinct names (or integers) from `allowed` (a single one is a list of one)."""
+def channel_units() -> dict[str, str]:
+    """The per-wheelset signals of `simulation.SIGNALS` (what a sweep analyses and stores) -> unit."""
+    from ...simulation._signals import SIGNALS
+
+    return {n: s.unit for n, s in SIGNALS.items() if s.per_wheelset}
+
+
+def _names(k: str, v, allowed: Callable[[], Collection], kind: type = str, what: str = "") -> tuple:
+    """A list of distinct names (or integers) from `allowed()` (a single one is a list of one)."""
+    where, allowed = f"[sweep] {k}{what}", allowed()
     v = [v] if isinstance(v, (str, int)) and not isinstance(v, bool) else v
     if not isinstance(v, (list, tuple)) or any(isinstance(x, bool) or not isinstance(x, kind) for x in v):
         raise SweepSpecError(f"{where} must be a list of {'names' if kind is str else 'integers'}, got {v!r}")
@@ -63,13 +67,6 @@ def _names(where: str, v, allowed, kind=str) -> tuple:
     if bad:
         raise SweepSpecError(f"{where}: unknown {bad}; allowed: {sorted(allowed)}")
     return tuple(v)
-
-
-def channel_units() -> dict[str, str]:
-    """The per-wheelset signals of `simulation.SIGNALS` (what a sweep analyses and stores) -> unit."""
-    from ...simulation._signals import SIGNALS
-
-    return {n: s.unit for n, s in SIGNALS.items() if s.per_wheelset}
 
 
 def _text(k, v):
@@ -83,18 +80,6 @@ def _solver(k, v):
         raise TypeError(f"solver must be a name, got {v!r}")
     V.check_solver(v)
     return v
-
-
-def _channels(k, v):
-    return _names(f"[sweep] {k}", v, channel_units())
-
-
-def _wheelsets(k, v):
-    return _names(f"[sweep] wheelsets (1..{N_WHEELSETS})", v, range(1, N_WHEELSETS + 1), int)
-
-
-def _indicators(k, v):
-    return _names("[sweep] indicators", v, _registry.INDICATORS)  # the live registry: one may be added
 
 
 def _setting(default, check, **check_args):
@@ -122,12 +107,12 @@ class SweepSettings:
     spall_wheelset: int = _setting(1, V.check_int, lo=1, hi=N_WHEELSETS)
     points_per_mesh: int = _setting(D.DEFAULT_POINTS_PER_MESH, V.check_int, lo=D.MIN_POINTS_PER_MESH,
                                     why=" (the table must resolve the double-contact steps of one mesh cycle)")
-    channels: tuple[str, ...] = _setting(("gearbox_acc_z", "gearbox_acc_x"), _channels)
-    wheelsets: tuple[int, ...] = _setting((1,), _wheelsets)
-    indicators: tuple[str, ...] = _setting(PAPER_INDICATORS, _indicators)
+    channels: tuple[str, ...] = _setting(("gearbox_acc_z", "gearbox_acc_x"), _names, allowed=channel_units)
+    wheelsets: tuple[int, ...] = _setting((1,), _names, allowed=lambda: range(1, N_WHEELSETS + 1), kind=int, what=f" (1..{N_WHEELSETS})")
+    indicators: tuple[str, ...] = _setting(PAPER_INDICATORS, _names, allowed=lambda: _registry.INDICATORS)  # live: one may be added
     highpass_hz: float | None = _setting(None, V._real)
     highpass_order: int = _setting(int(ASSUMPTIONS["highpass_order"].value), V.check_int, lo=1)
-    signals: tuple[str, ...] = _setting((), _channels)
+    signals: tuple[str, ...] = _setting((), _names, allowed=channel_units)
     signal_rate_hz: float | None = _setting(None, V._real)
     # the traction run checks its periods as its own (`SweepSpec` asks it)
     traction_stable_s: float = _setting(D.TRACTION_STABLE_TIME, V._real, positive=False)
@@ -267,13 +252,10 @@ def default_vehicle():
     return Vehicle()
 
 
-def vehicle_leaves() -> tuple[str, ...]:
-    return default_vehicle().leaf_paths()
-
-
 def _vehicle_leaf(path: str) -> Param:
-    if path not in vehicle_leaves():
-        close = difflib.get_close_matches(path, vehicle_leaves(), n=6, cutoff=0.5)
+    leaves = default_vehicle().leaf_paths()
+    if path not in leaves:
+        close = difflib.get_close_matches(path, leaves, n=6, cutoff=0.5)
         raise SweepSpecError(
             f"'vehicle.{path}' is not a float leaf of Vehicle (static fields such as tooth counts fix shapes and cannot be swept); "
             f"close names: {['vehicle.' + p for p in close]}; all: Vehicle.leaf_paths()"

@@ -34,39 +34,34 @@ FORMAT = "railgear-sweep/3"
 _SECTIONS = ("sweep", "fixed", "grid", "case")
 
 
-class _Claims:
-    """Refuses the same parameter under two keys (e.g. spall_length_mm and spall_length_m)."""
-
-    def __init__(self):
-        self.seen: dict[str, str] = {}
-
-    def __call__(self, key: str, where: str) -> None:
-        name = parse_key(key)[0].name
-        if self.seen.setdefault(name, key) != key:
-            raise SweepSpecError(f"{where}: {key!r} and {self.seen[name]!r} give the same parameter {name}")
+def _claim(seen: dict[str, str], key: str, where: str) -> None:
+    """Refuse the same parameter under two keys (e.g. spall_length_mm and spall_length_m)."""
+    name = parse_key(key)[0].name
+    if seen.setdefault(name, key) != key:
+        raise SweepSpecError(f"{where}: {key!r} and {seen[name]!r} give the same parameter {name}")
 
 
-def _read_fixed(d: Mapping, in_sweep: dict, claim: _Claims) -> dict:
+def _read_fixed(d: Mapping, in_sweep: dict, seen: dict) -> dict:
     fixed = dict(in_sweep)
     for k, v in flatten_table(d.get("fixed", {})).items():
         if k in in_sweep:
             raise SweepSpecError(f"{k!r} is in both [sweep] and [fixed]")
         fixed[k] = v
     for k, v in fixed.items():
-        claim(k, "[fixed]")
+        _claim(seen, k, "[fixed]")
         if isinstance(v, list):
             raise SweepSpecError(f"[fixed] {k} must be one value; put lists in [grid] or use [[case]]")
         fixed[k] = check_values(k, [v], "[fixed]")[0]
     return fixed
 
 
-def _read_grid(table: Any, fixed: dict, claim: _Claims) -> list:
+def _read_grid(table: Any, fixed: dict, seen: dict) -> list:
     grid = flatten_table(table) if isinstance(table, Mapping) else None
     if not grid:
         raise SweepSpecError("[grid] is empty: give at least one key = [values]")
     axes = []
     for k, vals in grid.items():
-        claim(k, "[grid]")
+        _claim(seen, k, "[grid]")
         if k in fixed:
             raise SweepSpecError(f"{k!r} is in both [fixed] and [grid]")
         if not isinstance(vals, list):
@@ -80,7 +75,7 @@ def _read_grid(table: Any, fixed: dict, claim: _Claims) -> list:
     return axes
 
 
-def _read_cases(cases: Any, fixed: dict, claim: _Claims, max_cases: int) -> list:
+def _read_cases(cases: Any, fixed: dict, seen: dict, max_cases: int) -> list:
     if not isinstance(cases, list) or not cases or not all(isinstance(c, Mapping) for c in cases):
         raise SweepSpecError("[[case]] must be a non-empty array of tables")
     if len(cases) > max_cases:
@@ -98,7 +93,7 @@ def _read_cases(cases: Any, fixed: dict, claim: _Claims, max_cases: int) -> list
             )
     columns = {}
     for k in keys:
-        claim(k, "[[case]]")
+        _claim(seen, k, "[[case]]")
         if k in fixed:
             raise SweepSpecError(f"{k!r} is in both [fixed] and [[case]]")
         columns[k] = check_values(k, [c[k] for c in rows], f"[[case]] {k}")
@@ -150,13 +145,13 @@ class SweepSpec:
             if isinstance(v, list):
                 raise SweepSpecError(f"[sweep] {k} is a list: swept values go in [grid] (or [[case]])")
         settings = SweepSettings.from_table({k: v for k, v in table.items() if k not in in_sweep})
-        claim = _Claims()
-        fixed = _read_fixed(d, in_sweep, claim)
+        seen: dict[str, str] = {}
+        fixed = _read_fixed(d, in_sweep, seen)
         if ("grid" in d) == ("case" in d):
             raise SweepSpecError("a spec needs exactly one of [grid] (an outer product) or [[case]] (a list of cases)")
         grid = "grid" in d
-        axes = tuple(_read_grid(d["grid"], fixed, claim)) if grid else ()
-        case_list = () if grid else tuple(_read_cases(d["case"], fixed, claim, settings.max_cases))
+        axes = tuple(_read_grid(d["grid"], fixed, seen)) if grid else ()
+        case_list = () if grid else tuple(_read_cases(d["case"], fixed, seen, settings.max_cases))
         spec = cls(settings, tuple(fixed.items()), "grid" if grid else "list", axes, case_list, source)
         spec._check_size()
         spec._check_combinations(step=not stored)
