@@ -1,11 +1,9 @@
-"""Running a sweep into a store: resume and repair from the chunk files, interrupts, progress, the report.
-
-Chunks are computed here or on a Dask cluster (`railgear_jax._cluster`); this process alone, under the
-store's lock, writes them. A chunk is done when its file proves it (`Store.check_chunk`).
-"""
+"""`run_sweep`: resume and repair from the chunk files, compute the rest (here or on a Dask
+cluster, this process alone writing under the store's lock), progress, the report."""
 
 from __future__ import annotations
 
+import contextlib
 import dataclasses
 import itertools
 import os
@@ -14,6 +12,7 @@ import sys
 import time
 from collections.abc import Mapping
 
+from ..._cluster import cluster_client, connect, default_cache_dir, n_threads, run_tasks
 from ..._progress import format_duration
 from ..._status import Status
 from ._compute import ChunkContext, chunk_task, compute_chunk
@@ -159,8 +158,6 @@ class _Run:
 
     def compute_on_cluster(self, pending, *, workers, scheduler, client, cache_dir) -> None:
         """The `pending` chunks as tasks on `client`'s cluster, else on a LocalCluster of `workers`."""
-        from ..._cluster import cluster_client, n_threads, run_tasks
-
         with cluster_client(workers, client=client) as c:
             spec_f = c.scatter(self.spec, broadcast=True)
             where = (f"LocalCluster of {workers} worker processes" if scheduler is None
@@ -288,6 +285,8 @@ def run_sweep(
         SweepStoreError: before any work, for a store path that is a file, is not writable,
             not a store, locked or of another spec; when a chunk cannot be written (a full
             disk), every earlier chunk kept.
+        SweepClusterError: before any work, for a scheduler that cannot be reached; when a
+            chunk's task is lost with its worker too many times, every earlier chunk kept.
         SweepInterrupted: on SIGINT/SIGTERM, every completed chunk stored (a rerun resumes).
     """
     if isinstance(spec, Mapping):
@@ -299,16 +298,9 @@ def run_sweep(
 
         spec = dataclasses.replace(spec, settings=dataclasses.replace(spec.settings, dtype=check_dtype(dtype).name))
     check_run_options(max_chunks, workers, scheduler)
-    client = None
-    if scheduler is not None:  # before anything is written: an unreachable one leaves no store behind
-        from ..._cluster import connect
-
-        client = connect(scheduler)
-    try:
+    # connected before anything is written: an unreachable scheduler leaves no store behind
+    with connect(scheduler) if scheduler is not None else contextlib.nullcontext() as client:
         return _run(spec, Store(store), progress, max_chunks, workers, scheduler, client, compilation_cache)
-    finally:
-        if client is not None:
-            client.close(timeout=10)
 
 
 def check_run_options(max_chunks, workers, scheduler) -> None:
@@ -343,11 +335,8 @@ def _run(spec, st, progress, max_chunks, workers, scheduler, client, compilation
             run.open()
             st.remove_temporaries()
             run.scan()
-            cluster = None
-            if workers is not None or scheduler is not None:
-                from ..._cluster import default_cache_dir
-
-                cluster = {"workers": workers, "scheduler": scheduler, "client": client, "cache_dir": default_cache_dir(st.root, compilation_cache)}
+            cluster = None if workers is None and scheduler is None else {
+                "workers": workers, "scheduler": scheduler, "client": client, "cache_dir": default_cache_dir(st.root, compilation_cache)}
             try:
                 run.compute_pending(max_chunks, cluster)
             except SweepInterrupted as e:
