@@ -1,10 +1,5 @@
-"""Sweeps: grids or lists of cases, run in vmapped chunks, stored as they complete, resumable.
-
-A spec (TOML, `SweepSpec`, its settings a `SweepSettings`) names the swept parameters and
-the settings; `run_sweep` computes its chunks (in this process or on a Dask cluster) into a
-store directory of self-checking chunk files; `open_sweep` reads the labelled dataset.
-The user's guide, with the spec format, the settings, the store's layout and the status
-codes, is docs/sweeps.md (clusters: docs/sweeps_cluster.md).
+"""Sweeps: grids or lists of cases, run in vmapped chunks into a store of self-checking chunk
+files, resumable, here or on a Dask cluster. The user's guide: docs/sweeps.md, docs/sweeps_cluster.md.
 """
 
 from ..._cluster import ClusterError as SweepClusterError  # noqa: F401 - the sweeps' name of the cluster layer's error

@@ -1,9 +1,6 @@
-"""One chunk of a sweep: build the batched inputs, check them, simulate, reduce to indicators.
-
-`compute_chunk(spec, chunk_id)` is a pure function of the spec and the chunk index (it
-writes nothing), so any scheduler can run chunks as independent tasks; `ChunkContext`
-only caches what chunks of one sweep share (the track extent of each group).
-"""
+"""One chunk of a sweep, a pure function of the spec and the chunk's number (it writes nothing):
+inputs built and checked, simulated, reduced to indicators and per-case status. `ChunkContext`
+caches what the chunks of one sweep share (the track extent of each group)."""
 
 from __future__ import annotations
 
