@@ -19,8 +19,7 @@ import time
 import numpy as np
 import pytest
 
-from railgear_jax import open_sweep, run_sweep
-from railgear_jax import _cluster
+from railgear_jax import _cluster, open_sweep, run_sweep
 
 SPEC = {
     "sweep": {"duration_s": 0.05, "chunk_size": 2, "signals": ["gearbox_acc_z"], "signal_rate_hz": 5000},

@@ -213,8 +213,8 @@ class Store(StoreLock):
         try:
             m = json.loads(self.manifest_path.read_text())
             if not isinstance(m, dict) or not isinstance(m.get("spec"), dict) or not isinstance(m.get("spec_hash"), str):
-                raise ValueError("not a manifest object")
-        except (OSError, ValueError) as e:
+                raise TypeError("not a manifest object")
+        except (OSError, ValueError, TypeError) as e:
             raise SweepStoreError(
                 f"{self.manifest_path} is damaged ({e}); it is always written atomically, so something else changed it. "
                 "Nothing was touched: move it aside and run the same spec again to write it anew"
