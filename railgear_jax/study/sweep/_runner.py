@@ -57,11 +57,6 @@ class SweepReport:
         """Every case of the sweep was refused: the store holds no result."""
         return self.complete and self.n_invalid == self.n_cases
 
-    @property
-    def cases_per_hour(self) -> float:
-        """Cases computed per hour of wall time by this call (compilation included)."""
-        return float("nan") if self.wall_s <= 0 or self.cases_computed == 0 else self.cases_computed * 3600.0 / self.wall_s
-
 
 def _say(text: str, progress: bool = True) -> None:
     if progress:
