@@ -41,6 +41,14 @@ def _claim(seen: dict[str, str], key: str, where: str) -> None:
         raise SweepSpecError(f"{where}: {key!r} and {seen[name]!r} give the same parameter {name}")
 
 
+def _column(seen: dict, fixed: dict, section: str, k: str, values: list) -> list:
+    """The checked values of key `k` in `section` ([grid] or [[case]]), a parameter given once and not in [fixed]."""
+    _claim(seen, k, section)
+    if k in fixed:
+        raise SweepSpecError(f"{k!r} is in both [fixed] and {section}")
+    return check_values(k, values, f"{section} {k}")
+
+
 def _read_fixed(d: Mapping, in_sweep: dict, seen: dict) -> dict:
     fixed = dict(in_sweep)
     for k, v in flatten_table(d.get("fixed", {})).items():
@@ -61,14 +69,11 @@ def _read_grid(table: Any, fixed: dict, seen: dict) -> list:
         raise SweepSpecError("[grid] is empty: give at least one key = [values]")
     axes = []
     for k, vals in grid.items():
-        _claim(seen, k, "[grid]")
-        if k in fixed:
-            raise SweepSpecError(f"{k!r} is in both [fixed] and [grid]")
         if not isinstance(vals, list):
             raise SweepSpecError(f"[grid] {k} must be a list of values, got {vals!r}")
         if not vals:
             raise SweepSpecError(f"[grid] {k} is an empty list: give at least one value")
-        vals = tuple(check_values(k, vals, f"[grid] {k}"))
+        vals = tuple(_column(seen, fixed, "[grid]", k, vals))
         if len(set(vals)) != len(vals):
             raise SweepSpecError(f"[grid] {k} has repeated values {list(vals)}: a grid axis needs distinct values")
         axes.append((k, vals))
@@ -91,12 +96,7 @@ def _read_cases(cases: Any, fixed: dict, seen: dict, max_cases: int) -> list:
                 f"[[case]] {i} has keys {sorted(c)} but case 0 has {sorted(keys)} (missing {missing}, extra "
                 f"{extra}): give every case the same keys, and shared values in [fixed]"
             )
-    columns = {}
-    for k in keys:
-        _claim(seen, k, "[[case]]")
-        if k in fixed:
-            raise SweepSpecError(f"{k!r} is in both [fixed] and [[case]]")
-        columns[k] = check_values(k, [c[k] for c in rows], f"[[case]] {k}")
+    columns = {k: _column(seen, fixed, "[[case]]", k, [c[k] for c in rows]) for k in keys}
     return [tuple((k, columns[k][i]) for k in keys) for i in range(len(rows))]
 
 
