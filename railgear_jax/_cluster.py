@@ -27,6 +27,22 @@ class ClusterError(RuntimeError):
     its worker too many times. What was done so far is stored."""
 
 
+def check_cluster_options(who: str, workers, scheduler) -> None:
+    """Refuse, before any work, `workers` and `scheduler` both given, a worker count that is not
+    a positive integer, or a scheduler that is not an address (ValueError naming `who`)."""
+    from .simulation._validate import check_int
+
+    if workers is not None and scheduler is not None:
+        raise ValueError(f"{who}: give workers ({workers!r}) or scheduler ({scheduler!r}), not both")
+    try:
+        if workers is not None:
+            check_int("workers", workers, 1, None, " (a positive number of worker processes)")
+    except (TypeError, ValueError) as e:
+        raise ValueError(f"{who}: {e}") from None
+    if scheduler is not None and not (isinstance(scheduler, str) and scheduler):
+        raise ValueError(f"{who}: scheduler must be a scheduler address such as 'tcp://host:8786', got {scheduler!r}")
+
+
 def _with_flags(existing: str | None) -> str:
     have = (existing or "").split()
     return " ".join([*have, *(f for f in SINGLE_THREAD_XLA_FLAGS if f not in have)])

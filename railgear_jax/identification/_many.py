@@ -169,14 +169,12 @@ def identify_many(paths, out, *, workers: int | None = None, scheduler: str | No
             output path that cannot be written; all before anything compiles. A record that cannot
             be identified is not raised: its row says why (status "refused", or "error").
     """
+    from .._cluster import check_cluster_options
     from .._precision import require_x64
 
     require_x64("identify_many")
     t_start = time.perf_counter()
-    if workers is not None and scheduler is not None:
-        raise ValueError(f"identify_many: give workers ({workers!r}) or scheduler ({scheduler!r}), not both")
-    if workers is not None and (isinstance(workers, bool) or not isinstance(workers, int) or workers < 1):
-        raise ValueError(f"identify_many: workers must be a positive integer (worker processes), got {workers!r}")
+    check_cluster_options("identify_many", workers, scheduler)
     if batch is not None and (isinstance(batch, bool) or not isinstance(batch, int) or batch < 1):
         raise ValueError(f"identify_many: batch must be a positive integer (records per program call), got {batch!r}")
     from ._identify import prepare

@@ -12,7 +12,14 @@ import sys
 import time
 from collections.abc import Mapping
 
-from ..._cluster import cluster_client, connect, default_cache_dir, n_threads, run_tasks
+from ..._cluster import (
+    check_cluster_options,
+    cluster_client,
+    connect,
+    default_cache_dir,
+    n_threads,
+    run_tasks,
+)
 from ..._progress import format_duration
 from ..._status import Status
 from ._compute import ChunkContext, chunk_task, compute_chunk
@@ -302,17 +309,12 @@ def check_run_options(max_chunks, workers, scheduler) -> None:
     """Refuse, before any work, a count out of range or a malformed scheduler (ValueError naming it)."""
     from ...simulation._validate import check_int
 
-    if workers is not None and scheduler is not None:
-        raise ValueError(f"run_sweep: give workers ({workers!r}) or scheduler ({scheduler!r}), not both")
+    check_cluster_options("run_sweep", workers, scheduler)
     try:
         if max_chunks is not None:
             check_int("max_chunks", max_chunks, 0, None, " (chunks to compute before stopping; None: all)")
-        if workers is not None:
-            check_int("workers", workers, 1, None, " (a positive number of worker processes)")
     except (TypeError, ValueError) as e:
         raise ValueError(f"run_sweep: {e}") from None
-    if scheduler is not None and not (isinstance(scheduler, str) and scheduler):
-        raise ValueError(f"run_sweep: scheduler must be a scheduler address such as 'tcp://host:8786', got {scheduler!r}")
 
 
 def _run(spec, st, progress, max_chunks, workers, scheduler, client, compilation_cache) -> SweepReport:
