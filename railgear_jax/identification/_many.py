@@ -150,7 +150,7 @@ def identify_many(paths, out, *, workers: int | None = None, scheduler: str | No
             `railgear identify`, plus the record's SHA-256, the options, the record's length and
             the model windows), OUT/summary.csv (`SUMMARY_COLUMNS`).
         workers: identify on a local Dask cluster of this many single-threaded processes
-            (`study.sweep` layer); scheduler: on the cluster of this scheduler (address or
+            (`railgear_jax._cluster`); scheduler: on the cluster of this scheduler (address or
             scheduler file); neither: here.
         jax_cache: the persistent XLA compilation cache (default $JAX_COMPILATION_CACHE_DIR,
             else OUT/.jax_cache), shared by this process and the workers.
@@ -169,14 +169,12 @@ def identify_many(paths, out, *, workers: int | None = None, scheduler: str | No
             output path that cannot be written; all before anything compiles. A record that cannot
             be identified is not raised: its row says why (status "refused", or "error").
     """
+    from .._cluster import check_cluster_options
     from .._precision import require_x64
 
     require_x64("identify_many")
     t_start = time.perf_counter()
-    if workers is not None and scheduler is not None:
-        raise ValueError(f"identify_many: give workers ({workers!r}) or scheduler ({scheduler!r}), not both")
-    if workers is not None and (isinstance(workers, bool) or not isinstance(workers, int) or workers < 1):
-        raise ValueError(f"identify_many: workers must be a positive integer (worker processes), got {workers!r}")
+    check_cluster_options("identify_many", workers, scheduler)
     if batch is not None and (isinstance(batch, bool) or not isinstance(batch, int) or batch < 1):
         raise ValueError(f"identify_many: batch must be a positive integer (records per program call), got {batch!r}")
     from ._identify import prepare
@@ -195,13 +193,11 @@ def identify_many(paths, out, *, workers: int | None = None, scheduler: str | No
                 check_output_file(plot_path, "plot", PLOT_SUFFIXES)
             except PathError as e:
                 raise ValueError(str(e)) from None
-    from ..study.sweep._dask import default_cache_dir
+    from .._cluster import default_cache_dir, use_compilation_cache
 
     cache_dir = default_cache_dir(out, jax_cache)
     _checked_dir(cache_dir, "jax_cache", create=False)
     out.mkdir(parents=True, exist_ok=True)
-    from ..study.sweep._dask import use_compilation_cache
-
     use_compilation_cache(cache_dir)
     settings = _settings_record(options, vehicle, track_class)
     run = _Many(records, out, settings, vehicle, build_kw, run_kw, _Progress(progress, len(records)), track_class)

@@ -1,15 +1,15 @@
-"""One chunk of a sweep: build the batched inputs, check them, simulate, reduce to indicators.
-
-`compute_chunk(spec, chunk_id)` is a pure function of the spec and the chunk index (it
-writes nothing), so any scheduler can run chunks as independent tasks; `ChunkContext`
-only caches what chunks of one sweep share (the track extent of each group).
-"""
+"""One chunk of a sweep, a pure function of the spec and the chunk's number (it writes nothing):
+inputs built and checked, simulated, reduced to indicators and per-case status. `ChunkContext`
+caches what the chunks of one sweep share (the track extent of each group)."""
 
 from __future__ import annotations
 
 import functools
 import json
 import math
+import os
+import socket
+import time
 from collections.abc import Mapping
 
 import equinox as eqx
@@ -262,6 +262,21 @@ def compute_chunk(ctx: ChunkContext, chunk_id: int):
                 for c in s.signals:
                     res.sigs[c][j] = stored[c][j]
     return _chunk_dataset(s, chunk_id, cases, res, window, stride, n_sig)
+
+
+_CONTEXTS: dict = {}
+
+
+def chunk_task(spec: SweepSpec, chunk_id: int):
+    """Compute one chunk as a Dask task: (chunk_id, dataset, compute wall time s, "host:pid").
+    One context per sweep per worker process, so its track extents serve later chunks."""
+    ctx = _CONTEXTS.get(spec.hash)
+    if ctx is None:
+        _CONTEXTS.clear()
+        ctx = _CONTEXTS[spec.hash] = ChunkContext(spec)
+    t0 = time.perf_counter()
+    ds = compute_chunk(ctx, chunk_id)
+    return chunk_id, ds, time.perf_counter() - t0, f"{socket.gethostname()}:{os.getpid()}"
 
 
 def _chunk_dataset(s, chunk_id, cases, res: _ChunkResult, window, stride, n_sig):

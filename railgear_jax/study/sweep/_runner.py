@@ -1,21 +1,28 @@
-"""Running a sweep into a store: resume and repair from the chunk files, interrupts, progress, the report.
-
-Chunks are computed here or on a Dask cluster (`_dask`); this process alone, under the
-store's lock, writes them. A chunk is done when its file proves it (`Store.check_chunk`).
-"""
+"""`run_sweep`: resume and repair from the chunk files, compute the rest (here or on a Dask
+cluster, this process alone writing under the store's lock), progress, the report."""
 
 from __future__ import annotations
 
+import contextlib
 import dataclasses
+import itertools
 import os
 import pathlib
 import sys
 import time
 from collections.abc import Mapping
 
+from ..._cluster import (
+    check_cluster_options,
+    cluster_client,
+    connect,
+    default_cache_dir,
+    n_threads,
+    run_tasks,
+)
 from ..._progress import format_duration
 from ..._status import Status
-from ._compute import ChunkContext, compute_chunk
+from ._compute import ChunkContext, chunk_task, compute_chunk
 from ._interrupts import SweepInterrupted, _Interrupts
 from ._sources import load_sweep_spec
 from ._spec import SweepSpec
@@ -56,11 +63,6 @@ class SweepReport:
     def all_invalid(self) -> bool:
         """Every case of the sweep was refused: the store holds no result."""
         return self.complete and self.n_invalid == self.n_cases
-
-    @property
-    def cases_per_hour(self) -> float:
-        """Cases computed per hour of wall time by this call (compilation included)."""
-        return float("nan") if self.wall_s <= 0 or self.cases_computed == 0 else self.cases_computed * 3600.0 / self.wall_s
 
 
 def _say(text: str, progress: bool = True) -> None:
@@ -146,18 +148,25 @@ class _Run:
         self._t_loop, self._t_first, self._told_invalid = time.perf_counter(), None, False
         if n_done == spec.n_chunks or max_chunks == 0:
             return
+        pending = itertools.islice(pending, max_chunks)
         if cluster is not None:
-            from ._dask import run_on_cluster
-
-            run_on_cluster(self, pending, max_chunks, on_result=self.take_result, **cluster)
+            self.compute_on_cluster(pending, **cluster)
             return
         ctx = ChunkContext(spec)
         for cid in pending:
-            if max_chunks is not None and len(self.computed) >= max_chunks:
-                break
             t0 = time.perf_counter()
             ds = compute_chunk(ctx, cid)
             self.take_result(cid, ds, time.perf_counter() - t0, None)
+
+    def compute_on_cluster(self, pending, *, workers, scheduler, client, cache_dir) -> None:
+        """The `pending` chunks as tasks on `client`'s cluster, else on a LocalCluster of `workers`."""
+        with cluster_client(workers, client=client) as c:
+            spec_f = c.scatter(self.spec, broadcast=True)
+            where = (f"LocalCluster of {workers} worker processes" if scheduler is None
+                     else f"the cluster at {scheduler} ({n_threads(c)} worker threads now)")
+            self.say(f"computing chunks on {where}; compilation cache {cache_dir}")
+            run_tasks(c, chunk_task, ((cid, (spec_f, cid)) for cid in pending), lambda cid, out: self.take_result(*out),
+                      cache_dir=cache_dir, key=lambda cid: f"railgear-chunk-{self.spec.hash[:12]}-{cid}")
 
     def take_result(self, cid: int, ds, wall: float, where: str | None) -> None:
         """Write one computed chunk and log it, in one critical section (`where`: the worker
@@ -278,6 +287,8 @@ def run_sweep(
         SweepStoreError: before any work, for a store path that is a file, is not writable,
             not a store, locked or of another spec; when a chunk cannot be written (a full
             disk), every earlier chunk kept.
+        SweepClusterError: before any work, for a scheduler that cannot be reached; when a
+            chunk's task is lost with its worker too many times, every earlier chunk kept.
         SweepInterrupted: on SIGINT/SIGTERM, every completed chunk stored (a rerun resumes).
     """
     if isinstance(spec, Mapping):
@@ -289,33 +300,21 @@ def run_sweep(
 
         spec = dataclasses.replace(spec, settings=dataclasses.replace(spec.settings, dtype=check_dtype(dtype).name))
     check_run_options(max_chunks, workers, scheduler)
-    client = None
-    if scheduler is not None:  # before anything is written: an unreachable one leaves no store behind
-        from ._dask import connect
-
-        client = connect(scheduler)
-    try:
+    # connected before anything is written: an unreachable scheduler leaves no store behind
+    with connect(scheduler) if scheduler is not None else contextlib.nullcontext() as client:
         return _run(spec, Store(store), progress, max_chunks, workers, scheduler, client, compilation_cache)
-    finally:
-        if client is not None:
-            client.close(timeout=10)
 
 
 def check_run_options(max_chunks, workers, scheduler) -> None:
     """Refuse, before any work, a count out of range or a malformed scheduler (ValueError naming it)."""
     from ...simulation._validate import check_int
 
-    if workers is not None and scheduler is not None:
-        raise ValueError(f"run_sweep: give workers ({workers!r}) or scheduler ({scheduler!r}), not both")
+    check_cluster_options("run_sweep", workers, scheduler)
     try:
         if max_chunks is not None:
             check_int("max_chunks", max_chunks, 0, None, " (chunks to compute before stopping; None: all)")
-        if workers is not None:
-            check_int("workers", workers, 1, None, " (a positive number of worker processes)")
     except (TypeError, ValueError) as e:
         raise ValueError(f"run_sweep: {e}") from None
-    if scheduler is not None and not (isinstance(scheduler, str) and scheduler):
-        raise ValueError(f"run_sweep: scheduler must be a scheduler address such as 'tcp://host:8786', got {scheduler!r}")
 
 
 def _run(spec, st, progress, max_chunks, workers, scheduler, client, compilation_cache) -> SweepReport:
@@ -333,11 +332,8 @@ def _run(spec, st, progress, max_chunks, workers, scheduler, client, compilation
             run.open()
             st.remove_temporaries()
             run.scan()
-            cluster = None
-            if workers is not None or scheduler is not None:
-                from ._dask import default_cache_dir
-
-                cluster = {"workers": workers, "scheduler": scheduler, "client": client, "cache_dir": default_cache_dir(st.root, compilation_cache)}
+            cluster = None if workers is None and scheduler is None else {
+                "workers": workers, "scheduler": scheduler, "client": client, "cache_dir": default_cache_dir(st.root, compilation_cache)}
             try:
                 run.compute_pending(max_chunks, cluster)
             except SweepInterrupted as e:

@@ -34,53 +34,53 @@ FORMAT = "railgear-sweep/3"
 _SECTIONS = ("sweep", "fixed", "grid", "case")
 
 
-class _Claims:
-    """Refuses the same parameter under two keys (e.g. spall_length_mm and spall_length_m)."""
-
-    def __init__(self):
-        self.seen: dict[str, str] = {}
-
-    def __call__(self, key: str, where: str) -> None:
-        name = parse_key(key)[0].name
-        if self.seen.setdefault(name, key) != key:
-            raise SweepSpecError(f"{where}: {key!r} and {self.seen[name]!r} give the same parameter {name}")
+def _claim(seen: dict[str, str], key: str, where: str) -> None:
+    """Refuse the same parameter under two keys (e.g. spall_length_mm and spall_length_m)."""
+    name = parse_key(key)[0].name
+    if seen.setdefault(name, key) != key:
+        raise SweepSpecError(f"{where}: {key!r} and {seen[name]!r} give the same parameter {name}")
 
 
-def _read_fixed(d: Mapping, in_sweep: dict, claim: _Claims) -> dict:
+def _column(seen: dict, fixed: dict, section: str, k: str, values: list) -> list:
+    """The checked values of key `k` in `section` ([grid] or [[case]]), a parameter given once and not in [fixed]."""
+    _claim(seen, k, section)
+    if k in fixed:
+        raise SweepSpecError(f"{k!r} is in both [fixed] and {section}")
+    return check_values(k, values, f"{section} {k}")
+
+
+def _read_fixed(d: Mapping, in_sweep: dict, seen: dict) -> dict:
     fixed = dict(in_sweep)
     for k, v in flatten_table(d.get("fixed", {})).items():
         if k in in_sweep:
             raise SweepSpecError(f"{k!r} is in both [sweep] and [fixed]")
         fixed[k] = v
     for k, v in fixed.items():
-        claim(k, "[fixed]")
+        _claim(seen, k, "[fixed]")
         if isinstance(v, list):
             raise SweepSpecError(f"[fixed] {k} must be one value; put lists in [grid] or use [[case]]")
         fixed[k] = check_values(k, [v], "[fixed]")[0]
     return fixed
 
 
-def _read_grid(table: Any, fixed: dict, claim: _Claims) -> list:
+def _read_grid(table: Any, fixed: dict, seen: dict) -> list:
     grid = flatten_table(table) if isinstance(table, Mapping) else None
     if not grid:
         raise SweepSpecError("[grid] is empty: give at least one key = [values]")
     axes = []
     for k, vals in grid.items():
-        claim(k, "[grid]")
-        if k in fixed:
-            raise SweepSpecError(f"{k!r} is in both [fixed] and [grid]")
         if not isinstance(vals, list):
             raise SweepSpecError(f"[grid] {k} must be a list of values, got {vals!r}")
         if not vals:
             raise SweepSpecError(f"[grid] {k} is an empty list: give at least one value")
-        vals = tuple(check_values(k, vals, f"[grid] {k}"))
+        vals = tuple(_column(seen, fixed, "[grid]", k, vals))
         if len(set(vals)) != len(vals):
             raise SweepSpecError(f"[grid] {k} has repeated values {list(vals)}: a grid axis needs distinct values")
         axes.append((k, vals))
     return axes
 
 
-def _read_cases(cases: Any, fixed: dict, claim: _Claims, max_cases: int) -> list:
+def _read_cases(cases: Any, fixed: dict, seen: dict, max_cases: int) -> list:
     if not isinstance(cases, list) or not cases or not all(isinstance(c, Mapping) for c in cases):
         raise SweepSpecError("[[case]] must be a non-empty array of tables")
     if len(cases) > max_cases:
@@ -96,12 +96,7 @@ def _read_cases(cases: Any, fixed: dict, claim: _Claims, max_cases: int) -> list
                 f"[[case]] {i} has keys {sorted(c)} but case 0 has {sorted(keys)} (missing {missing}, extra "
                 f"{extra}): give every case the same keys, and shared values in [fixed]"
             )
-    columns = {}
-    for k in keys:
-        claim(k, "[[case]]")
-        if k in fixed:
-            raise SweepSpecError(f"{k!r} is in both [fixed] and [[case]]")
-        columns[k] = check_values(k, [c[k] for c in rows], f"[[case]] {k}")
+    columns = {k: _column(seen, fixed, "[[case]]", k, [c[k] for c in rows]) for k in keys}
     return [tuple((k, columns[k][i]) for k in keys) for i in range(len(rows))]
 
 
@@ -150,13 +145,13 @@ class SweepSpec:
             if isinstance(v, list):
                 raise SweepSpecError(f"[sweep] {k} is a list: swept values go in [grid] (or [[case]])")
         settings = SweepSettings.from_table({k: v for k, v in table.items() if k not in in_sweep})
-        claim = _Claims()
-        fixed = _read_fixed(d, in_sweep, claim)
+        seen: dict[str, str] = {}
+        fixed = _read_fixed(d, in_sweep, seen)
         if ("grid" in d) == ("case" in d):
             raise SweepSpecError("a spec needs exactly one of [grid] (an outer product) or [[case]] (a list of cases)")
         grid = "grid" in d
-        axes = tuple(_read_grid(d["grid"], fixed, claim)) if grid else ()
-        case_list = () if grid else tuple(_read_cases(d["case"], fixed, claim, settings.max_cases))
+        axes = tuple(_read_grid(d["grid"], fixed, seen)) if grid else ()
+        case_list = () if grid else tuple(_read_cases(d["case"], fixed, seen, settings.max_cases))
         spec = cls(settings, tuple(fixed.items()), "grid" if grid else "list", axes, case_list, source)
         spec._check_size()
         spec._check_combinations(step=not stored)

@@ -23,11 +23,6 @@ from ._spec import FORMAT, SweepSpec
 NO_LIMIT = 2**62
 
 
-class SweepClusterError(RuntimeError):
-    """The cluster cannot compute the sweep: its scheduler is unreachable, or a chunk's task
-    was lost with its worker too many times. The chunks done so far are stored."""
-
-
 def is_disk_full(e: OSError) -> bool:
     return e.errno in (errno.ENOSPC, errno.EDQUOT)
 
@@ -82,7 +77,7 @@ def write_netcdf(path: pathlib.Path, ds, **attrs) -> None:
     atomic_write(path, write)
 
 
-def _ll_read(obj, name: str, kind=None):
+def ll_read(obj, name: str, kind=None):
     """Attribute (`kind` h5a) or dataset (h5d) `name` of a low-level h5py object, as an array
     (h5py's low-level API: opening a store of thousands of chunk files reads one record each)."""
     import h5py
@@ -94,9 +89,9 @@ def _ll_read(obj, name: str, kind=None):
     return out
 
 
-def _ll_attr(obj, name: str):
+def ll_attr(obj, name: str):
     try:
-        return _attr(_ll_read(obj, name))
+        return _attr(ll_read(obj, name))
     except KeyError:
         return None
 
@@ -111,11 +106,11 @@ def check_record(path, spec_hash: str, chunk: int | None = None, cases=None) -> 
     except Exception as e:  # noqa: BLE001 - any unreadable file is damaged
         return f"unreadable: {type(e).__name__}"
     try:
-        if (got := _ll_attr(fid, "spec_hash")) != spec_hash:
-            return f"made by another spec (hash {str(got)[:12]}..., format {_ll_attr(fid, 'format')})"
-        if chunk is not None and (held := _ll_attr(fid, "chunk")) != chunk:
+        if (got := ll_attr(fid, "spec_hash")) != spec_hash:
+            return f"made by another spec (hash {str(got)[:12]}..., format {ll_attr(fid, 'format')})"
+        if chunk is not None and (held := ll_attr(fid, "chunk")) != chunk:
             return f"it holds chunk {held}, not {chunk}"
-        if cases is not None and not np.array_equal(_ll_read(fid, "case", h5py.h5d), cases):
+        if cases is not None and not np.array_equal(ll_read(fid, "case", h5py.h5d), cases):
             return "its cases are not this chunk's"
     except Exception as e:  # noqa: BLE001
         return f"unreadable: {type(e).__name__}"
@@ -143,24 +138,6 @@ def check_data(path) -> tuple[str | None, dict]:
     except Exception as e:  # noqa: BLE001
         return f"unreadable: {type(e).__name__}", {}
     return None, data
-
-
-def read_variable(path, name: str) -> np.ndarray:
-    """One variable of a chunk file, checked against its digest (SweepStoreError if it does not match)."""
-    import h5py
-
-    fid = h5py.h5f.open(os.fsencode(path), h5py.h5f.ACC_RDONLY)
-    try:
-        d = h5py.h5d.open(fid, name.encode())
-        a, digest = _ll_read(fid, name, h5py.h5d), _ll_attr(d, DIGEST_ATTR)
-    finally:
-        fid.close()
-    if digest != variable_digest(name, a):
-        raise SweepStoreError(
-            f"{path}: variable {name} does not match its checksum (the file changed after it was written); "
-            "run the same `railgear sweep` again to repair it"
-        )
-    return a
 
 
 @dataclasses.dataclass
@@ -223,9 +200,10 @@ class Store(StoreLock):
             raise SweepStoreError(f"--out {self.root} cannot be written ({e.strerror or e}); choose a writable directory") from None
 
     def is_store(self) -> bool:
-        """Its manifest or chunk directory exists, or only the manifest's temporary file (a
-        first run killed while writing it)."""
-        return self.manifest_path.exists() or self.chunk_dir.is_dir() or any(self.root.glob(f".{self.manifest_path.name}.*.tmp"))
+        """Its manifest, chunk directory or log exists, or only the manifest's temporary file
+        (a first run killed before or while writing the manifest)."""
+        return (self.manifest_path.exists() or self.chunk_dir.is_dir() or self.log_path.exists()
+                or any(self.root.glob(f".{self.manifest_path.name}.*.tmp")))
 
     # -- the description --------------------------------------------------------------------------
     def read_manifest(self) -> dict | None:
@@ -235,8 +213,8 @@ class Store(StoreLock):
         try:
             m = json.loads(self.manifest_path.read_text())
             if not isinstance(m, dict) or not isinstance(m.get("spec"), dict) or not isinstance(m.get("spec_hash"), str):
-                raise ValueError("not a manifest object")
-        except (OSError, ValueError) as e:
+                raise TypeError("not a manifest object")
+        except (OSError, ValueError, TypeError) as e:
             raise SweepStoreError(
                 f"{self.manifest_path} is damaged ({e}); it is always written atomically, so something else changed it. "
                 "Nothing was touched: move it aside and run the same spec again to write it anew"
