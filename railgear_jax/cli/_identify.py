@@ -40,7 +40,8 @@ def register(subparsers) -> None:
                    "estimated from the record's own revolution-to-revolution scatter)")
     p.add_argument("--vehicle-nuisance", default="", metavar="NAMES",
                    help="comma-separated ASSUMPTIONS entries of the Vehicle to estimate with the spall, each within its "
-                   "plausible range (e.g. coupling_torsional_stiffness; `vehicle_sensitivity` ranks them for a record)")
+                   "plausible range (e.g. coupling_torsional_stiffness; `vehicle_sensitivity` ranks them for a record), "
+                   "or 'leading': the four that move the features most (LEADING_VEHICLE_NUISANCE)")
     p.add_argument("--iterations", type=int, default=10, help="Levenberg-Marquardt iterations (default 10)")
     p.add_argument("--model-drift", action="store_true", help="also weigh each feature by the model's own drift "
                    "(the other drives' beating cross-talk; see docs/identification.md)")
@@ -83,9 +84,10 @@ def _parse(args):
         raise CliError("--iterations", f"must be >= 1, got {args.iterations}")
     if args.track_class is not None:
         check_track_name(args.track_class, "--track-class")
-    from ..identification._priors import DEFAULT_NUISANCE, check_nuisance
+    from ..identification._priors import DEFAULT_NUISANCE, LEADING_VEHICLE_NUISANCE, check_nuisance
 
     extra = tuple(n.strip() for n in args.vehicle_nuisance.split(",") if n.strip())
+    extra = LEADING_VEHICLE_NUISANCE if extra == ("leading",) else extra
     args.nuisance = DEFAULT_NUISANCE + extra
     if extra:
         from ..vehicle._vehicle import Vehicle

@@ -31,6 +31,7 @@ from ._laplace import SPREAD_LIMIT as SPREAD_LIMIT
 from ._lm import LevenbergMarquardt as LevenbergMarquardt
 from ._lm import LMState as LMState
 from ._priors import DEFAULT_NUISANCE as DEFAULT_NUISANCE
+from ._priors import LEADING_VEHICLE_NUISANCE as LEADING_VEHICLE_NUISANCE
 from ._priors import NUISANCE as NUISANCE
 from ._priors import parameter_bounds as parameter_bounds
 from ._priors import PRIORS as PRIORS

@@ -42,6 +42,14 @@ is the vehicle's value and whose standard deviation is its plausible range (ASSU
 high) over this: the range read as +-2 sd, a weak prior that keeps the fit inside it."""
 
 
+LEADING_VEHICLE_NUISANCE = ("wheel_radius", "coupling_radial_stiffness", "gearbox_suspender_lever",
+                            "coupling_torsional_stiffness")
+"""The four assumed Vehicle parameters that moved the features most (`vehicle_sensitivity`,
+largest shift per prior sd) on the reference record: 2 s, smooth, 60 km/h, 10 mm on drive 1,
+the default vehicle (docs/identification.md, "The vehicle's assumed parameters", for the table).
+`railgear identify --vehicle-nuisance leading` estimates them."""
+
+
 def is_vehicle_nuisance(name: str) -> bool:
     """A nuisance name that is an ASSUMPTIONS entry of the Vehicle, not one of NUISANCE."""
     return name not in NUISANCE

@@ -23,9 +23,11 @@ SETTLE_S = 0.5
 NOISE = 0.10
 
 
-def simulate_record(speed_kmh, length_mm, *, seed, duration=1.0, track=None, width_mm=4.0, depth_mm=4.0, wheelset=1):
-    """A synthetic record (xarray.Dataset) and its truth, the spall on drive `wheelset`; the
-    simulator's API is used here only."""
+def simulate_record(speed_kmh, length_mm, *, seed, duration=1.0, track=None, width_mm=4.0, depth_mm=4.0, wheelset=1,
+                    assumptions=None):
+    """A synthetic record (xarray.Dataset) and its truth, the spall on drive `wheelset`, the
+    vehicle's `assumptions` ({ASSUMPTIONS name: SI value}) off their defaults; the simulator's
+    API is used here only."""
     from railgear_jax.vehicle import ConstantSpeed
 
     rng = np.random.default_rng(seed)
@@ -36,8 +38,11 @@ def simulate_record(speed_kmh, length_mm, *, seed, duration=1.0, track=None, wid
     )
     tooth = int(rng.integers(0, 22))
     spall = rg.Spall(length_mm * 1e-3, width_mm * 1e-3, depth_mm * 1e-3, tooth=tooth) if length_mm > 0 else None
+    vehicle = rg.Vehicle(**truth)
+    for name, value in (assumptions or {}).items():
+        vehicle = rg.with_assumption(vehicle, name, value)
     ds = rg.simulate(
-        rg.Vehicle(**truth),
+        vehicle,
         ConstantSpeed(speed_kmh * KMH, duration=duration + SETTLE_S),
         spall,
         dt=1e-5,

@@ -8,7 +8,7 @@ import pytest
 from _shared import VEHICLE, record
 
 import railgear_jax as rg
-from railgear_jax.identification import build_problem, forward_model, to_coordinate
+from railgear_jax.identification import LEADING_VEHICLE_NUISANCE, build_problem, forward_model, to_coordinate
 
 NAME = "coupling_torsional_stiffness"
 
@@ -43,8 +43,10 @@ def test_the_command_passes_vehicle_nuisance_and_refuses_a_bad_name(tmp_path, ca
     argv = ["identify", str(path), "--wheelset", "1", "--out", str(tmp_path / "a.json")]
     assert cli.main(argv + ["--vehicle-nuisance", f"{NAME}, wheel_radius"]) == 0
     assert asked == [DEFAULT_NUISANCE + (NAME, "wheel_radius")]
+    assert cli.main(argv + ["--vehicle-nuisance", "leading"]) == 0
+    assert asked[-1] == DEFAULT_NUISANCE + LEADING_VEHICLE_NUISANCE
     assert cli.main(argv + ["--vehicle-nuisance", "stiffness"]) == 2
-    assert "nuisance: 'stiffness' is not one of" in capsys.readouterr().err and len(asked) == 1
+    assert "nuisance: 'stiffness' is not one of" in capsys.readouterr().err and len(asked) == 2
 
 
 @pytest.fixture(scope="module")
@@ -113,3 +115,28 @@ def test_sensitivity_matches_central_differences_of_the_model_features():
     shift = float(np.linalg.norm(np.asarray(d) / problem.sigma)) * got.sd
     assert got.sd == pytest.approx((a.high - a.low) / 4)
     assert got.shift == pytest.approx(shift, rel=1e-3)
+
+
+OFF_DEFAULTS = {"primary_vertical_stiffness": 1.15, "gearbox_suspender_longitudinal_stiffness": 0.80,
+                "coupling_torsional_stiffness": 1.25}
+"""A vehicle whose assumed parameters are not the model's: three stiffnesses moved by +15 %, -20 %
+and +25 % (a fit holding them at the defaults read 10 mm as about 15 mm [0, 21], not detected)."""
+
+
+@pytest.mark.slow
+def test_a_vehicle_off_the_defaults_is_identified_with_the_leading_parameters_estimated():
+    """2 s, smooth, 60 km/h, 10 mm on drive 1, the vehicle of OFF_DEFAULTS: with
+    LEADING_VEHICLE_NUISANCE estimated (one of the three moved is among them) the interval holds
+    the truth, the spall is detected, and the coupling's torsional stiffness is recovered."""
+    from test_identify import simulate_record
+
+    from railgear_jax.identification import DEFAULT_NUISANCE
+
+    moved = {n: f * rg.ASSUMPTIONS[n].value for n, f in OFF_DEFAULTS.items()}
+    rec, truth = simulate_record(60.0, 10.0, seed=3, duration=2.0, assumptions=moved)
+    r = rg.identify(rec, wheelset=1, nuisance=DEFAULT_NUISANCE + LEADING_VEHICLE_NUISANCE)
+    print(r, {n: r.estimate[n] for n in LEADING_VEHICLE_NUISANCE})
+    lo, hi = r.interval_95["length"]
+    assert r.detected and lo <= truth["length"] <= hi and hi - lo < 4e-3, r
+    k = rg.ASSUMPTIONS[NAME]
+    assert abs(r.estimate[NAME] - moved[NAME]) < 0.1 * (k.high - k.low), r.estimate[NAME]
