@@ -11,7 +11,7 @@ import numpy as np
 
 from ._lm import LevenbergMarquardt, LMState, best_start
 from ._problem import Settings
-from ._programs import stored_program
+from ._programs import PROGRAMS_KEPT, stored_program
 from ._residuals import Anchor, in_model_dtype, model_drift, residual_fn, speed_and_cold_state
 
 
@@ -56,7 +56,7 @@ def _fit_one(settings: Settings, vehicle, problem, starts) -> Fit:
     return Fit(state, jnp.sum(state.residuals * state.residuals, axis=-1), v, drift)
 
 
-@functools.lru_cache(maxsize=None)
+@functools.lru_cache(maxsize=PROGRAMS_KEPT)
 def fit_program(settings: Settings):
     """A jitted (vehicle, batch Problem, starts (B, S, n)) -> batch Fit, kept on disk beside
     the compilation cache when it is on (`_programs.stored_program`)."""

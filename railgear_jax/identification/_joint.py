@@ -29,6 +29,7 @@ import numpy as np
 from .._units import KMH
 from ._fit import Fit
 from ._lm import LevenbergMarquardt
+from ._programs import PROGRAMS_KEPT
 from ._priors import to_coordinate
 from ._profile import GRID_MARGIN
 from ._residuals import Anchor, in_model_dtype, model_drift, speed_and_cold_state
@@ -110,7 +111,7 @@ def _fit_joint(settings, vehicles, bands, factors, starts) -> Fit:
     return Fit(state, jnp.sum(state.residuals * state.residuals, axis=-1), v, drift)
 
 
-@functools.lru_cache(maxsize=None)
+@functools.lru_cache(maxsize=PROGRAMS_KEPT)
 def joint_fit_program(settings):
     """A jitted (band vehicles, band Problem (K, ...), sweep factors (K, S), starts (S0, n)) ->
     Fit (speed (K, S), drift (K, F))."""
@@ -131,7 +132,7 @@ def _profile_joint(settings, vehicles, bands, best, speed, drift, grid):
     return jax.vmap(at)(grid)
 
 
-@functools.lru_cache(maxsize=None)
+@functools.lru_cache(maxsize=PROGRAMS_KEPT)
 def joint_profile_program(settings):
     """A jitted (band vehicles, band Problem, best LMState, speeds (K, S), drifts (K, F), grid (G,)) -> (G, R)."""
     return eqx.filter_jit(functools.partial(_profile_joint, settings))

@@ -18,7 +18,7 @@ import numpy as np
 from ._lm import LMState
 from ._priors import slope, to_coordinate, to_physical
 from ._problem import Settings
-from ._programs import stored_program
+from ._programs import PROGRAMS_KEPT, stored_program
 from ._residuals import residual_fn
 
 INTERVAL_THRESHOLD = 3.84
@@ -56,7 +56,7 @@ def _profile_one(settings: Settings, vehicle, problem, best: LMState, speed, dri
     return jax.vmap(at)(grid)
 
 
-@functools.lru_cache(maxsize=None)
+@functools.lru_cache(maxsize=PROGRAMS_KEPT)
 def profile_program(settings: Settings):
     """A jitted (vehicle, batch Problem, best LMStates, speeds, drifts, grids (B, G)) -> residual vectors (B, G, R),
     kept on disk beside the compilation cache when it is on (`_programs.stored_program`)."""

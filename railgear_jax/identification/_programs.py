@@ -33,6 +33,12 @@ STORE = "railgear-programs"
 
 SUFFIX = ".jaxexp"
 
+PROGRAMS_KEPT = 4
+"""Programs of each kind (fit, profile, ...) a process keeps, the most recently used: each holds
+its compiled executables, and a process that identifies records of many shapes (every speed
+its own windows) would otherwise grow until it runs out of memory. The persistent cache
+(`store_dir`) keeps every program on disk."""
+
 
 @functools.lru_cache(maxsize=1)
 def source_hash() -> str:
