@@ -1,10 +1,12 @@
 """Sweeps on a dask.distributed cluster of 2 local worker processes.
 
-The store a cluster writes equals a single-process run bit for bit, and a worker killed
-with SIGKILL in the middle of a chunk loses nothing: the chunk is computed again on another
-worker and entered in the store once. The spec has the shapes of tests/study/test_sweep.py (8
-cases of 0.05 s, chunks of 2), so the in-process reference shares its compiled programs
-there; the workers share one persistent compilation cache for the module.
+The store two workers write equals a one-worker run bit for bit, and a worker killed with
+SIGKILL in the middle of a chunk loses nothing: the chunk is computed again on another worker
+and entered in the store once. The reference runs on one worker so that both sides run the
+same single-threaded programs: this process's XLA kernels use both cores, whose sums in
+another order differ in the last bits (about 3e-12 relative in `rms`). The spec has the shapes
+of tests/study/test_sweep.py (8 cases of 0.05 s, chunks of 2); the workers share one
+persistent compilation cache for the module.
 """
 
 from __future__ import annotations
@@ -39,11 +41,11 @@ def cache(tmp_path_factory):
 
 
 @pytest.fixture(scope="module")
-def reference(tmp_path_factory):
-    """The same sweep in this process, one chunk after another."""
+def reference(tmp_path_factory, cache):
+    """The same sweep on a cluster of one worker, one chunk after another."""
     store = tmp_path_factory.mktemp("ref") / "store"
-    rep = run_sweep(SPEC, store, progress=False)
-    assert rep.complete and rep.computed == list(range(N_CHUNKS))
+    rep = run_sweep(SPEC, store, workers=1, compilation_cache=cache, progress=False)
+    assert rep.complete and sorted(rep.computed) == list(range(N_CHUNKS))
     return store
 
 
@@ -67,7 +69,7 @@ def _each_chunk_written_once(store) -> dict[int, str]:
 
 
 @pytest.mark.slow
-def test_local_cluster_store_equals_a_single_process_run(reference, cache, tmp_path):
+def test_two_workers_store_equals_a_one_worker_run(reference, cache, tmp_path):
     store = tmp_path / "store"
     rep = run_sweep(SPEC, store, workers=2, compilation_cache=cache, progress=False)
     assert rep.complete and sorted(rep.computed) == list(range(N_CHUNKS)) and rep.n_failed == 0
