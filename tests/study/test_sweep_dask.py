@@ -147,6 +147,7 @@ def test_workers_and_scheduler_are_checked_before_any_work(tmp_path):
 
 def test_an_unreachable_scheduler_is_a_clear_error(tmp_path, capsys):
     import dask
+    import distributed  # noqa: F401 - its config defaults loaded before `dask.config.set` saves the config to restore
 
     from railgear_jax.cli import main
     from railgear_jax.study.sweep import SweepClusterError
