@@ -151,6 +151,16 @@ def test_speed_trends_and_the_papers_sizes_are_not_measurable_on_a_narrow_study(
 
 # ---- local sensitivities through the whole chain (forward mode vs central differences) -----
 
+def _vehicle_at(names, theta):
+    """The default Vehicle with assumptions `names` set to `theta` (traceable: differentiate through it)."""
+    import railgear_jax as rg
+
+    v = rg.Vehicle()
+    for i, name in enumerate(names):
+        v = rg.with_assumption(v, name, theta[i])
+    return v
+
+
 SENSITIVITY_NAMES = (
     "coupling_torsional_stiffness",
     "mesh_damping_ratio",
@@ -185,10 +195,7 @@ def test_forward_sensitivities_equal_central_differences(forward_sensitivities):
     value, scaled = forward_sensitivities
 
     def at(theta):
-        v = rg.Vehicle()
-        for i, name in enumerate(SENSITIVITY_NAMES):
-            v = rg.with_assumption(v, name, theta[i])
-        return short_cf_change(v)
+        return short_cf_change(_vehicle_at(SENSITIVITY_NAMES, theta))
 
     f = jax.jit(at)
     theta0 = np.array([rg.ASSUMPTIONS[n].value for n in SENSITIVITY_NAMES])
@@ -247,10 +254,7 @@ def test_span_form_sensitivities_equal_central_differences():
     scaled = np.asarray(scaled)
 
     def at(theta):
-        v = rg.Vehicle()
-        for i, name in enumerate(SPAN_NAMES):
-            v = rg.with_assumption(v, name, theta[i])
-        return span_form(v)
+        return span_form(_vehicle_at(SPAN_NAMES, theta))
 
     f = jax.jit(at)
     theta0 = np.array([rg.ASSUMPTIONS[n].value for n in SPAN_NAMES])
