@@ -80,6 +80,10 @@ median magnitude within 25 % of it: noise alone reaches about 3 (the largest of 
 Rayleigh-distributed bins over their median). km/h in a m/s channel below `MAX_SPEED` is told by
 the mesh line: none at the mesh frequency of the speed channel, one at `KMH` times it."""
 
+STEADY_WIDTH = 0.01
+"""Relative speed band of the stretch of a varying record in which the units check looks for the
+mesh line: within 1 % the line moves by less than the check's 4 % peak band."""
+
 _HOUSINGS = f"integers 1..{N_WHEELSETS} (paper numbering)"
 _HOUSING = f"an integer 1..{N_WHEELSETS} (paper numbering)"
 
@@ -247,7 +251,8 @@ def check_record(record, vehicle, wheelset: int, varying: bool = False) -> Check
     no constant acceleration channel, uniform time, positive speed, the plausibility limits,
     the housing of `wheelset` is present, the sample rate is at least twice the mesh
     frequency, the record holds at least `MIN_REVOLUTIONS` pinion revolutions, and its mesh
-    line is not at `KMH` times the speed channel's (km/h in a m/s channel, `LINE_PROMINENCE`).
+    line is not at `KMH` times the speed channel's (km/h in a m/s channel, `LINE_PROMINENCE`;
+    at varying speed looked for on `steady_stretch`).
     The speed is constant within `SPEED_TOLERANCE` unless `varying`; a varying record must not
     decelerate (the model's windows run at full traction torque).
     """
@@ -327,8 +332,11 @@ def check_record(record, vehicle, wheelset: int, varying: bool = False) -> Check
             f"speed falls from {v[0] / KMH:.1f} to {v[-1] / KMH:.1f} km/h over the record: the model's windows run at full "
             "traction torque; a decelerating (coasting or braking) record is not supported"
         )
-    f_guess = vehicle.gear.gear_teeth * float(np.mean(v)) / (2 * math.pi * r_w)
-    x = a[:, list(ws).index(wheelset)]
+    # the units check looks for a sharp mesh line: at varying speed the whole record's line is
+    # smeared over the speed range, so it is looked for where the speed is steady
+    steady = steady_stretch(v) if rel > SPEED_TOLERANCE else slice(None)
+    f_guess = vehicle.gear.gear_teeth * float(np.mean(v[steady])) / (2 * math.pi * r_w)
+    x = a[steady, list(ws).index(wheelset)]
     if _prominence(x, fs, f_guess) < LINE_PROMINENCE <= _prominence(x, fs, f_guess * KMH):
         raise RecordError(
             f"the record's mesh line is near {f_guess * KMH:.1f} Hz, the mesh frequency at {np.mean(v) * KMH:.4g} m/s, "
@@ -336,6 +344,16 @@ def check_record(record, vehicle, wheelset: int, varying: bool = False) -> Check
             "(CSV: a column speed_km_h; netCDF: units = 'km/h')"
         )
     return CheckedRecord(time=t, acc=a, speed=v, wheelsets=ws, sample_rate=fs)
+
+
+def steady_stretch(v, width: float = STEADY_WIDTH) -> slice:
+    """The contiguous samples about the median speed of `v` (n,) whose speed is within `width`
+    of it (relative): a stretch whose mesh line is sharp however the speed changes elsewhere."""
+    v = np.asarray(v, dtype=float)
+    mid = int(np.argmin(np.abs(v - np.median(v))))
+    off = np.abs(v - v[mid]) > width * v[mid]
+    before, after = np.flatnonzero(off[:mid]), np.flatnonzero(off[mid:])
+    return slice(int(before[-1]) + 1 if before.size else 0, mid + int(after[0]) if after.size else v.size)
 
 
 def _prominence(x, sample_rate: float, f: float) -> float:

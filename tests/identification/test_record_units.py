@@ -212,3 +212,30 @@ def test_empty_selection_and_empty_batch_are_refused(monkeypatch):
         record_from_arrays(np.arange(20.0), np.zeros((20, 0)), 1.0, wheelsets=[])
     with pytest.raises(RecordError, match=r"acc_z has no housing column"):
         record_from_arrays(np.arange(20.0), np.zeros((20, 0)), 1.0)
+
+
+def _traction(v0, v1, duration=4.0, hum=None):
+    """A traction run from v0 to v1 (m/s, linear): the default vehicle's mesh tone, its phase the
+    integrated speed, in 10 % noise; plus a steady tone at `hum` Hz (a track or housing mode)."""
+    t = np.arange(int(duration * FS)) / FS
+    v = v0 + (v1 - v0) * t / duration
+    s = v0 * t + 0.5 * (v1 - v0) * t**2 / duration
+    z = np.sin(VEH.gear.gear_teeth * s / float(VEH.wheel_radius)) + 0.1 * np.random.default_rng(1).standard_normal(t.size)
+    if hum is not None:
+        z = z + 0.3 * np.sin(2 * np.pi * hum * t)
+    return t, z, v
+
+
+def test_a_traction_run_passes_the_units_check_and_one_in_kmh_is_refused():
+    """At varying speed the whole record's mesh line is smeared over its speed range (40-60 km/h:
+    +-20 %), so the units check looks for it where the speed is steady; a steady tone where the
+    line would be were the speed in km/h (here a housing mode) does not make it refuse."""
+    v0, v1 = 40.0 * KMH, 60.0 * KMH
+    f_mean = VEH.gear.gear_teeth * 0.5 * (v0 + v1) / (2 * np.pi * float(VEH.wheel_radius))
+    t, z, v = _traction(v0, v1, hum=f_mean * KMH)
+    rec = check_record(record_from_arrays(t, z, v), VEH, 1, varying=True)
+    np.testing.assert_allclose(rec.speed, v)
+    # the same run with its speed written in km/h in the m/s channel (40-60 "m/s", below MAX_SPEED)
+    assert v1 / KMH < MAX_SPEED
+    with pytest.raises(RecordError, match=r"the speed looks like km/h in a m/s channel"):
+        check_record(record_from_arrays(t, z, v / KMH), VEH, 1, varying=True)
