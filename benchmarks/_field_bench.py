@@ -1,14 +1,17 @@
 """`python benchmarks/identify.py --field`: the identification on field-like records
 (`_field_records.py`), the drive unknown (`identify(record)`, its defaults).
 
-    python benchmarks/identify.py --field [--kinds a,b] [--per-kind N] [--out DIR]
+    python benchmarks/identify.py --field [--kinds a,b] [--per-kind N] [--out DIR] [--vehicle-nuisance NAMES]
 
 Per record (progress on stderr): made from its kind's seed and index (simulation time
 reported, not counted), identified, and its Cramer-Rao bound computed: the length's sd from
 `tsa_information` at the truth (the record's own vehicle, the spalled drive's housing, the
 identification's amplitude features, the nuisance estimated with its priors; the eccentricity's
-phase left at its default, to which the amplitudes are nearly blind). A row per record goes to
-DIR/field_records.csv as soon as it is done; a record whose row is there is skipped (resume).
+phase left at its default, to which the amplitudes are nearly blind). `--vehicle-nuisance NAMES`
+(as `railgear identify`'s, "leading" included) also estimates those Vehicle entries with the
+spall; the bound stays the one with the default nuisance, which the fit with more nuisance
+cannot beat. A row per record goes to DIR/field_records.csv as soon as it is done, with the vehicle
+nuisance it was fitted with; a record whose row is there for the same vehicle nuisance is skipped (resume).
 Printed per kind: n, drives found (the drive named = the spalled one), RMS length error, RMS of
 the bounds and the ratio, the RMS error of the records whose drive was found, 95 % coverage, false alarms (healthy records with a drive detected),
 refused records, wall time per record (identification alone); and all kinds together.
@@ -26,22 +29,22 @@ import time
 from _field_records import FIELD_KINDS, draw_truth, simulate_truth, true_vehicle
 from _machine import cpu_name
 
-COLUMNS = ("kind", "index", "drive", "tooth", "speed_kmh", "length_mm", "drive_found", "detected", "max_D0",
+COLUMNS = ("kind", "index", "vehicle_nuisance", "drive", "tooth", "speed_kmh", "length_mm", "drive_found", "detected", "max_D0",
            "estimate_mm", "lo_mm", "hi_mm", "status", "covered", "crb_mm", "sim_s", "wall_s", "crb_s", "refused")
 
 
-def _one(spec, index: int) -> dict:
-    from railgear_jax.identification import RecordError, identify, tsa_information
+def _one(spec, index: int, vehicle_nuisance: tuple) -> dict:
+    from railgear_jax.identification import DEFAULT_NUISANCE, RecordError, identify, tsa_information
 
     truth = draw_truth(spec, index)
-    row = {"kind": spec.kind, "index": index, "drive": truth["drive"], "tooth": truth["tooth"],
+    row = {"kind": spec.kind, "index": index, "vehicle_nuisance": ",".join(vehicle_nuisance), "drive": truth["drive"], "tooth": truth["tooth"],
            "speed_kmh": round(truth["speed_kmh"], 3), "length_mm": round(1e3 * truth["length"], 4)}
     t = time.perf_counter()
     rec = simulate_truth(truth)
     row["sim_s"] = round(time.perf_counter() - t, 1)
     t = time.perf_counter()
     try:
-        r = identify(rec)
+        r = identify(rec, nuisance=DEFAULT_NUISANCE + vehicle_nuisance)
     except RecordError as e:
         row.update(refused=str(e), wall_s=round(time.perf_counter() - t, 1))
         return row
@@ -84,27 +87,40 @@ def _summary(name: str, rows: list) -> str:
             f"{(sum(wall) / len(wall)) if wall else float('nan'):.0f} |")
 
 
-def field(kinds: str | None, per_kind: int, out: str) -> None:
+def field(kinds: str | None, per_kind: int, out: str, vehicle_nuisance: str = "") -> None:
     import jax
+    from railgear_jax import Vehicle
+    from railgear_jax.identification import DEFAULT_NUISANCE
+    from railgear_jax.identification._priors import check_nuisance, parse_vehicle_nuisance
 
     jax.config.update("jax_enable_x64", True)
     names = list(FIELD_KINDS) if kinds is None else [k.strip() for k in kinds.split(",") if k.strip()]
     unknown = [k for k in names if k not in FIELD_KINDS]
     if unknown:
         raise SystemExit(f"--kinds: unknown kind(s) {unknown}; known: {', '.join(FIELD_KINDS)}")
+    vn = parse_vehicle_nuisance(vehicle_nuisance)
+    try:
+        check_nuisance(DEFAULT_NUISANCE + vn, Vehicle())
+    except ValueError as e:
+        raise SystemExit(f"--vehicle-nuisance: {e}") from None
+    tag = ",".join(vn)
     path = pathlib.Path(out) / "field_records.csv"
     path.parent.mkdir(parents=True, exist_ok=True)
     rows = {}
     if path.exists():
         with open(path) as f:
-            rows = {(r["kind"], int(r["index"])): r for r in csv.DictReader(f)}
-    print(f"CPU: {cpu_name()}; load average {os.getloadavg()[0]:.2f}; jax {jax.__version__}; {path}")
+            reader = csv.DictReader(f)
+            if tuple(reader.fieldnames or ()) != COLUMNS:
+                raise SystemExit(f"{path}: its columns are not this benchmark's ({', '.join(COLUMNS)}); use another --out")
+            rows = {(r["kind"], int(r["index"])): r for r in reader if r["vehicle_nuisance"] == tag}
+    print(f"CPU: {cpu_name()}; load average {os.getloadavg()[0]:.2f}; jax {jax.__version__}; {path}; "
+          f"vehicle nuisance: {tag or 'none'}")
     todo = [(k, i) for k in names for i in range(per_kind)]
     t0 = time.perf_counter()
     for n, (k, i) in enumerate(todo, 1):
         if (k, i) in rows:
             continue
-        row = _one(FIELD_KINDS[k], i)
+        row = _one(FIELD_KINDS[k], i, vn)
         new = not path.exists()
         with open(path, "a", newline="") as f:
             w = csv.DictWriter(f, COLUMNS)

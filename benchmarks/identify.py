@@ -7,7 +7,7 @@
     python benchmarks/identify.py --many [--records 16] [--duration 1.0] [--workers 2] [--baseline 16]
     python benchmarks/identify.py --drives [--duration 1.0] [--healthy 0]
     python benchmarks/identify.py --traction [--duration 2] [--start-kmh 50] [--length-mm 10] [--track fra6] [--seed 3]
-    python benchmarks/identify.py --field [--kinds a,b] [--per-kind N] [--out DIR]   (_field_bench.py)
+    python benchmarks/identify.py --field [--kinds a,b] [--per-kind N] [--out DIR] [--vehicle-nuisance NAMES]   (_field_bench.py)
 
 Measures (f64, the identification's defaults: step 2e-5 s, 64 points per mesh, 8-revolution
 model windows, 10 Levenberg-Marquardt iterations, one start, DEFAULT_NUISANCE; the drive given,
@@ -86,11 +86,13 @@ def main() -> None:
     ap.add_argument("--kinds", default=None, help="--field: kinds, comma-separated (default all)")
     ap.add_argument("--per-kind", type=int, default=16, help="--field: records per kind (default 16)")
     ap.add_argument("--out", default="field_results", help="--field: directory of the per-record CSV (resumed)")
+    ap.add_argument("--vehicle-nuisance", default="", help="--field: Vehicle entries estimated with the spall, as "
+                    "railgear identify's ('leading': LEADING_VEHICLE_NUISANCE; default none)")
     args = ap.parse_args()
     if args.field:
         from _field_bench import field
 
-        return field(args.kinds, args.per_kind, args.out)
+        return field(args.kinds, args.per_kind, args.out, args.vehicle_nuisance)
     if args.traction:
         from _traction import traction
 

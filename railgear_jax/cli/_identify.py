@@ -84,10 +84,9 @@ def _parse(args):
         raise CliError("--iterations", f"must be >= 1, got {args.iterations}")
     if args.track_class is not None:
         check_track_name(args.track_class, "--track-class")
-    from ..identification._priors import DEFAULT_NUISANCE, LEADING_VEHICLE_NUISANCE, check_nuisance
+    from ..identification._priors import DEFAULT_NUISANCE, check_nuisance, parse_vehicle_nuisance
 
-    extra = tuple(n.strip() for n in args.vehicle_nuisance.split(",") if n.strip())
-    extra = LEADING_VEHICLE_NUISANCE if extra == ("leading",) else extra
+    extra = parse_vehicle_nuisance(args.vehicle_nuisance)
     args.nuisance = DEFAULT_NUISANCE + extra
     if extra:
         from ..vehicle._vehicle import Vehicle

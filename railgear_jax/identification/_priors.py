@@ -50,6 +50,13 @@ the default vehicle (docs/identification.md, "The vehicle's assumed parameters",
 `railgear identify --vehicle-nuisance leading` estimates them."""
 
 
+def parse_vehicle_nuisance(spec: str) -> tuple:
+    """The vehicle nuisance names a comma-separated `spec` gives ("" for none); "leading" is
+    `LEADING_VEHICLE_NUISANCE`. The names are not checked here (`check_nuisance` does)."""
+    names = tuple(n.strip() for n in spec.split(",") if n.strip())
+    return LEADING_VEHICLE_NUISANCE if names == ("leading",) else names
+
+
 def is_vehicle_nuisance(name: str) -> bool:
     """A nuisance name that is an ASSUMPTIONS entry of the Vehicle, not one of NUISANCE."""
     return name not in NUISANCE
