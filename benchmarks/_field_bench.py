@@ -7,7 +7,8 @@ Per record (progress on stderr): made from its kind's seed and index (simulation
 reported, not counted), identified, and its Cramer-Rao bound computed: the length's sd from
 `tsa_information` at the truth (the record's own vehicle, the spalled drive's housing, the
 identification's amplitude features, the nuisance estimated with its priors; the eccentricity's
-phase left at its default, to which the amplitudes are nearly blind). `--vehicle-nuisance NAMES`
+phase left at its default, to which the amplitudes are nearly blind; constant-speed records only:
+a traction run's row has no bound). `--vehicle-nuisance NAMES`
 (as `railgear identify`'s, "leading" included) also estimates those Vehicle entries with the
 spall; the bound stays the one with the default nuisance, which the fit with more nuisance
 cannot beat. A row per record goes to DIR/field_records.csv as soon as it is done, with the vehicle
@@ -60,7 +61,10 @@ def _one(spec, index: int, vehicle_nuisance: tuple) -> dict:
         nz = truth["nuisance"]
         pars = {"length": L, "damping_ratio": nz["mesh_damping_ratio"], "eccentricity": nz["eccentricity_error"],
                 "manufacturing": nz["manufacturing_error"]}
-        b = tsa_information(rec, true_vehicle(truth), wheelset=truth["drive"], parameters=pars)
+        try:
+            b = tsa_information(rec, true_vehicle(truth), wheelset=truth["drive"], parameters=pars)
+        except RecordError:   # a record at varying speed: the bound is computed at constant speed only
+            return row
         row.update(crb_mm=round(1e3 * b["amplitudes"]["marginal"], 4), crb_s=round(time.perf_counter() - t, 1))
     return row
 
