@@ -58,6 +58,8 @@ from pathlib import Path
 
 from _machine import cpu_name
 
+FIELD_RESULTS = Path(__file__).resolve().parent / "results" / "field"
+
 
 def main() -> None:
     ap = argparse.ArgumentParser()
@@ -85,7 +87,8 @@ def main() -> None:
     ap.add_argument("--field", action="store_true", help="only the field-like records (_field_bench.py)")
     ap.add_argument("--kinds", default=None, help="--field: kinds, comma-separated (default all)")
     ap.add_argument("--per-kind", type=int, default=16, help="--field: records per kind (default 16)")
-    ap.add_argument("--out", default="field_results", help="--field: directory of the per-record CSV (resumed)")
+    ap.add_argument("--out", default=str(FIELD_RESULTS), help="--field: directory of the per-record CSV, resumed "
+                    "(default benchmarks/results/field, kept in the repository so that later runs add to it)")
     ap.add_argument("--vehicle-nuisance", default="", help="--field: Vehicle entries estimated with the spall, as "
                     "railgear identify's ('leading': LEADING_VEHICLE_NUISANCE; default none)")
     args = ap.parse_args()
