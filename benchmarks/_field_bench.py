@@ -94,8 +94,7 @@ def _summary(name: str, rows: list) -> str:
 def field(kinds: str | None, per_kind: int, out: str, vehicle_nuisance: str = "") -> None:
     import jax
     from railgear_jax import Vehicle
-    from railgear_jax.identification import DEFAULT_NUISANCE
-    from railgear_jax.identification._priors import check_nuisance, parse_vehicle_nuisance
+    from railgear_jax.identification import DEFAULT_NUISANCE, check_nuisance, parse_vehicle_nuisance
 
     jax.config.update("jax_enable_x64", True)
     names = list(FIELD_KINDS) if kinds is None else [k.strip() for k in kinds.split(",") if k.strip()]

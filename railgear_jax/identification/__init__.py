@@ -30,10 +30,12 @@ from ._laplace import CONDITION_LIMIT as CONDITION_LIMIT
 from ._laplace import SPREAD_LIMIT as SPREAD_LIMIT
 from ._lm import LevenbergMarquardt as LevenbergMarquardt
 from ._lm import LMState as LMState
+from ._priors import check_nuisance as check_nuisance
 from ._priors import DEFAULT_NUISANCE as DEFAULT_NUISANCE
 from ._priors import LEADING_VEHICLE_NUISANCE as LEADING_VEHICLE_NUISANCE
 from ._priors import NUISANCE as NUISANCE
 from ._priors import parameter_bounds as parameter_bounds
+from ._priors import parse_vehicle_nuisance as parse_vehicle_nuisance
 from ._priors import PRIORS as PRIORS
 from ._priors import to_coordinate as to_coordinate
 from ._priors import to_physical as to_physical
