@@ -24,7 +24,8 @@ from ._priors import (
     to_physical,
     vehicle_nuisance_prior,
 )
-from ._record import MIN_REVOLUTIONS, RecordError, acceleration, check_record, mesh_line, select_housings
+from ._record import MIN_REVOLUTIONS, RecordError, acceleration, check_record, select_housings
+from ._spectral_line import mesh_line
 
 MODEL_REVS = 8  # revolutions in each model window's TSA (docs/identification.md, "Optimiser")
 SETTLE_REVS = 1  # revolutions run before each window (the state is continued)
