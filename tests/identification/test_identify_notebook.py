@@ -9,6 +9,8 @@ not named) runs with RAILGEAR_TRACTION=1 only: about 20 minutes, a slow test.
 import pytest
 from _shared import notebook_results
 
+from railgear_jax.identification import detection_threshold
+
 pytest.importorskip("nbformat")
 pytest.importorskip("nbclient")
 
@@ -33,7 +35,7 @@ def _check_traction(t):
     """The traction run's drive found, detected at the four-drive threshold, its interval holding
     the hidden length."""
     assert t["wheelset"] == t["hidden_drive"] and t["detected"]
-    assert t["drives"][str(t["hidden_drive"])] > 4.99  # detection_threshold(4)
+    assert t["drives"][str(t["hidden_drive"])] > detection_threshold(len(t["drives"]))
     lo, hi = t["interval_mm"]
     assert lo <= t["hidden_length_mm"] <= hi
     assert len(t["speed_bands_kmh"]) >= 2  # fitted in speed bands
