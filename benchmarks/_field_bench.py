@@ -55,7 +55,7 @@ def _one(spec, index: int, vehicle_nuisance: tuple) -> dict:
     row.update(drive_found=r.wheelset or "", detected=bool(r.detected),
                max_D0=round(max(d.detection_statistic for d in r.drives.values()), 3),
                estimate_mm=round(1e3 * r.estimate["length"], 4), lo_mm=round(1e3 * lo, 4), hi_mm=round(1e3 * hi, 4),
-               status=r.status, covered=bool(lo <= L <= hi))
+               status=r.status, covered=_covers(r, truth))
     if L > 0:
         t = time.perf_counter()
         nz = truth["nuisance"]
@@ -67,6 +67,20 @@ def _one(spec, index: int, vehicle_nuisance: tuple) -> dict:
             return row
         row.update(crb_mm=round(1e3 * b["amplitudes"]["marginal"], 4), crb_s=round(time.perf_counter() - t, 1))
     return row
+
+
+def _covers(r, truth) -> bool:
+    """Whether the result's statement holds the truth: a healthy record's reported interval holds 0;
+    a spalled one names the spalled drive or none, and the spalled drive's own interval holds its
+    length (an interval on another drive says nothing of the spall)."""
+    L = truth["length"]
+    if L == 0:
+        lo, hi = r.interval_95["length"]
+        return bool(lo <= 0.0 <= hi)
+    if r.wheelset not in (None, truth["drive"]):
+        return False
+    lo, hi = r.drives[truth["drive"]].interval_95["length"]
+    return bool(lo <= L <= hi)
 
 
 def _rms(x):
@@ -83,7 +97,10 @@ def _summary(name: str, rows: list) -> str:
     found = sum(right)
     err_right = [e for e, ok_ in zip(err, right) if ok_]
     alarms = sum(str(r["drive_found"]) != "" for r in healthy)
-    cover = sum(str(r["covered"]) == "True" for r in ok)
+    # a spalled record with another drive named is not covered, whatever its row's interval (the
+    # rows of the results file hold the interval of the drive reported)
+    cover = sum(str(r["covered"]) == "True" and (float(r["length_mm"]) == 0 or str(r["drive_found"]) in ("", str(r["drive"])))
+                for r in ok)
     wall = [float(r["wall_s"]) for r in ok]
     ratio = _rms(err) / _rms(crb) if crb and err else float("nan")
     return (f"| {name} | {len(rows)} | {found}/{len(spalled)} | {_rms(err):.2f} | {_rms(err_right):.2f} | {_rms(crb):.2f} | {ratio:.2f} | "
