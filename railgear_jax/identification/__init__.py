@@ -45,7 +45,10 @@ from ._problem import Problem as Problem
 from ._record import check_record as check_record
 from ._record import MAX_ACC_RMS as MAX_ACC_RMS
 from ._record import MAX_SPEED as MAX_SPEED
+from ._spectral_line import FOLLOW_PASSES as FOLLOW_PASSES
+from ._spectral_line import follow_mesh_phase as follow_mesh_phase
 from ._spectral_line import mesh_line as mesh_line
+from ._spectral_line import WANDER_FLOOR as WANDER_FLOOR
 from ._record import MIN_REVOLUTIONS as MIN_REVOLUTIONS
 from ._record import record_from_arrays as record_from_arrays
 from ._record import RecordError as RecordError

@@ -27,6 +27,7 @@ import numpy as np
 
 from .._units import KMH
 from ._record import MIN_REVOLUTIONS, SPEED_TOLERANCE, RecordError, check_record
+from ._spectral_line import per_revolution
 
 BAND_WIDTH = 0.04
 """Relative pinion-speed span of a band, (max - min) / centre. A band's TSA averages the
@@ -64,16 +65,6 @@ def speed_varies(rec) -> bool:
     return bool((v.max() - v.min()) / v.mean() > SPEED_TOLERANCE)
 
 
-def _per_revolution(z, t, phase, zp):
-    """Mean of z and of t over each whole pinion revolution of `phase` (mesh phase, rad)."""
-    rev = np.floor((phase - phase[0]) / (2 * math.pi * zp)).astype(int)
-    n = rev[-1]  # the last, partial revolution is left out
-    keep = rev < n
-    cnt = np.bincount(rev[keep], minlength=n)
-    zb = (np.bincount(rev[keep], z.real[keep], n) + 1j * np.bincount(rev[keep], z.imag[keep], n)) / cnt
-    return zb, np.bincount(rev[keep], t[keep], n) / cnt
-
-
 def track_angle(time, signal, speed, vehicle) -> np.ndarray:
     """The pinion angle (n,) rad, 0 at the first sample, of a record at varying speed.
 
@@ -90,7 +81,7 @@ def track_angle(time, signal, speed, vehicle) -> np.ndarray:
     x = np.asarray(signal, dtype=float) - np.mean(signal)
     degree = int(min(max(math.ceil(TRACK_DEGREE_PER_S * t[-1]), 2), TRACK_MAX_DEGREE))
     for _ in range(2):  # the second pass demodulates at the corrected phase
-        zb, tb = _per_revolution(x * np.exp(-1j * phase), t, phase, zp)
+        zb, tb = per_revolution(x * np.exp(-1j * phase), t, phase, zp)
         if zb.size <= degree + 1:
             raise RecordError(f"the record holds {zb.size} pinion revolutions; at least {BAND_REVOLUTIONS} are needed")
         ph = np.unwrap(np.angle(zb))

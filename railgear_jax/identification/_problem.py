@@ -25,7 +25,7 @@ from ._priors import (
     vehicle_nuisance_prior,
 )
 from ._record import MIN_REVOLUTIONS, RecordError, acceleration, check_record, select_housings
-from ._spectral_line import mesh_line
+from ._spectral_line import follow_mesh_phase, mesh_line
 
 MODEL_REVS = 8  # revolutions in each model window's TSA (docs/identification.md, "Optimiser")
 SETTLE_REVS = 1  # revolutions run before each window (the state is continued)
@@ -254,7 +254,7 @@ def build_problem(
     if tracking is None:
         f_guess = vehicle.gear.gear_teeth * float(np.mean(rec.speed)) / (2 * math.pi * r_w)
         shaft = mesh_line(rec.acc[:, ws.index(wheelset)], rec.sample_rate, f_guess) / zp
-        angle = 2 * math.pi * shaft * (rec.time - rec.time[0])
+        angle = follow_mesh_phase(rec.time, rec.acc[:, ws.index(wheelset)], 2 * math.pi * shaft * (rec.time - rec.time[0]), zp)
     else:
         shaft, angle = tracking
     n_revs = int(np.floor(angle[-1] / (2 * math.pi))) - 1

@@ -1,6 +1,7 @@
 """Spectral lines of a housing record: the mesh line's frequency (the shaft speed without a
-tacho), a line's prominence over its neighbourhood (the units check), and the stretch of a
-varying record whose speed is steady enough for a sharp line."""
+tacho) and its phase revolution by revolution (the pinion angle), a line's prominence over its
+neighbourhood (the units check), and the stretch of a varying record whose speed is steady
+enough for a sharp line."""
 
 from __future__ import annotations
 
@@ -75,3 +76,65 @@ def mesh_line(signal, sample_rate: float, f_guess: float, rel_band: float = 0.04
         slope = np.polyfit(tb, ph, 1)[0]
         fm = fm + slope / (2 * np.pi)
     return float(fm)
+
+
+FOLLOW_PASSES = 2
+"""Passes of `follow_mesh_phase`, each demodulating at the last one's phase. On a noise-free 10 s
+FRA 6 record at 62 km/h (the track makes the pinion wander about its mean rotation) the first
+pass corrects 0.0068 rad RMS of pinion angle, the second 0.00044 and a third 0.0001."""
+
+
+WANDER_FLOOR = 1.0e-3
+"""rad RMS: the pinion wander below which `follow_mesh_phase` keeps the straight line. It smears the
+highest mesh harmonic of the features (order 44) by under 0.1 %, a tenth of the model-error floor;
+a smooth track's wander is 3e-5 rad, FRA 6's 7e-3 rad. A record whose mesh line is weak would
+otherwise have its angle follow the noise of its revolution phases."""
+
+
+def per_revolution(z, t, phase, zp):
+    """Mean of z and of t over each whole pinion revolution of `phase` (mesh phase, rad; the
+    pinion has zp teeth): ((R,) complex, (R,) s), the last, partial revolution left out."""
+    rev = np.floor((phase - phase[0]) / (2 * math.pi * zp)).astype(int)
+    n = rev[-1]
+    keep = rev < n
+    cnt = np.bincount(rev[keep], minlength=n)
+    zb = (np.bincount(rev[keep], z.real[keep], n) + 1j * np.bincount(rev[keep], z.imag[keep], n)) / cnt
+    return zb, np.bincount(rev[keep], t[keep], n) / cnt
+
+
+def follow_mesh_phase(time, signal, angle, pinion_teeth: int, passes: int = FOLLOW_PASSES) -> np.ndarray:
+    """The pinion angle (n,) rad, 0 at the first sample: `angle` (n,) rad refined revolution by
+    revolution by the phase of the mesh line of `signal` (n,), the spalled housing's acceleration.
+
+    The signal demodulated at the mesh phase z_p theta(t) and averaged over each pinion revolution
+    (the pinion-order sidebands of the mesh cancel over a revolution) has the phase error of that
+    revolution; its unwrapped phases, linearly interpolated in time (held beyond the first and the
+    last revolution's mid-times: the record's first half and last one and a half revolutions),
+    correct theta. A track makes the pinion wander about its mean rotation by some 0.007 rad: on
+    the straight line of a constant speed the TSA smears order k by about exp(-k^2 s^2 / 2) (the
+    mesh harmonics 22, 44, 66 by 1, 4 and 10 %), which the fit would read as another mesh damping
+    and transmission error. Wander faster than half the revolution rate is not followed. Where the
+    first pass's wander (`_wander_rms`) is below `WANDER_FLOOR`, `angle` is returned as it is
+    (from 0).
+    """
+    t = np.asarray(time, dtype=float) - float(time[0])
+    x = np.asarray(signal, dtype=float)
+    x = x - x.mean()
+    phase = pinion_teeth * np.asarray(angle, dtype=float)
+    for i in range(passes):
+        zb, tb = per_revolution(x * np.exp(-1j * phase), t, phase, pinion_teeth)
+        correction = np.unwrap(np.angle(zb))
+        if i == 0 and _wander_rms(tb, correction) / pinion_teeth < WANDER_FLOOR:
+            break
+        phase = phase + np.interp(t, tb, correction)
+    return (phase - phase[0]) / pinion_teeth
+
+
+def _wander_rms(t, phase) -> float:
+    """RMS (rad) of the revolution phases `phase` (R,) at times t (R,) about their least-squares line,
+    less their own noise: white from revolution to revolution, its variance is half that of the
+    first differences, which a wander slower than the revolutions barely moves."""
+    if phase.size < 3:
+        return 0.0
+    r = phase - np.polyval(np.polyfit(t, phase, 1), t)
+    return math.sqrt(max(float(np.var(r)) - 0.5 * float(np.var(np.diff(phase))), 0.0))
