@@ -80,14 +80,17 @@ def mesh_line(signal, sample_rate: float, f_guess: float, rel_band: float = 0.04
 
 FOLLOW_PASSES = 2
 """Passes of `follow_mesh_phase`, each demodulating at the last one's phase. On a noise-free 10 s
-FRA 6 record at 62 km/h (the track makes the pinion wander about its mean rotation) the first
-pass corrects 0.0068 rad RMS of pinion angle, the second 0.00044 and a third 0.0001."""
+FRA 6 record at 62 km/h (the track makes the pinion wander about its mean rotation) the passes
+correct 6.4e-3, 7.4e-4 and 1.9e-4 rad RMS of pinion angle (about their linear trends); the mesh
+harmonics 22, 44 and 66 read 0.05, 0.17 and 0.37 % below the smooth record's after one pass,
+0.03, 0.15 and 0.32 % after two, and no closer after three."""
 
 
 WANDER_FLOOR = 1.0e-3
 """rad RMS: the pinion wander below which `follow_mesh_phase` keeps the straight line. It smears the
 highest mesh harmonic of the features (order 44) by under 0.1 %, a tenth of the model-error floor;
-a smooth track's wander is 3e-5 rad, FRA 6's 7e-3 rad. A record whose mesh line is weak would
+a smooth track's wander is under 1e-4 rad, FRA 6's 5e-3 to 1e-2 rad (the benchmark's records at
+46-61 km/h). A record whose mesh line is weak would
 otherwise have its angle follow the noise of its revolution phases."""
 
 
