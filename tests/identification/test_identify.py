@@ -315,8 +315,8 @@ def test_fra6_five_second_record_one_housing():
 
 @pytest.mark.slow
 @pytest.mark.xfail(strict=False, reason="accuracy target not met, and not reachable from this record's information: "
-                   "measured 5.4 mm [0, 15.0], not detected, not_identifiable (truth 12 mm, inside the interval); the "
-                   "record's Cramer-Rao bound for the spalled housing is 4.6 mm (1 sd), and cancelling the track's share "
+                   "measured 4.2 mm [0, 15.7], not detected, not_identifiable (truth 12 mm, inside the interval); the "
+                   "record's Cramer-Rao bound for the spalled housing is 4.5 mm (1 sd), and cancelling the track's share "
                    "with the same bogie's housing raises the spall's signature only to about 1 noise unit "
                    "(benchmarks/track_share.py)")
 def test_fra6_one_second_record_all_four_housings():
