@@ -89,9 +89,9 @@ harmonics 22, 44 and 66 read 0.05, 0.17 and 0.37 % below the smooth record's aft
 WANDER_FLOOR = 1.0e-3
 """rad RMS: the pinion wander below which `follow_mesh_phase` keeps the straight line. It smears the
 highest mesh harmonic of the features (order 44) by under 0.1 %, a tenth of the model-error floor;
-a smooth track's wander is under 1e-4 rad, FRA 6's 5e-3 to 1e-2 rad (the benchmark's records at
-46-61 km/h). A record whose mesh line is weak would
-otherwise have its angle follow the noise of its revolution phases."""
+a smooth track's wander is under 1e-4 rad, FRA 6's 5e-3 to 1e-2 rad (the field benchmark's records
+at 46-61 km/h). Without it, a record whose mesh line is weak would have its angle follow the
+noise of its revolution phases."""
 
 
 def per_revolution(z, t, phase, zp):

@@ -6,7 +6,6 @@ pinion angle wanders by construction; the slow one the simulator on FRA 6 agains
 on a smooth track.
 """
 
-import copy
 import math
 
 import numpy as np
@@ -22,8 +21,8 @@ ORDERS = {3: 0.4, 7: 0.6, 10: 0.5, 22: 1.0, 44: 0.3, 66: 0.2}  # pinion order ->
 
 
 def _wandering(speed_kmh, duration, wander, *, noise=0.2, seed=3):
-    """(record, mean angle, signal, true angle): pinion-locked tones on an angle that wanders by `wander` rad RMS
-    (1.5 and 4 Hz) about the constant rotation of `speed_kmh`, in white noise."""
+    """(record, mean angle, signal, true angle): pinion-locked tones on an angle that wanders by
+    `wander` rad RMS (1.5 and 4 Hz) about the constant rotation of `speed_kmh`, in white noise."""
     t = np.arange(int(duration * FS)) / FS
     v = np.full(t.size, speed_kmh * KMH)
     mean_angle = VEHICLE.ratio / float(VEHICLE.wheel_radius) * v * t
@@ -40,7 +39,7 @@ def _straight_line_amplitude(x, angle, k):
 
 
 def test_features_of_a_wandering_pinion_read_as_of_a_steady_one():
-    """The record of a pinion wandering by 0.015 rad RMS (twice FRA 6's) reads the TSA amplitudes of
+    """The record of a pinion wandering by 0.015 rad RMS (1.5-3 times FRA 6's) reads the TSA amplitudes of
     the same record without the wander within 1 % (both through the same angular resampling,
     whose linear interpolation attenuates the high orders alike); on the straight line of the mean
     speed the wander smears the mesh harmonics 44 and 66 by more than 15 %."""
@@ -79,6 +78,6 @@ def test_fra6_mesh_harmonics_read_as_on_a_smooth_track():
                          spall_wheelset=2, track=track, seed=4321, progress=False)
         ds = ds.sel(time=slice(0.5 - 1e-9, None))
         ds = ds.assign_coords(time=("time", ds.time.values - ds.time.values[0], {"units": "s"}))
-        out[track] = build_problem(copy.copy(ds), VEHICLE, wheelset=2, orders=np.array([22, 44, 66]),
+        out[track] = build_problem(ds, VEHICLE, wheelset=2, orders=np.array([22, 44, 66]),
                                     channels=("gearbox_acc_z",))
     np.testing.assert_allclose(out["fra6"].measured, out[None].measured, rtol=0.02)
