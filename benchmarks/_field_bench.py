@@ -97,10 +97,7 @@ def _summary(name: str, rows: list) -> str:
     found = sum(right)
     err_right = [e for e, ok_ in zip(err, right) if ok_]
     alarms = sum(str(r["drive_found"]) != "" for r in healthy)
-    # a spalled record with another drive named is not covered, whatever its row's interval (the
-    # rows of the results file hold the interval of the drive reported)
-    cover = sum(str(r["covered"]) == "True" and (float(r["length_mm"]) == 0 or str(r["drive_found"]) in ("", str(r["drive"])))
-                for r in ok)
+    cover = sum(str(r["covered"]) == "True" for r in ok)  # `_covers`
     wall = [float(r["wall_s"]) for r in ok]
     ratio = _rms(err) / _rms(crb) if crb and err else float("nan")
     return (f"| {name} | {len(rows)} | {found}/{len(spalled)} | {_rms(err):.2f} | {_rms(err_right):.2f} | {_rms(crb):.2f} | {ratio:.2f} | "

@@ -252,9 +252,10 @@ def build_problem(
     r_w = float(np.asarray(vehicle.wheel_radius))
     zp = vehicle.gear.pinion_teeth
     if tracking is None:
+        spalled = rec.acc[:, ws.index(wheelset)]
         f_guess = vehicle.gear.gear_teeth * float(np.mean(rec.speed)) / (2 * math.pi * r_w)
-        shaft = mesh_line(rec.acc[:, ws.index(wheelset)], rec.sample_rate, f_guess) / zp
-        angle = follow_mesh_phase(rec.time, rec.acc[:, ws.index(wheelset)], 2 * math.pi * shaft * (rec.time - rec.time[0]), zp)
+        shaft = mesh_line(spalled, rec.sample_rate, f_guess) / zp
+        angle = follow_mesh_phase(rec.time, spalled, 2 * math.pi * shaft * (rec.time - rec.time[0]), zp)
     else:
         shaft, angle = tracking
     n_revs = int(np.floor(angle[-1] / (2 * math.pi))) - 1
