@@ -18,6 +18,9 @@ from ._baseline import tsa_information as tsa_information
 from ._csv import CSV_COLUMNS as CSV_COLUMNS
 from ._csv import read_record_csv as read_record_csv
 from ._drives import check_wheelset as check_wheelset
+from ._features import LINE_NOISE_BINS as LINE_NOISE_BINS
+from ._features import tsa_line_statistics as tsa_line_statistics
+from ._features import tsa_statistics as tsa_statistics
 from ._drives import detection_threshold as detection_threshold
 from ._drives import DriveTest as DriveTest
 from ._drives import FAMILY_LEVEL as FAMILY_LEVEL
@@ -42,6 +45,7 @@ from ._priors import to_physical as to_physical
 from ._priors import UNKNOWNS as UNKNOWNS
 from ._problem import build_problem as build_problem
 from ._problem import Problem as Problem
+from ._problem import record_pinion_angle as record_pinion_angle
 from ._record import check_record as check_record
 from ._record import MAX_ACC_RMS as MAX_ACC_RMS
 from ._record import MAX_SPEED as MAX_SPEED

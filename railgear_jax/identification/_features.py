@@ -7,10 +7,16 @@ Pipeline (the same code for the record and for the model, docs/design.md sec. 8)
    whole revolutions (the model knows its angle; the record's is estimated from its
    mesh line, `_record.shaft_angle`).
 2. One DFT per revolution, X_k^(r) = (2 / N) sum_j x_rj exp(-2 pi i k j / N), k = order.
-   Their mean over revolutions is the DFT of the time-synchronous average (TSA); the
-   revolution-to-revolution scatter gives its noise, sigma_k^2 = var_r(X_k^(r)) / n_revs
-   (complex variance): everything not locked to the pinion (sensor noise, the track's
-   response, transients) lands there.
+   Their mean over revolutions is the DFT of the time-synchronous average (TSA). Its noise
+   sigma_k^2 (complex variance) is everything not locked to the pinion (sensor noise, the
+   track's response, transients) that falls on the TSA's line. A record's is read from the
+   spectrum of all its n_revs revolutions at once, where order k is bin k n_revs and the bins
+   beside it, 1 / n_revs of an order apart, hold that content near the line
+   (`tsa_line_statistics`). The revolution-to-revolution scatter, var_r(X_k^(r)) / n_revs,
+   reads it over a whole order's band instead: right for white noise, but the track's response
+   on a housing is narrow-band (light modes between the integer orders), so there the scatter
+   overstates the TSA's noise by up to 100x (docs/identification.md, "Likelihood"). The
+   scatter serves the model windows' few revolutions (`tsa_statistics`).
 3. Features: the amplitudes a_k = |TSA_k| at a set of orders. A spall on tooth j of the
    pinion shifts the TSA circularly by j/z_p of a revolution: amplitudes do not see
    which tooth is spalled, nor the angular origin of a tacho-less record.
@@ -59,8 +65,18 @@ def default_orders(pinion_teeth: int, highest: int = 48) -> np.ndarray:
     return k[~near]
 
 
-def revolution_spectra(signal, angle, n_revs: int, samples_per_rev: int = SAMPLES_PER_REV):
-    """Per-revolution DFTs X (..., n_revs, samples_per_rev // 2 + 1), complex, signal units.
+LINE_NOISE_BINS = 8
+"""Bins J on each side of a TSA line whose power gives a record's TSA noise (2 J complex
+values, 4 J degrees of freedom: sigma_k to about 1 / sqrt(4 J) = 13 %). On FRA 6 records the
+mean TSA power of healthy records over 8 track seeds is 0.92 (vertical) and 1.00
+(longitudinal) of this estimate at orders 2-12, median, where the revolution scatter gives
+0.02 and 0.01 (`benchmarks/tsa_noise.py`). Fewer bins where the record has fewer than 2 J + 1
+revolutions: J = n_revs // 2 then spans the half-orders on each side."""
+
+
+def angular_resample(signal, angle, n_revs: int, samples_per_rev: int = SAMPLES_PER_REV):
+    """The signal at `samples_per_rev` uniform increments of the angle over `n_revs` whole
+    revolutions from its start, linear interpolation: (..., n_revs * samples_per_rev).
 
     signal (..., n) and angle (n,) or (..., n), angle increasing (rad). n_revs static.
     """
@@ -72,8 +88,14 @@ def revolution_spectra(signal, angle, n_revs: int, samples_per_rev: int = SAMPLE
     sig = jnp.broadcast_to(signal, lead + signal.shape[-1:])
     ang = jnp.broadcast_to(angle, lead + angle.shape[-1:])
     grd = jnp.broadcast_to(grid, lead + grid.shape[-1:])
-    x = jnp.vectorize(jnp.interp, signature="(m),(n),(n)->(m)")(grd, ang, sig)
-    x = x.reshape(lead + (n_revs, samples_per_rev))
+    return jnp.vectorize(jnp.interp, signature="(m),(n),(n)->(m)")(grd, ang, sig)
+
+
+def revolution_spectra(signal, angle, n_revs: int, samples_per_rev: int = SAMPLES_PER_REV):
+    """Per-revolution DFTs X (..., n_revs, samples_per_rev // 2 + 1), complex, signal units
+    (arguments as `angular_resample`'s)."""
+    x = angular_resample(signal, angle, n_revs, samples_per_rev)
+    x = x.reshape(x.shape[:-1] + (n_revs, samples_per_rev))
     return jnp.fft.rfft(x, axis=-1) * (2.0 / samples_per_rev)
 
 
@@ -81,13 +103,39 @@ def tsa_statistics(signal, angle, n_revs: int, orders, samples_per_rev: int = SA
     """(amplitudes |TSA_k| (..., K), sigma_k (..., K)) at `orders` (static int array).
 
     sigma_k^2 = sum_r |X_k^(r) - mean|^2 / (n_revs (n_revs - 1)): the complex variance of
-    the TSA coefficient from its revolution-to-revolution scatter.
+    the TSA coefficient from its revolution-to-revolution scatter (the model windows' few
+    revolutions; a record's noise is `tsa_line_statistics`').
     """
     X = revolution_spectra(signal, angle, n_revs, samples_per_rev)[..., np.asarray(orders)]
     mean = jnp.mean(X, axis=-2)
     dev = X - mean[..., None, :]
     var = jnp.sum(jnp.real(dev * jnp.conj(dev)), axis=-2) / (n_revs * (n_revs - 1))
     return jnp.abs(mean), jnp.sqrt(var)
+
+
+def tsa_line_statistics(
+    signal, angle, n_revs: int, orders, samples_per_rev: int = SAMPLES_PER_REV, half_width: int = LINE_NOISE_BINS,
+):
+    """(amplitudes |TSA_k| (..., K), sigma_k (..., K)) of a record at `orders` (static ints).
+
+    With Y_m = (2 / (N n_revs)) sum_j x_j exp(-2 pi i m j / (N n_revs)) the DFT of all
+    n_revs revolutions (N = samples_per_rev), TSA_k = Y_{k n_revs} and
+
+        sigma_k^2 = mean_{0 < |j| <= J} |Y_{k n_revs + j}|^2,   J = min(half_width, n_revs // 2),
+
+    the power beside the line: the complex variance of TSA_k wherever what is not locked to
+    the pinion has a spectrum smooth over J / n_revs of an order (white noise, the track's
+    response), whatever its shape over a whole order.
+    """
+    orders = np.asarray(orders)
+    x = angular_resample(signal, angle, n_revs, samples_per_rev)
+    Y = jnp.fft.rfft(x, axis=-1) * (2.0 / (samples_per_rev * n_revs))
+    j = np.arange(1, min(int(half_width), n_revs // 2) + 1)
+    if j.size == 0:
+        raise ValueError(f"tsa_line_statistics needs at least 2 revolutions, got n_revs={n_revs}")
+    beside = orders[:, None] * n_revs + np.concatenate([-j, j])[None, :]  # (K, 2J)
+    power = jnp.mean(jnp.real(Y[..., beside] * jnp.conj(Y[..., beside])), axis=-1)
+    return jnp.abs(Y[..., orders * n_revs]), jnp.sqrt(power)
 
 
 def tsa_amplitudes(signal, angle, n_revs: int, orders, samples_per_rev: int = SAMPLES_PER_REV):

@@ -224,6 +224,23 @@ def _fixed_values(vehicle, fixed, bounds) -> dict:
     return base
 
 
+def _pinion_angle(rec, vehicle, wheelset: int):
+    """(pinion speed rev/s, pinion angle (n,) rad from 0) of a constant-speed checked record:
+    the speed from the spalled housing's mesh line, the angle following its mesh phase."""
+    r_w = float(np.asarray(vehicle.wheel_radius))
+    zp = vehicle.gear.pinion_teeth
+    spalled = rec.acc[:, list(rec.wheelsets).index(wheelset)]
+    f_guess = vehicle.gear.gear_teeth * float(np.mean(rec.speed)) / (2 * math.pi * r_w)
+    shaft = mesh_line(spalled, rec.sample_rate, f_guess) / zp
+    return shaft, follow_mesh_phase(rec.time, spalled, 2 * math.pi * shaft * (rec.time - rec.time[0]), zp)
+
+
+def record_pinion_angle(record, vehicle, wheelset: int = 1):
+    """(pinion speed rev/s, pinion angle (n,) rad from the record's start) of a constant-speed
+    record, as `build_problem` reads them from the housing of drive `wheelset` (1-based)."""
+    return _pinion_angle(check_record(record, vehicle, wheelset), vehicle, wheelset)
+
+
 def build_problem(
     record, vehicle, *, wheelset: int = 1, unknowns=("length",), nuisance=(), housings=None, channels=None,
     orders=None, fixed=None, iterations: int = 1, dt: float = DEFAULT_STEP, points_per_mesh: int = DEFAULT_POINTS_PER_MESH,
@@ -248,16 +265,8 @@ def build_problem(
     rec = check_record(record, vehicle, wheelset)
     channels, hs, sigs = _channels(record, rec, wheelset, housings, channels)
     ws = list(rec.wheelsets)
-    # shaft speed from the spalled housing's mesh line
-    r_w = float(np.asarray(vehicle.wheel_radius))
     zp = vehicle.gear.pinion_teeth
-    if tracking is None:
-        spalled = rec.acc[:, ws.index(wheelset)]
-        f_guess = vehicle.gear.gear_teeth * float(np.mean(rec.speed)) / (2 * math.pi * r_w)
-        shaft = mesh_line(spalled, rec.sample_rate, f_guess) / zp
-        angle = follow_mesh_phase(rec.time, spalled, 2 * math.pi * shaft * (rec.time - rec.time[0]), zp)
-    else:
-        shaft, angle = tracking
+    shaft, angle = _pinion_angle(rec, vehicle, wheelset) if tracking is None else tracking
     n_revs = int(np.floor(angle[-1] / (2 * math.pi))) - 1
     if n_revs < MIN_REVOLUTIONS:
         raise RecordError(f"the record holds {n_revs} whole pinion revolutions; at least {MIN_REVOLUTIONS} are needed")
@@ -267,7 +276,7 @@ def build_problem(
     meas, sig, names, chan = [], [], [], []
     for c in channels:
         for h in hs:
-            a, s = F.tsa_statistics(jnp.asarray(sigs[c][:, ws.index(h)]), jnp.asarray(angle), n_revs, orders)
+            a, s = F.tsa_line_statistics(jnp.asarray(sigs[c][:, ws.index(h)]), jnp.asarray(angle), n_revs, orders)
             meas.append(np.asarray(a))
             sig.append(np.asarray(s))
             names += [f"{c}[{h}] order {k}" for k in orders]

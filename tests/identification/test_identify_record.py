@@ -164,6 +164,29 @@ def test_tsa_statistics_of_a_synchronous_tone_in_noise():
     assert 0.6 * expect < float(sig[1]) < 1.4 * expect
 
 
+def test_tsa_line_noise_is_the_tsa_spread_where_the_revolution_scatter_overstates_it():
+    """White noise and a tone half-way between orders 10 and 11 (random phase), 200 records:
+    the TSA at order 10 is the per-revolution DFTs' mean (the two estimators agree to
+    rounding), its real mean square over the records (no line there) is the line estimate's
+    mean sigma^2 within 20 %, and at least 5x below the revolution scatter's."""
+    import jax.numpy as jnp
+
+    n_revs, per_rev, n_rec = 40, 300, 200
+    ang = np.arange(n_revs * per_rev + 10) * (2 * math.pi / per_rev)
+    rng = np.random.default_rng(11)
+    phase = rng.uniform(0.0, 2 * math.pi, (n_rec, 1))
+    x = 0.5 * np.cos(10.5 * ang[None, :] + phase) + 0.2 * rng.standard_normal((n_rec, ang.size))
+    orders = np.array([8, 10, 13])
+    a_line, s_line = F.tsa_line_statistics(jnp.asarray(x), jnp.asarray(ang), n_revs, orders)
+    a_rev, s_rev = F.tsa_statistics(jnp.asarray(x), jnp.asarray(ang), n_revs, orders)
+    np.testing.assert_allclose(np.asarray(a_line), np.asarray(a_rev), rtol=1e-9, atol=1e-12)
+    real = np.mean(np.asarray(a_line) ** 2, axis=0)
+    line = np.mean(np.asarray(s_line) ** 2, axis=0)
+    scatter = np.mean(np.asarray(s_rev) ** 2, axis=0)
+    assert np.all(np.abs(real / line - 1.0) < 0.2), real / line
+    assert np.all(real / scatter < 0.2), real / scatter
+
+
 def _cli(argv):
     from railgear_jax.cli import _identify
 
