@@ -31,6 +31,9 @@ from ._many import ManyReport as ManyReport
 from ._landscape import loss_landscape as loss_landscape
 from ._laplace import CONDITION_LIMIT as CONDITION_LIMIT
 from ._laplace import SPREAD_LIMIT as SPREAD_LIMIT
+from ._laplace import STATUSES as STATUSES
+from ._laplace import VEHICLE_CONFOUNDING_LIMIT as VEHICLE_CONFOUNDING_LIMIT
+from ._laplace import vehicle_widening as vehicle_widening
 from ._lm import LevenbergMarquardt as LevenbergMarquardt
 from ._lm import LMState as LMState
 from ._priors import check_nuisance as check_nuisance

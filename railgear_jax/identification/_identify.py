@@ -19,7 +19,7 @@ import numpy as np
 from .._defaults import DEFAULT_POINTS_PER_MESH, DEFAULT_STEP
 from ._drives import AUTO, check_wheelset, combine, drives_to_test
 from ._laplace import laplace, status
-from ._priors import DEFAULT_NUISANCE, UNKNOWNS, to_physical
+from ._priors import DEFAULT_NUISANCE, UNKNOWNS, is_vehicle_nuisance, to_physical
 from ._result import Identification
 
 
@@ -223,7 +223,7 @@ def _summarise(problem, fit, profile, wall_s) -> Identification:
     theta, r, J = best.theta, best.residuals, best.jacobian
     idx = np.asarray(s.index)
     lo, hi = problem.lo[idx], problem.hi[idx]
-    lap = laplace(theta, J, lo, hi, len(problem.feature_names), nu)
+    lap = laplace(theta, J, lo, hi, len(problem.feature_names), nu, np.array([is_vehicle_nuisance(nm) for nm in free]))
     est = {nm: float(lap.estimate[i]) for i, nm in enumerate(free)}
     interval = dict(zip(free, lap.interval_95))
     grid, dev, d0 = deviance(best, profile[1], profile[0])
@@ -237,7 +237,7 @@ def _summarise(problem, fit, profile, wall_s) -> Identification:
         unknowns=tuple(nm for nm in free if nm in UNKNOWNS), nuisance=tuple(nm for nm in free if nm not in UNKNOWNS),
         estimate=est, interval_95=interval, covariance=lap.covariance, fisher=lap.fisher, fisher_names=tuple(free),
         condition_number=lap.condition_number, weakest={nm: float(lap.weakest[i]) for i, nm in enumerate(free[:nu])},
-        weakest_spread=lap.weakest_spread, status=status(finite, lap, nu),
+        weakest_spread=lap.weakest_spread, vehicle_widening=lap.vehicle_widening, status=status(finite, lap, nu),
         detected=bool(np.isfinite(d0) and d0 > detection_threshold(1)), detection_statistic=d0,
         profile_length=grid, profile_deviance=dev, loss_history=best.costs[1 : s.iterations + 1],
         starts=tuple(({nm: float(v) for nm, v in zip(free, to_physical(th, lo, hi))}, float(c)) for th, c in zip(fit.starts.theta, fit.costs)),

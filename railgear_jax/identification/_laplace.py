@@ -25,6 +25,16 @@ uncorrelated direction)."""
 AT_BOUND = 2.0e-3
 """Fraction of a parameter's range from a bound that counts as at the bound."""
 
+VEHICLE_CONFOUNDING_LIMIT = 3.0
+"""Largest widening of the length's sd by the vehicle entries estimated with it (the sd with
+them estimated over the sd with them held at their estimates) for which the status stays as
+it is; beyond it the status is "vehicle_confounded". The widening is 1 / sqrt(1 - rho^2), rho^2
+the share of the length's information that the vehicle entries can mimic: 3 is rho^2 = 0.89,
+the record then telling the spall from the vehicle by a ninth of what it says of the spall."""
+
+STATUSES = ("converged", "at_bound", "vehicle_confounded", "not_identifiable", "failed")
+"""The statuses `status` reports."""
+
 
 @dataclasses.dataclass(frozen=True)
 class Laplace:
@@ -33,7 +43,9 @@ class Laplace:
     estimate (n,): p; covariance (n, n): in p; fisher (n, n): of the features alone, in p;
     interval_95: [(low, high)] per parameter, the sigmoid image of theta +- 1.96 sd;
     condition_number, weakest (n_unknowns,), weakest_spread: the unknowns' identifiability
-    (`identifiability`); at_bound: an unknown within AT_BOUND of a bound.
+    (`identifiability`); at_bound: an unknown within AT_BOUND of a bound; vehicle_widening:
+    the length's sd with the vehicle entries estimated over its sd with them held
+    (`vehicle_widening`; 1 without vehicle entries).
     """
 
     estimate: np.ndarray
@@ -44,6 +56,7 @@ class Laplace:
     weakest: np.ndarray
     weakest_spread: float
     at_bound: bool
+    vehicle_widening: float = 1.0
 
 
 def identifiability(H, dpdt, span):
@@ -69,9 +82,23 @@ def identifiability(H, dpdt, span):
     return cond, vec, spread
 
 
-def laplace(theta, J, lo, hi, n_features: int, n_unknowns: int) -> Laplace:
+def vehicle_widening(H, vehicle) -> float:
+    """sqrt([H^-1]_00 / [(H_rr)^-1]_00): how much estimating the parameters where `vehicle`
+    (n,) bool is True widens the first parameter's (the length's) sd, H (n, n) the Gauss-Newton
+    matrix with the priors, r the other parameters. The ratio is the same in any coordinates
+    that map each parameter on its own."""
+    vehicle = np.asarray(vehicle, dtype=bool)
+    if not vehicle.any():
+        return 1.0
+    keep = ~vehicle
+    inv = lambda a: np.linalg.pinv(a) if np.linalg.cond(a) > 1e14 else np.linalg.inv(a)  # noqa: E731
+    return float(math.sqrt(max(inv(H)[0, 0], 0.0) / max(inv(H[np.ix_(keep, keep)])[0, 0], 1e-300)))
+
+
+def laplace(theta, J, lo, hi, n_features: int, n_unknowns: int, vehicle=None) -> Laplace:
     """The Laplace summary at theta (n,) from the residuals' Jacobian J (R, n), features first
-    (n_features rows), bounds lo, hi (n,) of the free parameters."""
+    (n_features rows), bounds lo, hi (n,) of the free parameters; vehicle (n,) bool: the
+    vehicle entries among them (default none)."""
     dpdt = slope(theta, lo, hi)
     H = J.T @ J
     Jp = J[:n_features] / dpdt[None, :]  # features only, physical parameters
@@ -88,13 +115,18 @@ def laplace(theta, J, lo, hi, n_features: int, n_unknowns: int) -> Laplace:
         estimate=to_physical(theta, lo, hi), covariance=cov_t * np.outer(dpdt, dpdt), fisher=Jp.T @ Jp, interval_95=interval,
         condition_number=cond, weakest=weakest, weakest_spread=spread,
         at_bound=bool(any(min(v, 1 - v) < AT_BOUND for v in x[:n_unknowns])),
+        vehicle_widening=vehicle_widening(H, np.zeros(theta.shape[0], bool) if vehicle is None else vehicle),
     )
 
 
 def status(finite: bool, lap: Laplace, n_unknowns: int) -> str:
-    """"failed" (non-finite fit), "not_identifiable" (CONDITION_LIMIT, SPREAD_LIMIT), "at_bound" or "converged"."""
+    """One of STATUSES, the first that holds: "failed" (non-finite fit), "not_identifiable"
+    (CONDITION_LIMIT, SPREAD_LIMIT), "vehicle_confounded" (VEHICLE_CONFOUNDING_LIMIT),
+    "at_bound", "converged"."""
     if not finite:
         return "failed"
     if (n_unknowns > 1 and lap.condition_number > CONDITION_LIMIT) or lap.weakest_spread > SPREAD_LIMIT:
         return "not_identifiable"
+    if lap.vehicle_widening > VEHICLE_CONFOUNDING_LIMIT:
+        return "vehicle_confounded"
     return "at_bound" if lap.at_bound else "converged"

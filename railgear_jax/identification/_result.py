@@ -33,7 +33,10 @@ class Identification:
         weakest: {name: coefficient} the least determined combination of the unknowns (unit
             vector in parameters measured in their allowed ranges).
         weakest_spread: that combination's 95 % half-width, in allowed ranges (`SPREAD_LIMIT`).
-        status: "converged", "at_bound", "not_identifiable" or "failed".
+        vehicle_widening: the length's sd with the vehicle entries estimated over its sd with
+            them held at their estimates (1 without vehicle entries; `VEHICLE_CONFOUNDING_LIMIT`).
+        status: one of `STATUSES` ("converged", "at_bound", "vehicle_confounded": the spall and
+            the vehicle entries estimated with it are not separated, "not_identifiable", "failed").
         detected: the healthy gear is rejected (`detection_statistic` above
             `_drives.detection_threshold` of the drives tested: 5 % false alarms per record).
         wheelset: the drive found spalled, 1..4 (the detected drive of largest D(0)), None when
@@ -80,6 +83,7 @@ class Identification:
     wall_s: float
     wheelset: int | None = None
     drives: dict = dataclasses.field(default_factory=dict)
+    vehicle_widening: float = 1.0
 
     def __repr__(self) -> str:
         parts = []
@@ -119,6 +123,7 @@ class Identification:
             "condition_number": float(self.condition_number),
             "weakest_combination": self.weakest,
             "weakest_spread": float(self.weakest_spread),
+            "vehicle_widening": float(self.vehicle_widening),
             "loss": float(self.loss),
             "n_features": len(self.feature_names),
             "shaft_speed_rev_s": float(self.shaft_speed),

@@ -13,6 +13,7 @@ import pathlib
 
 from .._io import atomic_write
 from ..vehicle._bodies import N_WHEELSETS
+from ._laplace import STATUSES
 
 #: The columns of summary.csv, one row per record in the order the records were given:
 #: record (file name), drive (the drive found spalled, RESULT.json's `wheelset`: empty when no
@@ -30,7 +31,7 @@ SUMMARY_COLUMNS = ("record", "drive", "length_mm", "length_lo_mm", "length_hi_mm
 REFUSED, ERROR, PENDING = "refused", "error", "pending"
 
 #: The statuses an `Identification` reports.
-IDENTIFIED = ("converged", "at_bound", "not_identifiable", "failed")
+IDENTIFIED = STATUSES
 
 #: Statuses counted as failures (exit status 1 of `railgear identify ... --out DIR`).
 FAILURES = (ERROR, "failed")

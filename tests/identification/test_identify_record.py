@@ -151,7 +151,7 @@ def test_tsa_statistics_of_a_synchronous_tone_in_noise():
     """A tone at order 8 of amplitude 0.3 reads 0.3 at order 8; noise sigma_k ~ 2 s / sqrt(N n)."""
     import jax.numpy as jnp
 
-    n_revs, spr = 40, F.SAMPLES_PER_REV
+    n_revs = 40
     ang = np.arange(n_revs * 300 + 10) * (2 * math.pi / 300)
     rng = np.random.default_rng(2)
     s = 0.2

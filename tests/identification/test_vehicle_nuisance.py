@@ -140,3 +140,25 @@ def test_a_vehicle_off_the_defaults_is_identified_with_the_leading_parameters_es
     assert r.detected and lo <= truth["length"] <= hi and hi - lo < 4e-3, r
     k = rg.ASSUMPTIONS[NAME]
     assert abs(r.estimate[NAME] - moved[NAME]) < 0.1 * (k.high - k.low), r.estimate[NAME]
+
+
+@pytest.mark.parametrize("rho", [0.0, 0.5, 0.9, 0.97])
+def test_vehicle_widening_is_one_over_sqrt_one_minus_rho_squared_and_sets_the_status(rho):
+    """Two features, the length's and a vehicle entry's Jacobian columns at correlation rho (and
+    a third, independent nuisance): the length's sd widens by 1 / sqrt(1 - rho^2) when the
+    vehicle entry is estimated (the Gaussian conditional variance), and the status becomes
+    vehicle_confounded exactly when that exceeds VEHICLE_CONFOUNDING_LIMIT."""
+    from railgear_jax.identification import VEHICLE_CONFOUNDING_LIMIT, vehicle_widening
+    from railgear_jax.identification._laplace import laplace, status
+
+    rng = np.random.default_rng(3)
+    q, _ = np.linalg.qr(rng.standard_normal((40, 3)))
+    J = 30.0 * np.stack([q[:, 0], rho * q[:, 0] + np.sqrt(1 - rho**2) * q[:, 1], q[:, 2]], axis=1)
+    vehicle = np.array([False, True, False])
+    expect = 1.0 / np.sqrt(1.0 - rho**2)
+    assert vehicle_widening(J.T @ J, vehicle) == pytest.approx(expect, rel=1e-9)
+    assert vehicle_widening(J.T @ J, np.zeros(3, bool)) == 1.0
+    lo, hi = np.array([0.0, 0.0, 0.0]), np.array([1.0, 1.0, 1.0])
+    lap = laplace(np.zeros(3), J, lo, hi, n_features=40, n_unknowns=1, vehicle=vehicle)
+    assert lap.vehicle_widening == pytest.approx(expect, rel=1e-9)
+    assert status(True, lap, 1) == ("vehicle_confounded" if expect > VEHICLE_CONFOUNDING_LIMIT else "converged")
