@@ -145,6 +145,9 @@ def field(kinds: str | None, per_kind: int, out: str, vehicle_nuisance: str = ""
                 w.writeheader()
             w.writerow(row)
         rows[(k, i)] = {c: str(row.get(c, "")) for c in COLUMNS}
+        # each record compiles programs of its own; dropping them keeps the process under the
+        # kernel's limit of memory maps (vm.max_map_count) over tens of records
+        jax.clear_caches()
         what = row.get("refused") or (f"drive {row['drive_found'] or '-'} (true {row['drive']}), "
                                       f"{row['estimate_mm']} mm [{row['lo_mm']}, {row['hi_mm']}] (true {row['length_mm']}), "
                                       f"{row['status']}, bound {row.get('crb_mm', '-')} mm")
