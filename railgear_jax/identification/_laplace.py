@@ -88,6 +88,8 @@ def vehicle_widening(H, vehicle) -> float:
     matrix with the priors, r the other parameters. The ratio is the same in any coordinates
     that map each parameter on its own."""
     vehicle = np.asarray(vehicle, dtype=bool)
+    if vehicle[0]:
+        raise ValueError("vehicle_widening: the first parameter is the length's, not a vehicle entry")
     if not vehicle.any():
         return 1.0
     keep = ~vehicle

@@ -58,8 +58,9 @@ def parse_vehicle_nuisance(spec: str) -> tuple:
 
 
 def is_vehicle_nuisance(name: str) -> bool:
-    """A nuisance name that is an ASSUMPTIONS entry of the Vehicle, not one of NUISANCE."""
-    return name not in NUISANCE
+    """A free parameter's name that is an ASSUMPTIONS entry of the Vehicle: neither one of
+    NUISANCE nor a spall size (UNKNOWNS)."""
+    return name not in NUISANCE and name not in UNKNOWNS
 
 
 def check_nuisance(names, vehicle) -> tuple:

@@ -162,3 +162,14 @@ def test_vehicle_widening_is_one_over_sqrt_one_minus_rho_squared_and_sets_the_st
     lap = laplace(np.zeros(3), J, lo, hi, n_features=40, n_unknowns=1, vehicle=vehicle)
     assert lap.vehicle_widening == pytest.approx(expect, rel=1e-9)
     assert status(True, lap, 1) == ("vehicle_confounded" if expect > VEHICLE_CONFOUNDING_LIMIT else "converged")
+
+
+def test_only_vehicle_entries_widen_the_length():
+    """The columns `identify` hands to `vehicle_widening`: neither the spall's sizes nor the
+    fit's own nuisance count as vehicle entries (the length's own column among them would
+    make the widening meaningless)."""
+    from railgear_jax.identification import NUISANCE, UNKNOWNS
+    from railgear_jax.identification._priors import is_vehicle_nuisance
+
+    assert not any(is_vehicle_nuisance(n) for n in UNKNOWNS + NUISANCE)
+    assert all(is_vehicle_nuisance(n) for n in LEADING_VEHICLE_NUISANCE)
