@@ -68,5 +68,6 @@ def main() -> None:
             print(f"{channel}, {name}: mean(a^2) / mean(sigma^2) at orders {list(ORDERS)}: {np.round(r, 2).tolist()}; "
                   f"median {np.median(r):.2f}")
 
+
 if __name__ == "__main__":
     main()

@@ -18,12 +18,12 @@ from ._baseline import tsa_information as tsa_information
 from ._csv import CSV_COLUMNS as CSV_COLUMNS
 from ._csv import read_record_csv as read_record_csv
 from ._drives import check_wheelset as check_wheelset
-from ._features import LINE_NOISE_BINS as LINE_NOISE_BINS
-from ._features import tsa_line_statistics as tsa_line_statistics
-from ._features import tsa_statistics as tsa_statistics
 from ._drives import detection_threshold as detection_threshold
 from ._drives import DriveTest as DriveTest
 from ._drives import FAMILY_LEVEL as FAMILY_LEVEL
+from ._features import LINE_NOISE_BINS as LINE_NOISE_BINS
+from ._features import tsa_line_statistics as tsa_line_statistics
+from ._features import tsa_statistics as tsa_statistics
 from ._identify import identify as identify
 from ._joint import BandedIdentification as BandedIdentification
 from ._many import identify_many as identify_many

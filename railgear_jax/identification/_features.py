@@ -15,7 +15,7 @@ Pipeline (the same code for the record and for the model, docs/design.md sec. 8)
    (`tsa_line_statistics`). The revolution-to-revolution scatter, var_r(X_k^(r)) / n_revs,
    reads it over a whole order's band instead: right for white noise, but the track's response
    on a housing is narrow-band (light modes between the integer orders), so there the scatter
-   overstates the TSA's noise by up to 100x (docs/identification.md, "Likelihood"). The
+   overstates the TSA's noise by up to 100x (docs/identification.md, "The TSA's noise"). The
    scatter serves the model windows' few revolutions (`tsa_statistics`).
 3. Features: the amplitudes a_k = |TSA_k| at a set of orders. A spall on tooth j of the
    pinion shifts the TSA circularly by j/z_p of a revolution: amplitudes do not see

@@ -149,7 +149,7 @@ def test_vehicle_widening_is_one_over_sqrt_one_minus_rho_squared_and_sets_the_st
     vehicle entry is estimated (the Gaussian conditional variance), and the status becomes
     vehicle_confounded exactly when that exceeds VEHICLE_CONFOUNDING_LIMIT."""
     from railgear_jax.identification import VEHICLE_CONFOUNDING_LIMIT, vehicle_widening
-    from railgear_jax.identification._laplace import laplace, status
+    from railgear_jax.identification import _laplace
 
     rng = np.random.default_rng(3)
     q, _ = np.linalg.qr(rng.standard_normal((40, 3)))
@@ -159,9 +159,9 @@ def test_vehicle_widening_is_one_over_sqrt_one_minus_rho_squared_and_sets_the_st
     assert vehicle_widening(J.T @ J, vehicle) == pytest.approx(expect, rel=1e-9)
     assert vehicle_widening(J.T @ J, np.zeros(3, bool)) == 1.0
     lo, hi = np.array([0.0, 0.0, 0.0]), np.array([1.0, 1.0, 1.0])
-    lap = laplace(np.zeros(3), J, lo, hi, n_features=40, n_unknowns=1, vehicle=vehicle)
+    lap = _laplace.laplace(np.zeros(3), J, lo, hi, n_features=40, n_unknowns=1, vehicle=vehicle)
     assert lap.vehicle_widening == pytest.approx(expect, rel=1e-9)
-    assert status(True, lap, 1) == ("vehicle_confounded" if expect > VEHICLE_CONFOUNDING_LIMIT else "converged")
+    assert _laplace.status(True, lap, 1) == ("vehicle_confounded" if expect > VEHICLE_CONFOUNDING_LIMIT else "converged")
 
 
 def test_only_vehicle_entries_widen_the_length():
@@ -169,7 +169,7 @@ def test_only_vehicle_entries_widen_the_length():
     fit's own nuisance count as vehicle entries (the length's own column among them would
     make the widening meaningless)."""
     from railgear_jax.identification import NUISANCE, UNKNOWNS
-    from railgear_jax.identification._priors import is_vehicle_nuisance
+    from railgear_jax.identification import _priors
 
-    assert not any(is_vehicle_nuisance(n) for n in UNKNOWNS + NUISANCE)
-    assert all(is_vehicle_nuisance(n) for n in LEADING_VEHICLE_NUISANCE)
+    assert not any(_priors.is_vehicle_nuisance(n) for n in UNKNOWNS + NUISANCE)
+    assert all(_priors.is_vehicle_nuisance(n) for n in LEADING_VEHICLE_NUISANCE)
