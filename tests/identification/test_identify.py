@@ -314,11 +314,9 @@ def test_fra6_five_second_record_one_housing():
 
 
 @pytest.mark.slow
-@pytest.mark.xfail(strict=False, reason="accuracy target not met, and not reachable from this record's information: "
-                   "measured 4.2 mm [0, 15.7], not detected, not_identifiable (truth 12 mm, inside the interval); the "
-                   "record's Cramer-Rao bound for the spalled housing is 4.5 mm (1 sd), and cancelling the track's share "
-                   "with the same bogie's housing raises the spall's signature only to about 1 noise unit "
-                   "(benchmarks/track_share.py)")
+@pytest.mark.xfail(strict=False, reason="accuracy target not met: measured 14.59 mm [11.34, 18.08], detected "
+                   "(truth 12 mm, inside the interval), an error of 2.6 mm against 1.5 mm; the record's Cramer-Rao "
+                   "bound for the spalled housing is 2.0 mm (1 sd), so 1.5 mm is a 0.7 sd error on one housing")
 def test_fra6_one_second_record_all_four_housings():
     rec, truth = simulate_record(60.0, 12.0, seed=52, duration=1.0, track="fra6")
     r = identify(rec, housings="all")
