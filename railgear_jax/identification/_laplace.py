@@ -82,6 +82,14 @@ def identifiability(H, dpdt, span):
     return cond, vec, spread
 
 
+def _inverse(a):
+    """a^-1, or its pseudo-inverse where a is singular."""
+    try:
+        return np.linalg.inv(a)
+    except np.linalg.LinAlgError:
+        return np.linalg.pinv(a)
+
+
 def vehicle_widening(H, vehicle) -> float:
     """sqrt([H^-1]_00 / [(H_rr)^-1]_00): how much estimating the parameters where `vehicle`
     (n,) bool is True widens the first parameter's (the length's) sd, H (n, n) the Gauss-Newton
@@ -93,8 +101,7 @@ def vehicle_widening(H, vehicle) -> float:
     if not vehicle.any():
         return 1.0
     keep = ~vehicle
-    inv = lambda a: np.linalg.pinv(a) if np.linalg.cond(a) > 1e14 else np.linalg.inv(a)  # noqa: E731
-    return float(math.sqrt(max(inv(H)[0, 0], 0.0) / max(inv(H[np.ix_(keep, keep)])[0, 0], 1e-300)))
+    return float(math.sqrt(max(_inverse(H)[0, 0], 0.0) / max(_inverse(H[np.ix_(keep, keep)])[0, 0], 1e-300)))
 
 
 def laplace(theta, J, lo, hi, n_features: int, n_unknowns: int, vehicle=None) -> Laplace:
@@ -104,10 +111,7 @@ def laplace(theta, J, lo, hi, n_features: int, n_unknowns: int, vehicle=None) ->
     dpdt = slope(theta, lo, hi)
     H = J.T @ J
     Jp = J[:n_features] / dpdt[None, :]  # features only, physical parameters
-    try:
-        cov_t = np.linalg.inv(H)
-    except np.linalg.LinAlgError:
-        cov_t = np.linalg.pinv(H)
+    cov_t = _inverse(H)
     sd_t = np.sqrt(np.clip(np.diag(cov_t), 0, None))
     interval = [(float(to_physical(theta[i] - 1.96 * sd_t[i], lo[i], hi[i])), float(to_physical(theta[i] + 1.96 * sd_t[i], lo[i], hi[i])))
                 for i in range(theta.shape[0])]
